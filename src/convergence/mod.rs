@@ -1,0 +1,1 @@
+//! The paper's Section 5 experiment. (Being written.)

@@ -1,0 +1,154 @@
+//! Curvature from an assembled operator.
+//!
+//! # Conventions (the crate's one place for them)
+//! - `Δx = −(κ₁ + κ₂) n`, `n` the outward unit normal (faces counter-clockwise seen from outside).
+//! - The **mean curvature normal** is `½Δx` (the paper's **H** of (2.6)).
+//! - `curvature_sum` is `κ₁ + κ₂`, the quantity of the paper's tables (`‖Δx‖`, signed).
+//! - **`H = (κ₁ + κ₂)/2`**, the mean curvature; positive on a sphere with outward normals.
+//! - Signs come from the area-weighted vertex normal: `H = sign(−⟨Δx, n⟩)·‖Δx‖/2`, so the magnitude is
+//!   exactly the operator's and the normal's own error does not enter it.
+//! - Gaussian curvature is the angle defect `2π − Σθ` over Meyer's mixed area.
+//!
+//! Vertices whose operator row is invalid get 0 in every output; read [`Operator::status`].
+
+use crate::error::Result;
+use crate::geometry::{add, angle_at, cross, dot, norm, scale, sub};
+use crate::mesh::{Topology, TriMesh};
+use crate::operator::meyer::mixed_area;
+use crate::operator::{one_ring_status, Operator};
+
+/// The mean curvature normal `½Δx` at every vertex.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when the operator belongs to another mesh.
+pub fn mean_curvature_normal(mesh: &TriMesh, op: &Operator) -> Result<Vec<[f64; 3]>> {
+    let mut out = vec![[0.0; 3]; mesh.vertex_count()];
+    mean_curvature_normal_into(mesh, op, &mut out)?;
+    Ok(out)
+}
+
+/// [`mean_curvature_normal`] into a caller buffer.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`].
+pub fn mean_curvature_normal_into(
+    mesh: &TriMesh,
+    op: &Operator,
+    out: &mut [[f64; 3]],
+) -> Result<()> {
+    op.apply_vec3_into(mesh.positions(), out)?;
+    for v in out.iter_mut() {
+        *v = scale(*v, 0.5);
+    }
+    Ok(())
+}
+
+/// Area-weighted vertex normals (unit; zero at isolated vertices).
+pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
+    let pos = mesh.positions();
+    let mut normals = vec![[0.0; 3]; mesh.vertex_count()];
+    for &[a, b, c] in mesh.faces() {
+        // The cross product's length is twice the area: area weighting for free.
+        let n = cross(
+            sub(pos[b as usize], pos[a as usize]),
+            sub(pos[c as usize], pos[a as usize]),
+        );
+        for v in [a, b, c] {
+            normals[v as usize] = add(normals[v as usize], n);
+        }
+    }
+    for n in normals.iter_mut() {
+        let l = norm(*n);
+        *n = if l > 0.0 {
+            scale(*n, 1.0 / l)
+        } else {
+            [0.0; 3]
+        };
+    }
+    normals
+}
+
+/// Signed `κ₁ + κ₂` (the paper's tables' quantity) from `Δx`.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`].
+pub fn curvature_sum(mesh: &TriMesh, op: &Operator) -> Result<Vec<f64>> {
+    let dx = op.apply_vec3(mesh.positions())?;
+    let normals = vertex_normals(mesh);
+    Ok(dx
+        .iter()
+        .zip(&normals)
+        .zip(op.status())
+        .map(|((d, n), s)| {
+            if !s.is_valid() {
+                return 0.0;
+            }
+            let len = norm(*d);
+            if dot(*d, *n) > 0.0 {
+                -len
+            } else {
+                len
+            }
+        })
+        .collect())
+}
+
+/// Signed mean curvature `H = (κ₁ + κ₂)/2`.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`].
+pub fn mean_curvature(mesh: &TriMesh, topology: &Topology, op: &Operator) -> Result<Vec<f64>> {
+    crate::operator::check_topology(mesh, topology)?;
+    Ok(curvature_sum(mesh, op)?
+        .into_iter()
+        .map(|k| 0.5 * k)
+        .collect())
+}
+
+/// Gaussian curvature by the angle defect `(2π − Σθ) / 𝒜_M` at interior vertices; 0 (and flagged by
+/// the second vector) at boundary, isolated and degenerate vertices.
+pub fn gaussian_curvature(mesh: &TriMesh, topology: &Topology) -> (Vec<f64>, Vec<bool>) {
+    let pos = mesh.positions();
+    let n = mesh.vertex_count();
+    let mut k = vec![0.0; n];
+    let mut valid = vec![false; n];
+    for i in 0..n {
+        if one_ring_status(mesh, topology, i).is_some() {
+            continue;
+        }
+        let ring = topology.one_ring(i);
+        let m = ring.len();
+        let angles: f64 = (0..m)
+            .map(|t| {
+                angle_at(
+                    pos[i],
+                    pos[ring[t] as usize],
+                    pos[ring[(t + 1) % m] as usize],
+                )
+            })
+            .sum();
+        let area = mixed_area(pos, i, ring);
+        if area > 0.0 {
+            k[i] = (2.0 * std::f64::consts::PI - angles) / area;
+            valid[i] = k[i].is_finite();
+            if !valid[i] {
+                k[i] = 0.0;
+            }
+        }
+    }
+    (k, valid)
+}
+
+/// Total surface area.
+pub fn surface_area(mesh: &TriMesh) -> f64 {
+    (0..mesh.face_count()).map(|f| mesh.face_area(f)).sum()
+}
+
+/// Enclosed volume of a closed mesh (divergence theorem; positive for outward orientation).
+pub fn enclosed_volume(mesh: &TriMesh) -> f64 {
+    let pos = mesh.positions();
+    mesh.faces()
+        .iter()
+        .map(|&[a, b, c]| dot(pos[a as usize], cross(pos[b as usize], pos[c as usize])) / 6.0)
+        .sum()
+}

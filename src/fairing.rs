@@ -1,0 +1,1 @@
+//! Hole filling and fairing. (Being written.)

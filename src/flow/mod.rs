@@ -1,0 +1,1 @@
+//! Geometric flows of the paper's Section 6. (Being written.)

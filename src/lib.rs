@@ -1,0 +1,39 @@
+//! # beltrami
+//!
+//! Discrete Laplace–Beltrami operators on triangle meshes: the classic ones (umbrella Δ¹, Mayer Δ²,
+//! Desbrun Δ³, Meyer Δ⁴) and Guoliang Xu's convergent ones (indirect Δᴬ, Δᴸ on the gradients ∇ᴬ, ∇ᴸ;
+//! direct Δᴰ; quadratic fitting Δᶠ), from *Convergent Discrete Laplace–Beltrami Operators over
+//! Triangular Surfaces*. Each is assembled once into a sparse matrix; curvature, flows, fairing and the
+//! C ABI are built on "assemble `L`, apply it".
+//!
+//! Layers go one way: [`mesh`] (connectivity) → [`geometry`] → [`operator`] → [`curvature`], [`flow`];
+//! [`io`], [`ffi`] and the CLI sit on top.
+//!
+//! ```
+//! use beltrami::{assemble, curvature, Scheme, Topology};
+//! let mesh = beltrami::shapes::icosphere(2.0, 3);
+//! let topology = Topology::new(&mesh)?;
+//! let op = assemble(&mesh, &topology, Scheme::Meyer)?;
+//! let h = curvature::mean_curvature(&mesh, &topology, &op)?;
+//! // H = (κ₁+κ₂)/2 = 1/r on a sphere of radius 2.
+//! assert!((h[0] - 0.5).abs() < 0.01);
+//! # Ok::<(), beltrami::Error>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod convergence;
+pub mod curvature;
+pub mod error;
+pub mod fairing;
+pub mod ffi;
+pub mod flow;
+pub mod geometry;
+#[cfg(feature = "io")]
+pub mod io;
+pub mod mesh;
+pub mod operator;
+pub mod shapes;
+
+pub use error::{Error, Result};
+pub use mesh::{Topology, TriMesh};
+pub use operator::{assemble, Operator, Scheme, SparseMatrix, VertexStatus};

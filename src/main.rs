@@ -1,0 +1,5 @@
+//! The `beltrami` command-line program.
+
+fn main() {
+    println!("beltrami");
+}

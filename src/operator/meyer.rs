@@ -1,0 +1,62 @@
+//! Δ⁴, Meyer et al.'s discretization (2002) — the paper's Section 2, item 4:
+//!
+//! `Δ⁴f(p_i) = 1/𝒜_M(p_i) Σ_j ½(cot α_ij + cot β_ij) (f(p_j) − f(p_i))`,
+//!
+//! with `𝒜_M(p_i)` the mixed area: the Voronoi region of `p_i` in each non-obtuse face, and for an
+//! obtuse face half its area when the obtuse angle is at `p_i`, a quarter otherwise
+//! ([`crate::geometry::mixed_area_at`]).
+//!
+//! Convention: the crate's (Δ = div ∇; `L·1 = 0`). Equal to libigl's `M⁻¹ L` with
+//! `L = cotmatrix`, `M = massmatrix(VORONOI)`. Converges at valence-6 vertices meeting Theorem 2.1's
+//! condition. Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex.
+
+use crate::error::Result;
+use crate::geometry::mixed_area_at;
+use crate::mesh::{Topology, TriMesh};
+use crate::operator::umbrella::cotangent_sums;
+use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+
+/// Assembles Δ⁴.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    crate::operator::check_topology(mesh, topology)?;
+    let n = mesh.vertex_count();
+    let pos = mesh.positions();
+    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
+        if let Some(s) = one_ring_status(mesh, topology, i) {
+            return s;
+        }
+        let ring = topology.one_ring(i);
+        let m = ring.len();
+        let area = mixed_area(pos, i, ring);
+        let mut cots = Vec::with_capacity(m);
+        cotangent_sums(pos, i, ring, &mut cots);
+        let scale = 0.5 / area;
+        let mut diagonal = 0.0;
+        for (k, &j) in ring.iter().enumerate() {
+            let w = cots[k] * scale;
+            row.push(j, w);
+            diagonal -= w;
+        }
+        row.push(i as u32, diagonal);
+        VertexStatus::Valid
+    });
+    Ok(Operator::new(Scheme::Meyer, matrix, status))
+}
+
+/// Meyer et al.'s mixed area `𝒜_M(p_i)` of interior vertex `i` with cyclic one-ring `ring`.
+pub fn mixed_area(positions: &[[f64; 3]], i: usize, ring: &[u32]) -> f64 {
+    let m = ring.len();
+    let p = positions[i];
+    (0..m)
+        .map(|k| {
+            mixed_area_at(
+                p,
+                positions[ring[k] as usize],
+                positions[ring[(k + 1) % m] as usize],
+            )
+        })
+        .sum()
+}

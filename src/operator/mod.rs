@@ -1,0 +1,496 @@
+//! Discrete Laplace–Beltrami operators, each assembled once into a sparse matrix.
+//!
+//! Every operator of Xu's paper is linear in `f` with weights that depend only on the mesh, so a
+//! scheme is assembled into an `N × N` matrix `L` with `(Δf)_i = Σ_k L_ik f_k` (gradients into a
+//! `3N × N` matrix, rows `3i, 3i+1, 3i+2` holding the x, y, z components at vertex `i`).
+//!
+//! # Sign and curvature convention (crate-wide)
+//! `L` approximates Δ = div ∇, the analyst's Laplace–Beltrami operator: it is negative semi-definite
+//! for the cotangent schemes, and on a surface `Δx = −(κ₁ + κ₂) n` for the outward unit normal `n`
+//! (the paper's (2.6): Δx = 2**H**, with **H** the mean curvature normal). The paper's tables measure
+//! `‖Δx‖ = κ₁ + κ₂`; [`crate::curvature`] names that `curvature_sum` and reports `H = (κ₁+κ₂)/2`.
+//!
+//! # Validity
+//! The paper's formulas are interior ones. Each assembled [`Operator`] carries one [`VertexStatus`]
+//! per vertex; a vertex whose formula is undefined there (boundary, a support that leaves the mesh,
+//! degenerate geometry, isolated) has an all-zero row and a status for which
+//! [`VertexStatus::is_valid`] is false. Rows are never silently garbage.
+//!
+//! | scheme | file | paper |
+//! |---|---|---|
+//! | `umbrella-uniform`, `umbrella-area`, `umbrella-edge`, `umbrella-cot`, `polthier` | [`umbrella`] | Δ¹ (2.7) |
+//! | `mayer` | [`mayer`] | Δ² (2.8) |
+//! | `desbrun` | [`desbrun`] | Δ³ (2.10) |
+//! | `meyer` | [`meyer`] | Δ⁴ (Section 2.4) |
+//! | ∇ᴬ, ∇ᴸ | [`gradient`] | (4.1)–(4.2), Section 4.2 |
+//! | `averaged-gradient`, `loop-gradient` | [`indirect`] | Δᴬ, Δᴸ by (3.3) |
+//! | `direct` | [`direct`] | Δᴰ (3.5)–(3.9) |
+//! | `fitting`, `fitting-2ring` | [`fitting`] | Δᶠ (3.11) |
+//! | `auto` | [`auto`] | per-vertex choice by the convergence theorems |
+
+pub mod auto;
+pub mod desbrun;
+pub mod direct;
+pub mod fitting;
+pub mod gradient;
+pub mod indirect;
+pub mod mayer;
+pub mod meyer;
+mod sparse;
+pub mod umbrella;
+
+pub use sparse::SparseMatrix;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::mesh::{Topology, TriMesh};
+
+/// A discretization of the Laplace–Beltrami operator. Names are the CLI's `--scheme` names.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scheme {
+    /// Δ¹ with uniform weights `1/n` (Taubin): `umbrella-uniform`.
+    UmbrellaUniform,
+    /// Δ¹ with weights ∝ the area of the two faces at edge `ij`: `umbrella-area`.
+    UmbrellaArea,
+    /// Δ¹ with weights ∝ `‖p_i − p_j‖^α` (Fujiwara: α = −1): `umbrella-edge`.
+    UmbrellaEdge {
+        /// The exponent α.
+        alpha: f64,
+    },
+    /// Δ¹ with normalised cotangent weights (Desbrun et al. 1999): `umbrella-cot`.
+    UmbrellaCot,
+    /// Polthier's unnormalised `½(cot α + cot β)`: `polthier`.
+    Polthier,
+    /// Δ² (2.8), Mayer: `mayer`.
+    Mayer,
+    /// Δ³ (2.10), Desbrun et al.: `desbrun`.
+    Desbrun,
+    /// Δ⁴, Meyer et al., mixed Voronoi area: `meyer`.
+    Meyer,
+    /// Δᴬ: (3.3) with the averaged gradient ∇ᴬ (4.2): `averaged-gradient`.
+    AveragedGradient,
+    /// Δᴸ: (3.3) with the Loop limit gradient ∇ᴸ: `loop-gradient`.
+    LoopGradient,
+    /// Δᴰ (3.5), the direct Gauss-formula discretization: `direct`.
+    Direct,
+    /// Δᶠ (3.11), biquadratic fitting on the one-ring: `fitting`.
+    Fitting,
+    /// Δᶠ fitted on the two-ring (converges at valence 3 and 4 too): `fitting-2ring`.
+    Fitting2Ring,
+    /// Per vertex, an operator whose convergence theorem's conditions hold there: `auto`.
+    Auto,
+}
+
+impl Scheme {
+    /// Every scheme, with Fujiwara's α = −1 for the edge-length umbrella.
+    pub const ALL: [Scheme; 14] = [
+        Scheme::UmbrellaUniform,
+        Scheme::UmbrellaArea,
+        Scheme::UmbrellaEdge { alpha: -1.0 },
+        Scheme::UmbrellaCot,
+        Scheme::Polthier,
+        Scheme::Mayer,
+        Scheme::Desbrun,
+        Scheme::Meyer,
+        Scheme::AveragedGradient,
+        Scheme::LoopGradient,
+        Scheme::Direct,
+        Scheme::Fitting,
+        Scheme::Fitting2Ring,
+        Scheme::Auto,
+    ];
+
+    /// The CLI name (`--scheme`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Scheme::UmbrellaUniform => "umbrella-uniform",
+            Scheme::UmbrellaArea => "umbrella-area",
+            Scheme::UmbrellaEdge { .. } => "umbrella-edge",
+            Scheme::UmbrellaCot => "umbrella-cot",
+            Scheme::Polthier => "polthier",
+            Scheme::Mayer => "mayer",
+            Scheme::Desbrun => "desbrun",
+            Scheme::Meyer => "meyer",
+            Scheme::AveragedGradient => "averaged-gradient",
+            Scheme::LoopGradient => "loop-gradient",
+            Scheme::Direct => "direct",
+            Scheme::Fitting => "fitting",
+            Scheme::Fitting2Ring => "fitting-2ring",
+            Scheme::Auto => "auto",
+        }
+    }
+
+    /// Parses a CLI name; `alpha` is used by `umbrella-edge` only.
+    ///
+    /// # Errors
+    /// [`Error::InvalidOption`] naming the unknown scheme and listing the known ones.
+    pub fn from_name(name: &str, alpha: f64) -> Result<Self> {
+        let scheme = Self::ALL
+            .iter()
+            .copied()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| Error::InvalidOption {
+                name: "scheme",
+                message: format!(
+                    "unknown scheme '{name}'; known: {}",
+                    Self::ALL
+                        .iter()
+                        .map(|s| s.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            })?;
+        Ok(match scheme {
+            Scheme::UmbrellaEdge { .. } => {
+                if !alpha.is_finite() {
+                    return Err(Error::InvalidOption {
+                        name: "alpha",
+                        message: "must be finite".into(),
+                    });
+                }
+                Scheme::UmbrellaEdge { alpha }
+            }
+            s => s,
+        })
+    }
+
+    /// Whether the scheme is one of the paper's Δ¹ family, which does not approximate Δ (its rows sum
+    /// to a unit-free average, see (2.7)).
+    pub fn is_umbrella(&self) -> bool {
+        matches!(
+            self,
+            Scheme::UmbrellaUniform
+                | Scheme::UmbrellaArea
+                | Scheme::UmbrellaEdge { .. }
+                | Scheme::UmbrellaCot
+                | Scheme::Polthier
+        )
+    }
+}
+
+impl std::fmt::Display for Scheme {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Scheme::from_name(s, -1.0)
+    }
+}
+
+/// What an operator's row at a vertex is worth. Values below 16 are usable rows; 16 and above mark
+/// rows left at zero. The numeric values are part of the C ABI.
+#[non_exhaustive]
+#[repr(u8)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VertexStatus {
+    /// The scheme's formula, as written.
+    Valid = 0,
+    /// Δᶠ at valence 3 or 4: the reduced basis {1, ξ₁, ξ₂, ½(ξ₁²+ξ₂²)} of the paper.
+    ReducedBasis = 1,
+    /// Δᶠ whose normal equations were (nearly) singular: the minimum-norm least-squares solution.
+    MinimumNorm = 2,
+    /// `auto` chose Δ⁴ here (valence 6 with Theorem 2.1's condition).
+    AutoMeyer = 3,
+    /// `auto` chose Δᴬ here (even valence with the symmetry (4.4)).
+    AutoAveragedGradient = 4,
+    /// `auto` chose Δᶠ on the one-ring.
+    AutoFitting = 5,
+    /// `auto` chose Δᶠ on the two-ring (valence 3 or 4).
+    AutoFitting2Ring = 6,
+    /// Boundary vertex: the paper's interior formula does not apply; row is zero.
+    Boundary = 16,
+    /// The scheme's support (two-ring, or the vertices across one-ring edges) leaves the mesh.
+    NearBoundary = 17,
+    /// A face around the vertex (or in its support) is degenerate; row is zero.
+    Degenerate = 18,
+    /// No face uses this vertex; row is zero.
+    Isolated = 19,
+}
+
+impl VertexStatus {
+    /// Whether the row is usable.
+    pub fn is_valid(self) -> bool {
+        (self as u8) < 16
+    }
+
+    /// A short lowercase name (CSV, CLI and docs).
+    pub fn name(self) -> &'static str {
+        match self {
+            VertexStatus::Valid => "valid",
+            VertexStatus::ReducedBasis => "reduced-basis",
+            VertexStatus::MinimumNorm => "minimum-norm",
+            VertexStatus::AutoMeyer => "auto-meyer",
+            VertexStatus::AutoAveragedGradient => "auto-averaged-gradient",
+            VertexStatus::AutoFitting => "auto-fitting",
+            VertexStatus::AutoFitting2Ring => "auto-fitting-2ring",
+            VertexStatus::Boundary => "boundary",
+            VertexStatus::NearBoundary => "near-boundary",
+            VertexStatus::Degenerate => "degenerate",
+            VertexStatus::Isolated => "isolated",
+        }
+    }
+}
+
+/// An assembled operator: its matrix and one status per vertex.
+#[derive(Debug, Clone)]
+pub struct Operator {
+    scheme: Scheme,
+    matrix: SparseMatrix,
+    status: Vec<VertexStatus>,
+}
+
+impl Operator {
+    /// Wraps an assembled matrix (rows per vertex: 1 for Δ, 3 for gradients).
+    pub fn new(scheme: Scheme, matrix: SparseMatrix, status: Vec<VertexStatus>) -> Self {
+        Self {
+            scheme,
+            matrix,
+            status,
+        }
+    }
+
+    /// The scheme it was assembled from.
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
+    /// The sparse matrix.
+    pub fn matrix(&self) -> &SparseMatrix {
+        &self.matrix
+    }
+
+    /// Consumes the operator, giving back its matrix and statuses.
+    pub fn into_parts(self) -> (SparseMatrix, Vec<VertexStatus>) {
+        (self.matrix, self.status)
+    }
+
+    /// One status per vertex.
+    pub fn status(&self) -> &[VertexStatus] {
+        &self.status
+    }
+
+    /// Whether vertex `i`'s row is usable.
+    pub fn is_valid(&self, i: usize) -> bool {
+        self.status[i].is_valid()
+    }
+
+    /// `Δf` for a scalar field (one value per vertex).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`].
+    pub fn apply(&self, f: &[f64]) -> Result<Vec<f64>> {
+        self.matrix.apply(f)
+    }
+
+    /// `Δf` into a caller buffer.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`].
+    pub fn apply_into(&self, f: &[f64], out: &mut [f64]) -> Result<()> {
+        self.matrix.apply_into(f, out)
+    }
+
+    /// `Δx` for positions (or any field of 3-vectors).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`].
+    pub fn apply_vec3(&self, x: &[[f64; 3]]) -> Result<Vec<[f64; 3]>> {
+        self.matrix.apply_vec3(x)
+    }
+
+    /// `Δx` into a caller buffer.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`].
+    pub fn apply_vec3_into(&self, x: &[[f64; 3]], out: &mut [[f64; 3]]) -> Result<()> {
+        self.matrix.apply_vec3_into(x, out)
+    }
+}
+
+/// Assembles the Laplace–Beltrami operator of `scheme` on `mesh`.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] when `topology` was built for another mesh. Degenerate geometry is not an
+/// error here: affected vertices get [`VertexStatus::Degenerate`].
+///
+/// # Examples
+/// ```
+/// use beltrami::{assemble, Scheme, Topology, TriMesh};
+/// let mesh = beltrami::shapes::icosphere(1.0, 2);
+/// let topology = Topology::new(&mesh)?;
+/// let op = assemble(&mesh, &topology, Scheme::Meyer)?;
+/// let hn = op.apply_vec3(mesh.positions())?;
+/// // Δx = −(κ₁+κ₂) n: on the unit sphere |Δx| ≈ 2.
+/// let len = beltrami::geometry::norm(hn[0]);
+/// assert!((len - 2.0).abs() < 0.05);
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn assemble(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<Operator> {
+    check_topology(mesh, topology)?;
+    match scheme {
+        Scheme::UmbrellaUniform
+        | Scheme::UmbrellaArea
+        | Scheme::UmbrellaEdge { .. }
+        | Scheme::UmbrellaCot
+        | Scheme::Polthier => umbrella::umbrella(mesh, topology, scheme),
+        Scheme::Mayer => mayer::mayer(mesh, topology),
+        Scheme::Desbrun => desbrun::desbrun(mesh, topology),
+        Scheme::Meyer => meyer::meyer(mesh, topology),
+        Scheme::AveragedGradient => indirect::averaged_gradient_laplacian(mesh, topology),
+        Scheme::LoopGradient => indirect::loop_gradient_laplacian(mesh, topology),
+        Scheme::Direct => direct::direct(mesh, topology),
+        Scheme::Fitting => fitting::fitting(mesh, topology),
+        Scheme::Fitting2Ring => fitting::fitting_two_ring(mesh, topology),
+        Scheme::Auto => auto::auto(mesh, topology),
+    }
+}
+
+pub(crate) fn check_topology(mesh: &TriMesh, topology: &Topology) -> Result<()> {
+    if mesh.vertex_count() != topology.vertex_count() {
+        return Err(Error::LengthMismatch {
+            what: "topology vertex count",
+            expected: mesh.vertex_count(),
+            found: topology.vertex_count(),
+        });
+    }
+    Ok(())
+}
+
+/// A row (or, for gradients, a block of rows) under construction: unsorted `(row, column, value)`
+/// entries that [`assemble_rows`] sorts and merges. Reused across vertices, so assembly allocates
+/// per block, not per vertex.
+#[derive(Debug, Default)]
+pub struct RowBuilder {
+    entries: Vec<(u8, u32, f64)>,
+}
+
+impl RowBuilder {
+    /// Adds `value` at column `col` of the vertex's row `r` (0 for Δ; 0, 1, 2 for a gradient's x, y, z).
+    #[inline]
+    pub fn add(&mut self, r: usize, col: u32, value: f64) {
+        self.entries.push((r as u8, col, value));
+    }
+
+    /// Adds `value` at column `col` of row 0.
+    #[inline]
+    pub fn push(&mut self, col: u32, value: f64) {
+        self.entries.push((0, col, value));
+    }
+
+    /// Drops everything added so far (for a vertex whose row turns out invalid).
+    pub fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    /// Whether any entry is non-finite.
+    pub fn has_non_finite(&self) -> bool {
+        self.entries.iter().any(|e| !e.2.is_finite())
+    }
+}
+
+/// Assembles a matrix with `rows_per_vertex` rows per vertex by calling `row(i, builder)` for every
+/// vertex, in parallel blocks. A row whose status is invalid, or that holds a non-finite value, is
+/// stored empty (all zero); a non-finite one is reported as [`VertexStatus::Degenerate`].
+pub fn assemble_rows<F>(
+    n: usize,
+    ncols: usize,
+    rows_per_vertex: usize,
+    row: F,
+) -> (SparseMatrix, Vec<VertexStatus>)
+where
+    F: Fn(usize, &mut RowBuilder) -> VertexStatus + Sync,
+{
+    const BLOCK: usize = 2048;
+    struct Part {
+        lens: Vec<usize>,
+        cols: Vec<u32>,
+        vals: Vec<f64>,
+        status: Vec<VertexStatus>,
+    }
+    let parts: Vec<Part> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let range = b * BLOCK..((b + 1) * BLOCK).min(n);
+            let mut part = Part {
+                lens: Vec::with_capacity(range.len() * rows_per_vertex),
+                cols: Vec::with_capacity(range.len() * 8 * rows_per_vertex),
+                vals: Vec::with_capacity(range.len() * 8 * rows_per_vertex),
+                status: Vec::with_capacity(range.len()),
+            };
+            let mut builder = RowBuilder::default();
+            for i in range {
+                builder.entries.clear();
+                let mut status = row(i, &mut builder);
+                if status.is_valid() && builder.has_non_finite() {
+                    status = VertexStatus::Degenerate;
+                }
+                if !status.is_valid() {
+                    builder.entries.clear();
+                }
+                builder.entries.sort_unstable_by_key(|e| (e.0, e.1));
+                let mut e = 0;
+                for r in 0..rows_per_vertex as u8 {
+                    let start = part.cols.len();
+                    while e < builder.entries.len() && builder.entries[e].0 == r {
+                        let (_, c, v) = builder.entries[e];
+                        if part.cols.len() > start && *part.cols.last().unwrap_or(&u32::MAX) == c {
+                            *part.vals.last_mut().expect("non-empty") += v;
+                        } else {
+                            part.cols.push(c);
+                            part.vals.push(v);
+                        }
+                        e += 1;
+                    }
+                    part.lens.push(part.cols.len() - start);
+                }
+                part.status.push(status);
+            }
+            part
+        })
+        .collect();
+    let nnz: usize = parts.iter().map(|p| p.cols.len()).sum();
+    let mut offsets = Vec::with_capacity(n * rows_per_vertex + 1);
+    offsets.push(0usize);
+    let mut cols = Vec::with_capacity(nnz);
+    let mut vals = Vec::with_capacity(nnz);
+    let mut status = Vec::with_capacity(n);
+    let mut acc = 0;
+    for p in parts {
+        for len in p.lens {
+            acc += len;
+            offsets.push(acc);
+        }
+        cols.extend_from_slice(&p.cols);
+        vals.extend_from_slice(&p.vals);
+        status.extend_from_slice(&p.status);
+    }
+    (
+        SparseMatrix::from_parts_unchecked(n * rows_per_vertex, ncols, offsets, cols, vals),
+        status,
+    )
+}
+
+/// The status every scheme gives a vertex before its formula is tried: isolated, boundary, or a
+/// degenerate face in its fan; `None` when the one-ring formula can be evaluated.
+pub fn one_ring_status(mesh: &TriMesh, topology: &Topology, i: usize) -> Option<VertexStatus> {
+    if topology.valence(i) == 0 {
+        return Some(VertexStatus::Isolated);
+    }
+    if topology.is_boundary(i) {
+        return Some(VertexStatus::Boundary);
+    }
+    if topology
+        .fan_faces(i)
+        .iter()
+        .any(|&f| mesh.is_degenerate(f as usize))
+    {
+        return Some(VertexStatus::Degenerate);
+    }
+    None
+}
