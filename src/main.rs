@@ -1,5 +1,17 @@
-//! The `beltrami` command-line program.
+//! The `beltrami` command-line program: curvature, mesh information, the paper's convergence
+//! experiment, smoothing and hole filling.
 
-fn main() {
-    println!("beltrami");
+mod cli;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }
