@@ -321,10 +321,10 @@ pub fn scaled(m: &TriMesh, s: [f64; 3]) -> TriMesh {
     mesh(positions, m.faces().to_vec())
 }
 
-/// The built-in default mesh of the CLI: a torus (R = 1, r = 0.4) with 96 × 48 cells, whose mean
+/// The built-in default mesh of the CLI: a torus (R = 1, r = 0.6) with 96 × 48 cells, whose mean
 /// curvature changes sign and is known in closed form.
 pub fn default_mesh() -> TriMesh {
-    torus(1.0, 0.4, 96, 48)
+    torus(1.0, 0.6, 96, 48)
 }
 
 /// An irregular closed mesh of about `faces` triangles for benchmarks: a jittered torus with random

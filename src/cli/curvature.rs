@@ -1,10 +1,169 @@
-//! `beltrami curvature`. (Being written.)
+//! `beltrami curvature`: mean and Gaussian curvature at every vertex, as CSV, PLY or a picture.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use beltrami::{assemble, curvature, Error, Result, Scheme, Topology};
+
+use super::render;
 
 /// Arguments of `beltrami curvature`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Mesh file (OBJ, PLY, OFF, STL). Without it, a built-in torus (R = 1, r = 0.6, 4,608 vertices).
+    pub mesh: Option<PathBuf>,
+    /// Discretization of the Laplace–Beltrami operator (see `--scheme help` for the list).
+    #[arg(long, default_value = super::DEFAULT_SCHEME)]
+    pub scheme: String,
+    /// Exponent α of the `umbrella-edge` weights ‖p_i − p_j‖^α (Fujiwara: −1).
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    pub alpha: f64,
+    /// Write the mesh as PLY with per-vertex `mean_curvature`, `gaussian_curvature`, `valid` and colours.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Write one CSV row per vertex: vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature
+    /// (hx..hz = the mean curvature normal ½Δx; mean_curvature = signed H = (κ₁+κ₂)/2).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Render the mesh shaded and coloured by mean curvature (blue < 0 < red) into a PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Print the seconds spent in load, topology, assemble and apply to stderr.
+    #[arg(long)]
+    pub timings: bool,
+}
 
 /// Runs `beltrami curvature`.
-pub fn run(_args: Args) -> beltrami::Result<()> {
-    Err(beltrami::Error::Unsupported("'curvature' is not available yet".into()))
+pub fn run(args: Args) -> Result<()> {
+    let scheme = super::parse_scheme(&args.scheme, args.alpha)?;
+    let t0 = Instant::now();
+    let mesh = super::load_mesh(args.mesh.as_deref())?;
+    let t_load = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let topology = Topology::new(&mesh)?;
+    let t_topology = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let op = assemble(&mesh, &topology, scheme)?;
+    let t_assemble = t2.elapsed().as_secs_f64();
+    let t3 = Instant::now();
+    let hn = curvature::mean_curvature_normal(&mesh, &op)?;
+    let t_apply = t3.elapsed().as_secs_f64();
+    let normals = curvature::vertex_normals(&mesh);
+    let h: Vec<f64> = hn
+        .iter()
+        .zip(&normals)
+        .zip(op.status())
+        .map(|((v, n), s)| {
+            if !s.is_valid() {
+                0.0
+            } else if beltrami::geometry::dot(*v, *n) > 0.0 {
+                -beltrami::geometry::norm(*v)
+            } else {
+                beltrami::geometry::norm(*v)
+            }
+        })
+        .collect();
+    let (k, k_valid) = curvature::gaussian_curvature(&mesh, &topology);
+    let valid: Vec<bool> = op.status().iter().map(|s| s.is_valid()).collect();
+
+    if args.timings {
+        eprintln!("load {t_load:.6}");
+        eprintln!("topology {t_topology:.6}");
+        eprintln!("assemble {t_assemble:.6}");
+        eprintln!("apply {t_apply:.6}");
+    }
+    let valid_count = valid.iter().filter(|&&v| v).count();
+    let hs: Vec<f64> = h
+        .iter()
+        .zip(&valid)
+        .filter(|(_, &v)| v)
+        .map(|(x, _)| *x)
+        .collect();
+    let mean = hs.iter().sum::<f64>() / hs.len().max(1) as f64;
+    let (lo, hi) = hs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    println!(
+        "{} vertices, {} faces, scheme {}: {} valid rows",
+        mesh.vertex_count(),
+        mesh.face_count(),
+        scheme,
+        valid_count
+    );
+    if valid_count > 0 {
+        println!("mean curvature H = (k1+k2)/2: min {lo:.6}, mean {mean:.6}, max {hi:.6}");
+    }
+    let mut status_counts = std::collections::BTreeMap::new();
+    for s in op.status() {
+        *status_counts.entry(s.name()).or_insert(0usize) += 1;
+    }
+    println!(
+        "vertex status: {}",
+        status_counts
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+
+    if let Some(path) = &args.csv {
+        let io_err = |e: std::io::Error| Error::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        let file = std::fs::File::create(path).map_err(io_err)?;
+        let mut out = std::io::BufWriter::new(file);
+        writeln!(
+            out,
+            "vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature"
+        )
+        .map_err(io_err)?;
+        for i in 0..mesh.vertex_count() {
+            let kg = if k_valid[i] { k[i] } else { 0.0 };
+            writeln!(
+                out,
+                "{i},{},{:e},{:e},{:e},{:e},{:e}",
+                valid[i] as u8, hn[i][0], hn[i][1], hn[i][2], h[i], kg
+            )
+            .map_err(io_err)?;
+        }
+        out.flush().map_err(io_err)?;
+        println!("wrote {}", path.display());
+    }
+    let (colors, range) = render::diverging_colors(&h, &valid);
+    if let Some(path) = &args.output {
+        let valid_f: Vec<f64> = valid.iter().map(|&v| v as u8 as f64).collect();
+        super::write_ply_with(
+            path,
+            &mesh,
+            &[
+                ("mean_curvature", &h[..]),
+                ("gaussian_curvature", &k[..]),
+                ("valid", &valid_f[..]),
+            ],
+            Some(&colors),
+        )?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.png {
+        let picture = render::render(&mesh, &colors, &mesh, render::View::default());
+        render::write_png(path, &picture)?;
+        println!(
+            "wrote {} (colour range ±{range:.4}: blue H < 0, red H > 0, grey invalid)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Lists the schemes (for `--scheme help`).
+pub fn scheme_list() -> String {
+    Scheme::ALL
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -4,9 +4,16 @@ pub mod convergence;
 pub mod curvature;
 pub mod fair;
 pub mod info;
+pub mod render;
 pub mod smooth;
 
+use std::path::Path;
+
+use beltrami::{Error, Result, Scheme, TriMesh};
 use clap::{Parser, Subcommand};
+
+/// The scheme used when `--scheme` is not given.
+pub const DEFAULT_SCHEME: &str = "meyer";
 
 /// Discrete Laplace–Beltrami operators on triangle meshes.
 ///
@@ -33,7 +40,7 @@ enum Command {
 }
 
 /// Runs the parsed command.
-pub fn run(cli: Cli) -> beltrami::Result<()> {
+pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Curvature(a) => curvature::run(a),
         Command::Info(a) => info::run(a),
@@ -41,4 +48,40 @@ pub fn run(cli: Cli) -> beltrami::Result<()> {
         Command::Smooth(a) => smooth::run(a),
         Command::Fair(a) => fair::run(a),
     }
+}
+
+/// Parses `--scheme`, listing the known names on a mistake.
+pub fn parse_scheme(name: &str, alpha: f64) -> Result<Scheme> {
+    if name == "help" || name == "list" {
+        return Err(Error::InvalidOption {
+            name: "scheme",
+            message: format!("choose one of: {}", curvature::scheme_list()),
+        });
+    }
+    Scheme::from_name(name, alpha)
+}
+
+/// Reads a mesh file, or gives the built-in default mesh when no path is given.
+pub fn load_mesh(path: Option<&Path>) -> Result<TriMesh> {
+    match path {
+        None => Ok(beltrami::shapes::default_mesh()),
+        Some(p) => Err(Error::Unsupported(format!(
+            "reading {} needs the io module",
+            p.display()
+        ))),
+    }
+}
+
+/// Writes `mesh` as binary PLY with per-vertex scalars and optional colours.
+pub fn write_ply_with(
+    path: &Path,
+    mesh: &TriMesh,
+    scalars: &[(&str, &[f64])],
+    colors: Option<&[[u8; 3]]>,
+) -> Result<()> {
+    let _ = (mesh, scalars, colors);
+    Err(Error::Unsupported(format!(
+        "writing {} needs the io module",
+        path.display()
+    )))
 }

@@ -1,0 +1,219 @@
+//! A small software renderer for the CLI's `--png` pictures: orthographic view, z-buffer, smooth
+//! Lambert shading of per-vertex colours. No GPU or window system needed, so it runs headless in CI.
+
+use std::path::Path;
+
+use beltrami::geometry::{cross, dot, norm, scale, sub};
+use beltrami::{Error, Result, TriMesh};
+
+/// Picture size and view.
+#[derive(Debug, Clone, Copy)]
+pub struct View {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Direction from the object towards the eye.
+    pub eye: [f64; 3],
+}
+
+impl Default for View {
+    fn default() -> Self {
+        Self {
+            width: 900,
+            height: 700,
+            eye: [1.2, -2.0, 1.5],
+        }
+    }
+}
+
+/// An RGB picture, row-major, 3 bytes a pixel.
+pub struct Picture {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Pixels.
+    pub rgb: Vec<u8>,
+}
+
+fn normalize(v: [f64; 3]) -> [f64; 3] {
+    let l = norm(v);
+    if l > 0.0 {
+        scale(v, 1.0 / l)
+    } else {
+        v
+    }
+}
+
+/// Renders `mesh` with per-vertex `colors`, framed by `frame` (the mesh whose bounding box sets the view,
+/// so before/after pictures share one camera).
+pub fn render(mesh: &TriMesh, colors: &[[u8; 3]], frame: &TriMesh, view: View) -> Picture {
+    let (w, h) = (view.width, view.height);
+    let mut rgb = vec![255u8; w * h * 3];
+    let mut depth = vec![f64::NEG_INFINITY; w * h];
+    let (lo, hi) = frame.bounding_box();
+    let center = scale([lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]], 0.5);
+    let radius = (0.5 * norm(sub(hi, lo))).max(f64::MIN_POSITIVE);
+    let eye = normalize(view.eye);
+    let world_up = if eye[2].abs() > 0.99 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let right = normalize(cross(scale(eye, -1.0), world_up));
+    let up = cross(right, scale(eye, -1.0));
+    let s = 0.47 * w.min(h) as f64 / radius;
+    let light = normalize([eye[0] + 0.3, eye[1] + 0.2, eye[2] + 0.8]);
+    let normals = beltrami::curvature::vertex_normals(mesh);
+    let pos = mesh.positions();
+    let project = |p: [f64; 3]| {
+        let d = sub(p, center);
+        [
+            w as f64 / 2.0 + s * dot(d, right),
+            h as f64 / 2.0 - s * dot(d, up),
+            dot(d, eye),
+        ]
+    };
+    let screen: Vec<[f64; 3]> = pos.iter().map(|&p| project(p)).collect();
+    for &[a, b, c] in mesh.faces() {
+        let (a, b, c) = (a as usize, b as usize, c as usize);
+        let (pa, pb, pc) = (screen[a], screen[b], screen[c]);
+        let area = (pb[0] - pa[0]) * (pc[1] - pa[1]) - (pb[1] - pa[1]) * (pc[0] - pa[0]);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let x0 = pa[0].min(pb[0]).min(pc[0]).floor().max(0.0) as usize;
+        let x1 = (pa[0].max(pb[0]).max(pc[0]).ceil() as isize).min(w as isize - 1);
+        let y0 = pa[1].min(pb[1]).min(pc[1]).floor().max(0.0) as usize;
+        let y1 = (pa[1].max(pb[1]).max(pc[1]).ceil() as isize).min(h as isize - 1);
+        if x1 < 0 || y1 < 0 {
+            continue;
+        }
+        for y in y0..=y1 as usize {
+            for x in x0..=x1 as usize {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                let wa = ((pb[0] - px) * (pc[1] - py) - (pb[1] - py) * (pc[0] - px)) / area;
+                let wb = ((pc[0] - px) * (pa[1] - py) - (pc[1] - py) * (pa[0] - px)) / area;
+                let wc = 1.0 - wa - wb;
+                if wa < -1e-9 || wb < -1e-9 || wc < -1e-9 {
+                    continue;
+                }
+                let z = wa * pa[2] + wb * pb[2] + wc * pc[2];
+                let k = y * w + x;
+                if z <= depth[k] {
+                    continue;
+                }
+                depth[k] = z;
+                let n = normalize([
+                    wa * normals[a][0] + wb * normals[b][0] + wc * normals[c][0],
+                    wa * normals[a][1] + wb * normals[b][1] + wc * normals[c][1],
+                    wa * normals[a][2] + wb * normals[b][2] + wc * normals[c][2],
+                ]);
+                // Two-sided lighting: open meshes show their inside too.
+                let shade = 0.3 + 0.7 * dot(n, light).abs();
+                for ch in 0..3 {
+                    let col = wa * colors[a][ch] as f64
+                        + wb * colors[b][ch] as f64
+                        + wc * colors[c][ch] as f64;
+                    rgb[k * 3 + ch] = (col * shade).round().clamp(0.0, 255.0) as u8;
+                }
+            }
+        }
+    }
+    Picture {
+        width: w,
+        height: h,
+        rgb,
+    }
+}
+
+/// Pictures side by side, left to right (before/after pictures of `smooth`).
+#[allow(dead_code)]
+pub fn side_by_side(pictures: &[Picture]) -> Picture {
+    let height = pictures.iter().map(|p| p.height).max().unwrap_or(0);
+    let width: usize = pictures.iter().map(|p| p.width).sum();
+    let mut rgb = vec![255u8; width * height * 3];
+    let mut x0 = 0;
+    for p in pictures {
+        for y in 0..p.height {
+            let dst = (y * width + x0) * 3;
+            rgb[dst..dst + p.width * 3]
+                .copy_from_slice(&p.rgb[y * p.width * 3..(y + 1) * p.width * 3]);
+        }
+        x0 += p.width;
+    }
+    Picture { width, height, rgb }
+}
+
+/// Writes a picture as PNG.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be written.
+pub fn write_png(path: &Path, picture: &Picture) -> Result<()> {
+    let io_err = |m: String| Error::Io {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let file = std::fs::File::create(path).map_err(|e| io_err(e.to_string()))?;
+    let mut encoder = png::Encoder::new(
+        std::io::BufWriter::new(file),
+        picture.width as u32,
+        picture.height as u32,
+    );
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| io_err(e.to_string()))?;
+    writer
+        .write_image_data(&picture.rgb)
+        .map_err(|e| io_err(e.to_string()))?;
+    Ok(())
+}
+
+/// Moreland's cool–warm diverging map at `t ∈ [−1, 1]` (blue, through light grey, to red).
+pub fn diverging(t: f64) -> [u8; 3] {
+    const BLUE: [f64; 3] = [59.0, 76.0, 192.0];
+    const MID: [f64; 3] = [221.0, 221.0, 221.0];
+    const RED: [f64; 3] = [180.0, 4.0, 38.0];
+    let t = if t.is_finite() {
+        t.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
+    let (from, to, u) = if t < 0.0 {
+        (MID, BLUE, -t)
+    } else {
+        (MID, RED, t)
+    };
+    [0, 1, 2].map(|k| (from[k] + (to[k] - from[k]) * u).round() as u8)
+}
+
+/// Colours for a signed field: symmetric range at the 98th percentile of |value| over the valid vertices
+/// (robust to a few spikes); invalid vertices are dark grey. Returns the colours and the range used.
+pub fn diverging_colors(values: &[f64], valid: &[bool]) -> (Vec<[u8; 3]>, f64) {
+    let mut mags: Vec<f64> = values
+        .iter()
+        .zip(valid)
+        .filter(|(v, &ok)| ok && v.is_finite())
+        .map(|(v, _)| v.abs())
+        .collect();
+    mags.sort_by(f64::total_cmp);
+    let range = if mags.is_empty() {
+        1.0
+    } else {
+        mags[((mags.len() - 1) as f64 * 0.98) as usize]
+    };
+    let range = if range > 0.0 { range } else { 1.0 };
+    let colors = values
+        .iter()
+        .zip(valid)
+        .map(|(&v, &ok)| {
+            if ok {
+                diverging(v / range)
+            } else {
+                [70, 70, 70]
+            }
+        })
+        .collect();
+    (colors, range)
+}
