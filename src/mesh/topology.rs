@@ -332,8 +332,9 @@ fn opposite_across<'a>(a: u32, b: u32, corners_of: &impl Fn(usize) -> &'a [[u32;
 
 /// Checks the edges at `v` for duplicates, more than two faces, or faces that disagree in orientation.
 fn check_edges(v: usize, faces: &[[u32; 3]], cs: &[[u32; 3]]) -> Result<()> {
+    // Duplicates first: a repeated face also puts three faces on its edges, and the duplicate is
+    // the more precise diagnosis. Reported once, at the face's smallest vertex.
     for (k, c) in cs.iter().enumerate() {
-        // Duplicate face: same vertex set; reported once, at the face's smallest vertex.
         let f = c[2] as usize;
         if faces[f].iter().all(|&w| w as usize >= v) {
             let key = sorted3(faces[f]);
@@ -345,6 +346,9 @@ fn check_edges(v: usize, faces: &[[u32; 3]], cs: &[[u32; 3]]) -> Result<()> {
                 return Err(Error::DuplicateFace { face: f, first });
             }
         }
+    }
+    for c in cs {
+        let f = c[2] as usize;
         let b = c[0];
         let as_next = cs.iter().filter(|d| d[0] == b).count();
         let as_prev = cs.iter().filter(|d| d[1] == b).count();
