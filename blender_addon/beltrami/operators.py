@@ -1,0 +1,414 @@
+"""The add-on's operators: curvature attributes, smoothing flows, fairing a selection, filling holes.
+
+Each works in Object mode (the whole mesh) and Edit mode (only the selected vertices move; the rest are
+pinned). The mesh is written only when the core succeeded, so an error leaves it as it was.
+"""
+
+import threading
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
+import numpy as np
+
+from . import colormap, meshdata, native
+
+MEAN = "mean_curvature"
+GAUSSIAN = "gaussian_curvature"
+VALID = "curvature_valid"
+COLOR = "mean_curvature_color"
+
+_SCHEME_ITEMS = [
+    ("meyer", "Meyer (Δ⁴)", "Mixed Voronoi cotangent operator; converges at valence 6 under Theorem 2.1"),
+    ("fitting", "Quadratic fitting (Δᶠ)", "Xu's fitting operator on the one-ring; convergent"),
+    ("fitting-2ring", "Fitting, 2-ring", "Δᶠ on the two-ring; convergent at valence 3 and 4 too"),
+    ("direct", "Direct (Δᴰ)", "Xu's direct discretization of the Gauss formula"),
+    ("averaged-gradient", "Averaged gradient (Δᴬ)", "Indirect operator on the averaged gradient"),
+    ("loop-gradient", "Loop gradient (Δᴸ)", "Indirect operator on the Loop limit gradient"),
+    ("auto", "Auto", "Per vertex, an operator whose convergence conditions hold there"),
+    ("desbrun", "Desbrun (Δ³)", "Cotangent weights over the one-ring area / 3"),
+    ("mayer", "Mayer (Δ²)", "Mayer's discretization"),
+    ("polthier", "Polthier", "Unnormalised cotangent weights"),
+    ("umbrella-cot", "Umbrella, cotangent", "Normalised cotangent umbrella (Δ¹ family)"),
+    ("umbrella-edge", "Umbrella, edge length", "Umbrella with weights |p_i - p_j|^alpha (Δ¹ family)"),
+    ("umbrella-area", "Umbrella, area", "Umbrella with area weights (Δ¹ family)"),
+    ("umbrella-uniform", "Umbrella, uniform", "Taubin's uniform umbrella (Δ¹ family)"),
+]
+
+_FLOW_ITEMS = [
+    ("mcf", "Mean curvature", "Mean curvature flow"),
+    ("amcf", "Averaged mean curvature", "Volume-preserving averaged mean curvature flow"),
+    ("sdf", "Surface diffusion", "Surface diffusion flow (fourth order, keeps volume)"),
+    ("willmore", "Willmore", "Willmore flow (fourth order, bending energy)"),
+]
+_FAIR_FLOW_ITEMS = [_FLOW_ITEMS[2], _FLOW_ITEMS[3]]
+_CONTINUITY_ITEMS = [
+    ("g1", "G¹", "Position and tangent plane continuous: the ring outside the region stays fixed too"),
+    ("g0", "G⁰", "Position continuous: only the region's border stays fixed"),
+]
+
+
+def _scheme_prop(default="meyer"):
+    return EnumProperty(name="Scheme", items=_SCHEME_ITEMS, default=default)
+
+
+def _alpha_prop():
+    return FloatProperty(name="Alpha", default=-1.0, description="Exponent of the edge-length umbrella")
+
+
+class _ModeGuard:
+    """Leaves Edit mode for the duration (mesh data is only current in Object mode) and returns."""
+
+    def __init__(self, obj):
+        self.obj = obj
+        self.was_edit = obj.mode == "EDIT"
+
+    def __enter__(self):
+        if self.was_edit:
+            bpy.ops.object.mode_set(mode="OBJECT")
+        return self
+
+    def __exit__(self, *exc):
+        if self.was_edit:
+            bpy.ops.object.mode_set(mode="EDIT")
+
+
+def _poll_mesh(context):
+    obj = context.active_object
+    return obj is not None and obj.type == "MESH" and obj.mode in {"OBJECT", "EDIT"}
+
+
+def _error_text(e):
+    if isinstance(e, native.BeltramiError):
+        return "beltrami: %s (%s)" % (e.message, e.status)
+    return "beltrami: %s" % e
+
+
+def _show_colors(context):
+    screen = getattr(context, "screen", None)
+    if screen is None:
+        return
+    for area in screen.areas:
+        if area.type == "VIEW_3D":
+            for space in area.spaces:
+                if space.type == "VIEW_3D" and space.shading.type == "SOLID":
+                    space.shading.color_type = "VERTEX"
+            area.tag_redraw()
+
+
+class MESH_OT_beltrami_curvature(bpy.types.Operator):
+    """Mean and Gaussian curvature as vertex attributes, and a diverging colour map of H"""
+
+    bl_idname = "mesh.beltrami_curvature"
+    bl_label = "Curvature"
+    bl_options = {"REGISTER", "UNDO"}
+
+    scheme: _scheme_prop()
+    alpha: _alpha_prop()
+    percentile: FloatProperty(
+        name="Clip percentile",
+        default=98.0,
+        min=50.0,
+        max=100.0,
+        description="Colours saturate at this percentile of |H| over the valid vertices",
+    )
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_mesh(context)
+
+    def execute(self, context):
+        obj = context.active_object
+        with _ModeGuard(obj):
+            mesh = obj.data
+            try:
+                p = meshdata.positions(mesh)
+                t = meshdata.triangles(mesh)
+                c = native.curvature(p, t, scheme=self.scheme, alpha=self.alpha)
+            except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
+                self.report({"ERROR"}, _error_text(e))
+                return {"CANCELLED"}
+            meshdata.set_point_float(mesh, MEAN, c.mean)
+            meshdata.set_point_float(mesh, GAUSSIAN, c.gaussian)
+            meshdata.set_point_bool(mesh, VALID, c.valid)
+            limit = colormap.robust_limit(c.mean, c.valid, self.percentile)
+            meshdata.set_point_color(mesh, COLOR, colormap.diverging(c.mean, c.valid, limit))
+        _show_colors(context)
+        invalid = int((~c.valid).sum())
+        self.report(
+            {"INFO"},
+            "beltrami: H in [%.4g, %.4g], colours clipped at ±%.4g; %d invalid vertices"
+            % (c.mean[c.valid].min() if c.valid.any() else 0.0,
+               c.mean[c.valid].max() if c.valid.any() else 0.0, limit, invalid),
+        )
+        return {"FINISHED"}
+
+
+class _FlowJob:
+    """One call into the core on a worker thread; the progress callback only records and asks
+    whether to stop, so Blender's data is touched on the main thread alone."""
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.step = 0
+        self.total = 0
+        self.cancel = False
+        self.result = None
+        self.error = None
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def progress(self, step, total):
+        self.step, self.total = step, total
+        return not self.cancel
+
+    def _run(self):
+        try:
+            self.result = self.fn(self.progress)
+        except BaseException as e:
+            self.error = e
+
+
+class _FlowOperator:
+    """Shared by the smoothing and fairing operators: synchronous ``execute`` (scripts, redo panel,
+    background), and a modal ``invoke`` that runs the core on a thread with progress in the status
+    bar and Esc to cancel."""
+
+    _timer = None
+    _job = None
+
+    def prepare(self, context, mesh, p, t):
+        """Returns a function ``progress -> new positions``, or a string to report as an error."""
+        raise NotImplementedError
+
+    def _start(self, context):
+        obj = context.active_object
+        self._guard = _ModeGuard(obj)
+        self._guard.__enter__()
+        mesh = obj.data
+        try:
+            p = meshdata.positions(mesh)
+            t = meshdata.triangles(mesh)
+            run = self.prepare(context, mesh, p, t)
+        except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
+            run = _error_text(e)
+        if isinstance(run, str):
+            self._guard.__exit__()
+            self.report({"ERROR"}, run)
+            return None
+        return run
+
+    def _finish(self, context, result, error):
+        try:
+            if isinstance(error, native.Cancelled):
+                self.report({"WARNING"}, "beltrami: cancelled; the mesh is unchanged")
+                return {"CANCELLED"}
+            if error is not None:
+                if not isinstance(error, (native.BeltramiError, native.NativeUnavailable, ValueError)):
+                    raise error
+                self.report({"ERROR"}, _error_text(error))
+                return {"CANCELLED"}
+            self.apply(context.active_object.data, result)
+            return {"FINISHED"}
+        finally:
+            self._guard.__exit__()
+
+    def apply(self, mesh, result):
+        meshdata.set_positions(mesh, result)
+
+    def execute(self, context):
+        run = self._start(context)
+        if run is None:
+            return {"CANCELLED"}
+        wm = context.window_manager
+        state = {"began": False}
+
+        def progress(step, total):
+            if not state["began"]:
+                wm.progress_begin(0, max(total, 1))
+                state["began"] = True
+            wm.progress_update(step)
+            return True
+
+        result, error = None, None
+        try:
+            result = run(progress)
+        except BaseException as e:
+            error = e
+        finally:
+            if state["began"]:
+                wm.progress_end()
+        return self._finish(context, result, error)
+
+    def invoke(self, context, event):
+        if bpy.app.background or context.window is None:
+            return self.execute(context)
+        run = self._start(context)
+        if run is None:
+            return {"CANCELLED"}
+        self._job = _FlowJob(run)
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        self._job.thread.start()
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == "ESC":
+            job.cancel = True
+        if event.type == "TIMER":
+            if job.thread.is_alive():
+                text = "beltrami: step %d of %d (Esc to cancel)" % (job.step, job.total or 0)
+                context.workspace.status_text_set(text)
+                return {"RUNNING_MODAL"}
+            context.window_manager.event_timer_remove(self._timer)
+            context.workspace.status_text_set(None)
+            return self._finish(context, job.result, job.error)
+        return {"RUNNING_MODAL"}
+
+
+def _dt_or_none(dt):
+    return dt if dt > 0.0 else None
+
+
+def _steps_or_none(steps):
+    return steps if steps > 0 else None
+
+
+class MESH_OT_beltrami_smooth(_FlowOperator, bpy.types.Operator):
+    """Smooth by a geometric flow (in Edit mode only the selected vertices move)"""
+
+    bl_idname = "mesh.beltrami_smooth"
+    bl_label = "Smooth"
+    bl_options = {"REGISTER", "UNDO"}
+
+    flow: EnumProperty(name="Flow", items=_FLOW_ITEMS, default="mcf")
+    scheme: _scheme_prop()
+    alpha: _alpha_prop()
+    steps: IntProperty(name="Steps", default=10, min=1, soft_max=1000)
+    dt: FloatProperty(
+        name="Time step",
+        default=0.0,
+        min=0.0,
+        precision=6,
+        description="0 uses the core's default for the flow",
+    )
+    implicit: BoolProperty(name="Semi-implicit", default=True, description="Backward Euler in the operator (stable at large steps)")
+    adaptive: BoolProperty(name="Adaptive", default=False, description="Halve the time step when a step would blow up")
+    preserve_volume: BoolProperty(name="Preserve volume", default=False, description="Rescale to the enclosed volume after every step")
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_mesh(context)
+
+    def prepare(self, context, mesh, p, t):
+        fixed = None
+        if self._guard.was_edit:
+            sel = meshdata.selected_vertices(mesh)
+            if not sel.any():
+                return "beltrami: nothing selected"
+            fixed = ~sel
+        opts = dict(
+            flow=self.flow,
+            scheme=self.scheme,
+            alpha=self.alpha,
+            steps=self.steps,
+            dt=_dt_or_none(self.dt),
+            implicit=self.implicit,
+            adaptive=self.adaptive,
+            preserve_volume=self.preserve_volume,
+            fixed=fixed,
+        )
+        return lambda progress: native.smooth(p, t, progress=progress, **opts)
+
+
+class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
+    """Fair the selected vertices with G¹ (or G⁰) continuity at the selection's border"""
+
+    bl_idname = "mesh.beltrami_fair_selection"
+    bl_label = "Fair Selection"
+    bl_options = {"REGISTER", "UNDO"}
+
+    flow: EnumProperty(name="Flow", items=_FAIR_FLOW_ITEMS, default="sdf")
+    continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
+    scheme: _scheme_prop()
+    alpha: _alpha_prop()
+    steps: IntProperty(name="Steps", default=0, min=0, description="0 uses the core's default")
+    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0 uses the core's default")
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_mesh(context)
+
+    def prepare(self, context, mesh, p, t):
+        region = meshdata.selected_vertices(mesh)
+        if not region.any():
+            return "beltrami: select the vertices to fair"
+        opts = dict(
+            flow=self.flow,
+            continuity=self.continuity,
+            scheme=self.scheme,
+            alpha=self.alpha,
+            steps=_steps_or_none(self.steps),
+            dt=_dt_or_none(self.dt),
+        )
+        return lambda progress: native.fair_region(p, t, region, progress=progress, **opts)
+
+
+class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
+    """Fill every hole of the mesh with a fair patch (as the command line's `fair`)"""
+
+    bl_idname = "mesh.beltrami_fill_holes"
+    bl_label = "Fill Holes"
+    bl_options = {"REGISTER", "UNDO"}
+
+    flow: EnumProperty(name="Flow", items=_FAIR_FLOW_ITEMS, default="sdf")
+    continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
+    scheme: _scheme_prop()
+    steps: IntProperty(name="Steps", default=0, min=0, description="0 uses the core's default")
+    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0 uses the core's default")
+
+    @classmethod
+    def poll(cls, context):
+        return _poll_mesh(context)
+
+    def execute(self, context):
+        obj = context.active_object
+        with _ModeGuard(obj):
+            mesh = obj.data
+            try:
+                p = meshdata.positions(mesh)
+                t = meshdata.triangles(mesh)
+                new_p, new_t = native.fill_holes(
+                    p,
+                    t,
+                    flow=self.flow,
+                    continuity=self.continuity,
+                    scheme=self.scheme,
+                    steps=_steps_or_none(self.steps),
+                    dt=_dt_or_none(self.dt),
+                )
+            except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
+                self.report({"ERROR"}, _error_text(e))
+                return {"CANCELLED"}
+            n, f = len(p), len(t)
+            if len(new_p) < n or len(new_t) < f:
+                self.report({"ERROR"}, "beltrami: the filled mesh lost elements")
+                return {"CANCELLED"}
+            # Originals keep index and position; keep Blender's own faces (quads stay quads) and
+            # append the patch triangles, i.e. those that use a new vertex or close a hole.
+            old = {tuple(sorted(tri)) for tri in t.tolist()}
+            patch = np.array(
+                [tri for tri in new_t.tolist() if tuple(sorted(tri)) not in old], dtype=np.int64
+            ).reshape(-1, 3)
+            meshdata.set_positions(mesh, np.vstack([new_p[:n]]))
+            meshdata.append_triangles(mesh, new_p[n:], patch)
+        self.report({"INFO"}, "beltrami: %d vertices and %d triangles added" % (len(new_p) - n, len(patch)))
+        return {"FINISHED"}
+
+
+CLASSES = (
+    MESH_OT_beltrami_curvature,
+    MESH_OT_beltrami_smooth,
+    MESH_OT_beltrami_fair_selection,
+    MESH_OT_beltrami_fill_holes,
+)

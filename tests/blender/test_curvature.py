@@ -1,0 +1,188 @@
+"""Curvature attributes: spheres against the closed form H = 1/r, Suzanne against the command-line
+program on the same mesh, and re-running without piling up attributes."""
+
+import csv
+import os
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+from harness import (  # noqa: E402
+    addon, activate, check, fresh_scene, ico_sphere, main, point_attribute, positions, run_cli,
+    set_positions, test, uv_sphere,
+)
+
+# Schemes whose convergence theorem's conditions hold on these spheres: Xu's fitting operator at any
+# valence >= 5 (and its two-ring variant everywhere), and `auto`, which picks such an operator per vertex.
+CONVERGENT = ("fitting", "fitting-2ring", "auto")
+RADIUS = 2.0
+
+
+def sphere_errors(obj, scheme):
+    addon()
+    check(bpy.ops.mesh.beltrami_curvature(scheme=scheme) == {"FINISHED"}, "operator did not finish")
+    h = point_attribute(obj, "mean_curvature").astype(np.float64)
+    valid = point_attribute(obj, "curvature_valid")
+    check(valid.all(), "%s: %d vertices invalid on a closed sphere" % (scheme, (~valid).sum()))
+    return np.abs(h * RADIUS - 1.0)
+
+
+@test
+def uv_sphere_mean_curvature_is_one_over_r():
+    worst = {}
+    for scheme in CONVERGENT:
+        obj = uv_sphere(RADIUS, 64, 32)  # quads and triangle fans: triangulated for the computation
+        err = sphere_errors(obj, scheme)
+        worst[scheme] = err.max()
+        check(err.max() < 0.01, "%s: max |H r - 1| = %.4f at vertex %d" % (scheme, err.max(), err.argmax()))
+    return ", ".join("%s %.2e" % kv for kv in worst.items())
+
+
+@test
+def ico_sphere_mean_curvature_is_one_over_r():
+    worst = {}
+    for scheme in CONVERGENT + ("meyer",):
+        obj = ico_sphere(RADIUS, 5)
+        err = sphere_errors(obj, scheme)
+        worst[scheme] = err.max()
+        check(err.max() < 0.01, "%s: max |H r - 1| = %.4f at vertex %d" % (scheme, err.max(), err.argmax()))
+    return ", ".join("%s %.2e" % kv for kv in worst.items())
+
+
+@test
+def gaussian_curvature_on_sphere():
+    obj = ico_sphere(RADIUS, 5)
+    addon()
+    bpy.ops.mesh.beltrami_curvature(scheme="meyer")
+    k = point_attribute(obj, "gaussian_curvature").astype(np.float64)
+    err = np.abs(k * RADIUS**2 - 1.0)
+    check(err.max() < 0.05, "max |K r^2 - 1| = %.4f" % err.max())
+    return "max |K r^2 - 1| = %.2e" % err.max()
+
+
+@test
+def colour_attribute_is_active_and_diverging():
+    fresh_scene()
+    bpy.ops.mesh.primitive_torus_add(major_radius=1.0, minor_radius=0.4, major_segments=64, minor_segments=32)
+    obj = activate(bpy.context.active_object)
+    addon()
+    bpy.ops.mesh.beltrami_curvature(scheme="fitting")
+    mesh = obj.data
+    colors = mesh.color_attributes
+    attr = colors.get("mean_curvature_color")
+    check(attr is not None and attr.domain == "POINT", "no POINT colour attribute")
+    active = colors.active_color_name if hasattr(colors, "active_color_name") else colors.active_color.name
+    check(active == "mean_curvature_color", "active colour is %r" % active)
+    rgba = np.empty(4 * len(mesh.vertices), dtype=np.float32)
+    attr.data.foreach_get("color", rgba)
+    rgba = rgba.reshape(-1, 4)
+    h = point_attribute(obj, "mean_curvature")
+    # A torus has H < 0 on the inside (blue: blue > red) and H > 0 outside (red > blue).
+    check((rgba[h < -0.1, 2] > rgba[h < -0.1, 0]).all(), "negative H not blue")
+    check((rgba[h > 0.1, 0] > rgba[h > 0.1, 2]).all(), "positive H not red")
+
+
+@test
+def rerunning_replaces_attributes():
+    obj = ico_sphere(1.0, 3)
+    addon()
+    bpy.ops.mesh.beltrami_curvature(scheme="meyer")
+    first = sorted(a.name for a in obj.data.attributes)
+    for scheme in ("fitting", "direct", "meyer"):
+        bpy.ops.mesh.beltrami_curvature(scheme=scheme)
+    again = sorted(a.name for a in obj.data.attributes)
+    check(first == again, "attributes changed: %s -> %s" % (first, again))
+    check(not any(".00" in n for n in again), "duplicated names: %s" % again)
+    for name in ("mean_curvature", "gaussian_curvature", "curvature_valid", "mean_curvature_color"):
+        check(name in again, "missing %s in %s" % (name, again))
+
+
+@test
+def edit_mode_curvature_and_back():
+    obj = ico_sphere(1.0, 3)
+    addon()
+    bpy.ops.object.mode_set(mode="EDIT")
+    check(bpy.ops.mesh.beltrami_curvature(scheme="meyer") == {"FINISHED"}, "operator did not finish")
+    check(obj.mode == "EDIT", "left Edit mode")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    h = point_attribute(obj, "mean_curvature")
+    check(np.abs(h - 1.0).max() < 0.02, "H on the unit sphere off by %.3f" % np.abs(h - 1.0).max())
+
+
+def read_obj_vertices(path):
+    with open(path) as f:
+        return np.array([[float(x) for x in line.split()[1:4]] for line in f if line.startswith("v ")])
+
+
+def export_obj(path):
+    kw = dict(filepath=path, export_selected_objects=True, apply_modifiers=False, export_normals=False,
+              export_uv=False, export_materials=False, forward_axis="Y", up_axis="Z")
+    bpy.ops.wm.obj_export(**kw)
+
+
+@test
+def suzanne_matches_command_line():
+    fresh_scene()
+    bpy.ops.mesh.primitive_monkey_add(size=2.0)
+    obj = activate(bpy.context.active_object)
+    bpy.ops.object.modifier_add(type="TRIANGULATE")
+    bpy.ops.object.modifier_apply(modifier=obj.modifiers[0].name)
+    # Coordinates on a 1/64 grid are exact in float32 and in the exporter's six decimals, so the
+    # command-line program reads the very mesh the add-on sees.
+    set_positions(obj, np.round(positions(obj) * 32.0 * 64.0) / 64.0)
+    p = positions(obj)
+    addon()
+    report = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "suzanne.obj")
+        export_obj(path)
+        exported = read_obj_vertices(path)
+        check(exported.shape == p.shape and (exported == p).all(), "the exporter changed the vertices")
+        for scheme in ("meyer", "fitting", "direct", "umbrella-cot"):
+            out = os.path.join(tmp, scheme + ".csv")
+            run_cli("curvature", path, "--csv", out, "--scheme", scheme)
+            with open(out) as f:
+                rows = list(csv.DictReader(f))
+            check(list(rows[0].keys()) == ["vertex", "valid", "hx", "hy", "hz", "mean_curvature", "gaussian_curvature"],
+                  "CSV header %s" % list(rows[0].keys()))
+            check([int(r["vertex"]) for r in rows] == list(range(len(p))), "CSV rows are not vertices 0..N-1")
+            cli_h = np.array([float(r["mean_curvature"]) for r in rows])
+            cli_k = np.array([float(r["gaussian_curvature"]) for r in rows])
+            cli_valid = np.array([r["valid"].strip().lower() in ("1", "true") for r in rows])
+            bpy.ops.mesh.beltrami_curvature(scheme=scheme)
+            h = point_attribute(obj, "mean_curvature").astype(np.float64)
+            k = point_attribute(obj, "gaussian_curvature").astype(np.float64)
+            valid = point_attribute(obj, "curvature_valid")
+            check((valid == cli_valid).all(), "%s: validity differs at %d vertices" % (scheme, (valid != cli_valid).sum()))
+            # The attributes are float32: compare relative to the float32 rounding of the CLI's values.
+            dh = np.abs(h - cli_h) / np.maximum(1.0, np.abs(cli_h))
+            dk = np.abs(k - cli_k) / np.maximum(1.0, np.abs(cli_k))
+            check(dh.max() < 1e-6, "%s: H differs by %.3g at vertex %d" % (scheme, dh.max(), dh.argmax()))
+            check(dk.max() < 1e-6, "%s: K differs by %.3g at vertex %d" % (scheme, dk.max(), dk.argmax()))
+            report.append("%s %.1e" % (scheme, max(dh.max(), dk.max())))
+    return "max relative difference: " + ", ".join(report)
+
+
+@test
+def non_manifold_mesh_reports_error():
+    from harness import object_from_arrays
+    fresh_scene()
+    # Three triangles on one edge: not a manifold.
+    p = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1)]
+    t = [(0, 1, 2), (1, 0, 3), (0, 1, 4)]
+    obj = object_from_arrays("fin", p, t)
+    addon()
+    before = sorted(a.name for a in obj.data.attributes)
+    try:
+        bpy.ops.mesh.beltrami_curvature(scheme="meyer")
+    except RuntimeError as e:
+        check("beltrami" in str(e), "unexpected message: %s" % e)
+    else:
+        raise AssertionError("no error report for a non-manifold mesh")
+    check(sorted(a.name for a in obj.data.attributes) == before, "attributes written on error")
+
+
+main(__file__)

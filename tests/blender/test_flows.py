@@ -1,0 +1,200 @@
+"""Smoothing, fairing and hole filling through the operators, in Object and Edit mode."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bmesh  # noqa: E402
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+from harness import (  # noqa: E402
+    addon, check, ico_sphere, main, native, object_from_arrays, positions, select_vertices,
+    set_positions, test, triangles, volume,
+)
+
+
+def noisy_sphere(subdivisions=4, amplitude=0.02, seed=7):
+    obj = ico_sphere(1.0, subdivisions)
+    p = positions(obj)
+    rng = np.random.default_rng(seed)
+    set_positions(obj, p * (1.0 + amplitude * rng.standard_normal(len(p)))[:, None])
+    return obj
+
+
+def relative_spread(p):
+    r = np.linalg.norm(p - p.mean(axis=0), axis=1)
+    return r.std() / r.mean()
+
+
+@test
+def smoothing_reduces_radius_spread():
+    obj = noisy_sphere()
+    addon()
+    before = relative_spread(positions(obj))
+    result = bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=10, dt=1e-3, implicit=True)
+    check(result == {"FINISHED"}, "operator returned %s" % result)
+    after = relative_spread(positions(obj))
+    check(before / after >= 3.0, "spread %.3g -> %.3g, only %.2fx" % (before, after, before / after))
+    return "relative radius spread %.2e -> %.2e (%.1fx)" % (before, after, before / after)
+
+
+@test
+def every_flow_smooths():
+    ratios = {}
+    for flow, dt in (("mcf", 1e-3), ("amcf", 1e-3), ("sdf", 1e-5), ("willmore", 1e-5)):
+        obj = noisy_sphere()
+        addon()
+        before = relative_spread(positions(obj))
+        bpy.ops.mesh.beltrami_smooth(flow=flow, scheme="meyer", steps=10, dt=dt, implicit=True)
+        after = relative_spread(positions(obj))
+        ratios[flow] = before / after
+        check(np.isfinite(positions(obj)).all(), "%s: non-finite positions" % flow)
+        check(before / after > 1.5, "%s: spread %.3g -> %.3g" % (flow, before, after))
+    return ", ".join("%s %.1fx" % kv for kv in ratios.items())
+
+
+@test
+def preserve_volume_keeps_volume():
+    obj = noisy_sphere()
+    addon()
+    t = triangles(obj)
+    v0 = volume(positions(obj), t)
+    bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=20, dt=2e-3, implicit=True, preserve_volume=True)
+    v1 = volume(positions(obj), t)
+    check(abs(v1 / v0 - 1.0) < 0.005, "volume %.6f -> %.6f (%.3f%%)" % (v0, v1, 100 * (v1 / v0 - 1)))
+    return "volume change %.4f%%" % (100 * (v1 / v0 - 1))
+
+
+@test
+def edit_mode_moves_only_selected_vertices():
+    obj = noisy_sphere()
+    addon()
+    p0 = positions(obj)
+    selected = p0[:, 2] > 0.0
+    select_vertices(obj, selected)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.select_mode(type="VERT")
+    result = bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=10, dt=1e-3)
+    check(result == {"FINISHED"}, "operator returned %s" % result)
+    check(obj.mode == "EDIT", "left Edit mode")
+    bpy.ops.object.mode_set(mode="OBJECT")
+    p1 = positions(obj)
+    check((p1[~selected] == p0[~selected]).all(), "%d unselected vertices moved" % (p1[~selected] != p0[~selected]).any(axis=1).sum())
+    moved = (p1[selected] != p0[selected]).any(axis=1).mean()
+    check(moved > 0.9, "only %.0f%% of the selected vertices moved" % (100 * moved))
+    return "%d selected, %d pinned bit for bit" % (selected.sum(), (~selected).sum())
+
+
+@test
+def diverging_time_step_is_an_error_and_leaves_mesh():
+    obj = noisy_sphere()
+    addon()
+    p0 = positions(obj)
+    try:
+        bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=50, dt=10.0, implicit=False, adaptive=False)
+    except RuntimeError as e:
+        message = str(e)
+    else:
+        raise AssertionError("explicit dt = 10 did not report an error")
+    check("beltrami" in message and "diverged" in message, "message: %s" % message)
+    check((positions(obj) == p0).all(), "the mesh changed")
+    return message.strip().splitlines()[0]
+
+
+@test
+def progress_reports_and_cancels():
+    obj = noisy_sphere(3)
+    nat = native()
+    p, t = positions(obj), triangles(obj)
+    seen = []
+    out = nat.smooth(p, t, flow="mcf", steps=5, dt=1e-3, progress=lambda s, n: seen.append((s, n)) or True)
+    check(seen and seen[-1] == (5, 5), "progress calls %s" % seen)
+    check(out.shape == p.shape and not (out == p).all(), "no smoothing happened")
+    try:
+        nat.smooth(p, t, flow="mcf", steps=50, dt=1e-3, progress=lambda s, n: s < 2)
+    except nat.Cancelled as e:
+        check(e.status == "cancelled", "status %s" % e.status)
+    else:
+        raise AssertionError("returning False from progress did not cancel")
+
+
+def cap_setup(subdivisions=4, z0=0.75):
+    obj = ico_sphere(1.0, subdivisions)
+    p = positions(obj)
+    cap = p[:, 2] > z0
+    q = p.copy()
+    q[cap, 2] = z0 + 0.3 * (q[cap, 2] - z0)  # squash the cap towards its base plane
+    set_positions(obj, q)
+    select_vertices(obj, cap)
+    return obj, cap
+
+
+@test
+def fairing_a_cap_restores_the_sphere():
+    errors = {}
+    for flow in ("sdf", "willmore"):
+        obj, cap = cap_setup()
+        addon()
+        before = np.abs(np.linalg.norm(positions(obj)[cap], axis=1) - 1.0).max()
+        bpy.ops.object.mode_set(mode="EDIT")
+        result = bpy.ops.mesh.beltrami_fair_selection(flow=flow, continuity="g1")
+        check(result == {"FINISHED"}, "operator returned %s" % result)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        err = np.abs(np.linalg.norm(positions(obj)[cap], axis=1) - 1.0).max()
+        errors[flow] = (before, err)
+        check(err < 0.01, "%s: cap radius error %.4f (was %.4f)" % (flow, err, before))
+    return ", ".join("%s %.3f -> %.4f" % (f, a, b) for f, (a, b) in errors.items())
+
+
+@test
+def non_manifold_mesh_is_an_operator_error():
+    p = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (1, 1, 1)]
+    t = [(0, 1, 2), (1, 0, 3), (0, 1, 4), (1, 5, 2)]
+    obj = object_from_arrays("fin", p, t)
+    addon()
+    p0 = positions(obj)
+    select_vertices(obj, np.ones(len(p0), dtype=bool))
+    for name, op in (("smooth", bpy.ops.mesh.beltrami_smooth), ("fair", bpy.ops.mesh.beltrami_fair_selection),
+                     ("fill", bpy.ops.mesh.beltrami_fill_holes)):
+        try:
+            op()
+        except RuntimeError as e:
+            check("beltrami" in str(e), "%s: unexpected message %s" % (name, e))
+        else:
+            raise AssertionError("%s: no error for a non-manifold mesh" % name)
+        check((positions(obj) == p0).all(), "%s changed the mesh" % name)
+
+
+def boundary_edge_count(obj):
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    n = sum(1 for e in bm.edges if e.is_boundary)
+    bm.free()
+    return n
+
+
+@test
+def fill_holes_closes_a_sphere():
+    obj = ico_sphere(1.0, 4)
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bmesh.ops.delete(bm, geom=[v for v in bm.verts if v.co.z > 0.8], context="VERTS")
+    bm.to_mesh(obj.data)
+    bm.free()
+    obj.data.update()
+    addon()
+    p0 = positions(obj)
+    check(boundary_edge_count(obj) > 0, "no hole to fill")
+    result = bpy.ops.mesh.beltrami_fill_holes(flow="sdf", continuity="g1")
+    check(result == {"FINISHED"}, "operator returned %s" % result)
+    p1 = positions(obj)
+    check(boundary_edge_count(obj) == 0, "%d boundary edges left" % boundary_edge_count(obj))
+    check((p1[: len(p0)] == p0).all(), "original vertices moved")
+    check(len(p1) > len(p0), "no vertices added")
+    r = np.linalg.norm(p1[len(p0):], axis=1)
+    check(np.abs(r - 1.0).max() < 0.05, "patch radius off by %.3f" % np.abs(r - 1.0).max())
+    return "%d vertices added, patch radius error %.4f" % (len(p1) - len(p0), np.abs(r - 1.0).max())
+
+
+main(__file__)
