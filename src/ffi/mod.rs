@@ -1,1 +1,291 @@
-//! The C ABI. (Being written.)
+//! The C ABI: a thin, one-to-one wrapper of the Rust API for C, C++ and Python (ctypes) callers.
+//!
+//! The header `include/beltrami.h` is generated from this module by cbindgen (`scripts/gen-header`)
+//! and committed; a test regenerates it and fails on any difference. Its preamble states the
+//! conventions, repeated here:
+//!
+//! - Every symbol starts with `beltrami_`, every constant with `BELTRAMI_`.
+//! - Objects are opaque handles made by `beltrami_*_new` and released by `beltrami_*_free`, which
+//!   accepts NULL.
+//! - Functions return a [`beltrami_status`]; on failure, [`beltrami_last_error_message`] explains it
+//!   (thread-local; cleared when a status-returning function starts).
+//! - Results come back through out-pointers, written only when the status is `BELTRAMI_OK`.
+//! - Every buffer is a pointer followed by its length in elements; lengths must be exact.
+//! - Results of variable size are read in two calls: pass NULL buffers to learn the sizes, then
+//!   buffers of those sizes.
+//! - Every entry point runs inside one `catch_unwind` boundary ([`boundary`]): a Rust panic comes out
+//!   as `BELTRAMI_PANIC` with its message, never as an abort or an unwind into C.
+//! - Enumerations taken as arguments are checked: a value outside the enumeration gives
+//!   `BELTRAMI_INVALID_OPTION`, not undefined behaviour (they travel as 32-bit integers).
+//!
+//! Nothing here holds logic of its own: meshes are [`TriMesh`](crate::TriMesh) plus
+//! [`Topology`](crate::Topology), operators are [`Operator`](crate::Operator)s.
+#![allow(non_camel_case_types)]
+
+mod mesh;
+mod operator;
+// Flows last: the header lists functions in module order.
+mod flow;
+
+pub use flow::*;
+pub use mesh::*;
+pub use operator::*;
+
+use std::cell::RefCell;
+use std::ffi::{c_char, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::error::Error;
+
+/// What a function did. The values are part of the ABI and never change.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum beltrami_status {
+    /// Success: out-pointers were written.
+    BELTRAMI_OK = 0,
+    /// A required pointer was NULL (or misaligned).
+    BELTRAMI_NULL_ARGUMENT = 1,
+    /// A buffer's length does not match what the call needs.
+    BELTRAMI_INVALID_LENGTH = 2,
+    /// The mesh is not a valid oriented manifold triangle mesh (the message names the element).
+    BELTRAMI_INVALID_MESH = 3,
+    /// An option, enumeration value or name is not valid.
+    BELTRAMI_INVALID_OPTION = 4,
+    /// A numerical step (a factorisation) failed.
+    BELTRAMI_NUMERICAL_FAILURE = 5,
+    /// A flow diverged; the message names the step and suggests a time step.
+    BELTRAMI_DIVERGED = 6,
+    /// The progress callback asked to stop.
+    BELTRAMI_CANCELLED = 7,
+    /// A file could not be read, written or parsed.
+    BELTRAMI_IO = 8,
+    /// A bug: Rust code panicked. The message holds the panic's text.
+    BELTRAMI_PANIC = 9,
+    /// The operation is not available (not built, or not applicable to this mesh).
+    BELTRAMI_UNSUPPORTED = 10,
+}
+
+use beltrami_status::*;
+
+/// A failed call: the status to return and the message to leave behind.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    status: beltrami_status,
+    message: String,
+}
+
+impl Failure {
+    pub(crate) fn new(status: beltrami_status, message: impl Into<String>) -> Self {
+        Self {
+            status,
+            message: message.into(),
+        }
+    }
+}
+
+/// The status a core error maps to.
+pub(crate) fn status_of(error: &Error) -> beltrami_status {
+    #[allow(unreachable_patterns)] // `Error` may grow; new variants fall back below.
+    match error {
+        Error::EmptyMesh { .. }
+        | Error::IndexOutOfBounds { .. }
+        | Error::RepeatedVertex { .. }
+        | Error::NonFiniteCoordinate { .. }
+        | Error::DegenerateTriangle { .. }
+        | Error::DuplicateFace { .. }
+        | Error::NonManifoldEdge { .. }
+        | Error::InconsistentOrientation { .. }
+        | Error::NonManifoldVertex { .. } => BELTRAMI_INVALID_MESH,
+        Error::LengthMismatch { .. } => BELTRAMI_INVALID_LENGTH,
+        Error::InvalidOption { .. } => BELTRAMI_INVALID_OPTION,
+        Error::Parse { .. } | Error::Io { .. } => BELTRAMI_IO,
+        Error::FactorizationFailed { .. } => BELTRAMI_NUMERICAL_FAILURE,
+        Error::Diverged { .. } => BELTRAMI_DIVERGED,
+        Error::Cancelled { .. } => BELTRAMI_CANCELLED,
+        Error::Unsupported(_) => BELTRAMI_UNSUPPORTED,
+        _ => BELTRAMI_NUMERICAL_FAILURE,
+    }
+}
+
+impl From<Error> for Failure {
+    fn from(error: Error) -> Self {
+        Self::new(status_of(&error), error.to_string())
+    }
+}
+
+pub(crate) type FfiResult<T = ()> = std::result::Result<T, Failure>;
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(message: &str) {
+    // Interior NULs would truncate the C string silently; make them visible instead.
+    let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
+    LAST_ERROR.with(|e| *e.borrow_mut() = text);
+}
+
+fn clear_last_error() {
+    LAST_ERROR.with(|e| {
+        let mut e = e.borrow_mut();
+        if !e.as_bytes().is_empty() {
+            *e = CString::default();
+        }
+    });
+}
+
+/// The one boundary every entry point goes through: clears the last error, runs `body` under
+/// `catch_unwind`, and turns its outcome into a status (and message).
+pub(crate) fn boundary(body: impl FnOnce() -> FfiResult) -> beltrami_status {
+    clear_last_error();
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(Ok(())) => BELTRAMI_OK,
+        Ok(Err(failure)) => {
+            set_last_error(&failure.message);
+            failure.status
+        }
+        Err(payload) => {
+            let text = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic payload".into());
+            set_last_error(&format!("internal error (panic): {text}"));
+            BELTRAMI_PANIC
+        }
+    }
+}
+
+/// A required handle or out-pointer: NULL or misaligned gives `BELTRAMI_NULL_ARGUMENT`.
+pub(crate) fn non_null<T>(ptr: *const T, what: &str) -> FfiResult {
+    if ptr.is_null() {
+        return Err(Failure::new(
+            BELTRAMI_NULL_ARGUMENT,
+            format!("{what} is NULL"),
+        ));
+    }
+    if !ptr.is_aligned() {
+        return Err(Failure::new(
+            BELTRAMI_NULL_ARGUMENT,
+            format!("{what} is misaligned"),
+        ));
+    }
+    Ok(())
+}
+
+/// Fails with `BELTRAMI_INVALID_LENGTH` unless `found == expected`.
+pub(crate) fn check_len(what: &str, expected: usize, found: usize) -> FfiResult {
+    if found != expected {
+        return Err(Failure::new(
+            BELTRAMI_INVALID_LENGTH,
+            format!("{what} has length {found}, expected {expected}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_size<T>(what: &str, len: usize) -> FfiResult {
+    if len
+        .checked_mul(std::mem::size_of::<T>().max(1))
+        .map_or(true, |b| b > isize::MAX as usize)
+    {
+        return Err(Failure::new(
+            BELTRAMI_INVALID_LENGTH,
+            format!("{what} has length {len}, too large for memory"),
+        ));
+    }
+    Ok(())
+}
+
+/// A caller's input buffer as a slice.
+///
+/// # Safety
+/// When non-NULL, `ptr` must point to `len` readable elements that stay valid and unchanged for `'a`.
+pub(crate) unsafe fn input<'a, T>(ptr: *const T, len: usize, what: &str) -> FfiResult<&'a [T]> {
+    non_null(ptr, what)?;
+    check_size::<T>(what, len)?;
+    // SAFETY: non-NULL, aligned and sized as checked; validity is the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+}
+
+/// A caller's output buffer as a slice, or `None` for NULL (optional outputs and size queries).
+///
+/// # Safety
+/// When non-NULL, `ptr` must point to `len` writable elements, not aliased by any other argument.
+pub(crate) unsafe fn optional_output<'a, T>(
+    ptr: *mut T,
+    len: usize,
+    what: &str,
+) -> FfiResult<Option<&'a mut [T]>> {
+    if ptr.is_null() {
+        return Ok(None);
+    }
+    non_null(ptr, what)?;
+    check_size::<T>(what, len)?;
+    // SAFETY: as for `input`, with exclusive access promised by the caller.
+    Ok(Some(unsafe { std::slice::from_raw_parts_mut(ptr, len) }))
+}
+
+/// A caller's required output buffer.
+///
+/// # Safety
+/// As for [`optional_output`].
+pub(crate) unsafe fn output<'a, T>(ptr: *mut T, len: usize, what: &str) -> FfiResult<&'a mut [T]> {
+    non_null(ptr, what)?;
+    // SAFETY: forwarded contract.
+    unsafe { optional_output(ptr, len, what) }.map(|o| o.expect("checked non-NULL"))
+}
+
+/// A borrowed handle.
+///
+/// # Safety
+/// When non-NULL, `ptr` must come from the matching `_new` and not have been freed.
+pub(crate) unsafe fn handle<'a, T>(ptr: *const T, what: &str) -> FfiResult<&'a T> {
+    non_null(ptr, what)?;
+    // SAFETY: checked non-NULL; liveness is the caller's contract.
+    Ok(unsafe { &*ptr })
+}
+
+/// Whether two buffers share memory (outputs must not alias inputs).
+pub(crate) fn overlaps<T, U>(a: &[T], b: &[U]) -> bool {
+    let (a0, a1) = (
+        a.as_ptr() as usize,
+        a.as_ptr() as usize + std::mem::size_of_val(a),
+    );
+    let (b0, b1) = (
+        b.as_ptr() as usize,
+        b.as_ptr() as usize + std::mem::size_of_val(b),
+    );
+    a0 < b1 && b0 < a1
+}
+
+/// The library's version, `"MAJOR.MINOR.PATCH"` (the `BELTRAMI_VERSION_*` macros give the header's).
+/// The string is static; do not free it.
+#[no_mangle]
+pub extern "C" fn beltrami_version_string() -> *const c_char {
+    const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), "\0");
+    VERSION.as_ptr().cast()
+}
+
+/// The message of the last failed call on this thread, `""` when the last call succeeded.
+/// The pointer stays valid until the next `beltrami_` call on the same thread; do not free it.
+#[no_mangle]
+pub extern "C" fn beltrami_last_error_message() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// Test hook: panics inside a parallel loop of the core and returns `BELTRAMI_PANIC`, proving the
+/// boundary holds. Not part of the supported API.
+#[doc(hidden)]
+#[no_mangle]
+pub extern "C" fn beltrami_debug_panic() -> beltrami_status {
+    use rayon::prelude::*;
+    boundary(|| {
+        (0..64usize).into_par_iter().for_each(|i| {
+            if i == 37 {
+                panic!("debug panic at element {i}");
+            }
+        });
+        Ok(())
+    })
+}

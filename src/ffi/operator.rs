@@ -1,0 +1,456 @@
+//! Operator handles: assembly by scheme, gradients, CSR read-back, application, curvature.
+
+use std::ffi::{c_char, CStr};
+
+use super::beltrami_status;
+use super::mesh::{beltrami_mesh, invalid_option};
+use super::{
+    boundary, check_len, handle, input, non_null, optional_output, output, overlaps, FfiResult,
+};
+use crate::curvature;
+use crate::operator::{self, gradient, Operator, Scheme};
+
+/// A discretization of the Laplace–Beltrami operator. The values are part of the ABI; the names are
+/// the command line's `--scheme` names (see `beltrami_scheme_from_name`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum beltrami_scheme {
+    /// Δ¹, uniform weights: "umbrella-uniform".
+    BELTRAMI_SCHEME_UMBRELLA_UNIFORM = 0,
+    /// Δ¹, face-area weights: "umbrella-area".
+    BELTRAMI_SCHEME_UMBRELLA_AREA = 1,
+    /// Δ¹, edge length to the power `alpha`: "umbrella-edge".
+    BELTRAMI_SCHEME_UMBRELLA_EDGE = 2,
+    /// Δ¹, normalised cotangent weights: "umbrella-cot".
+    BELTRAMI_SCHEME_UMBRELLA_COT = 3,
+    /// Polthier's unnormalised cotangent weights: "polthier".
+    BELTRAMI_SCHEME_POLTHIER = 4,
+    /// Δ², Mayer: "mayer".
+    BELTRAMI_SCHEME_MAYER = 5,
+    /// Δ³, Desbrun et al.: "desbrun".
+    BELTRAMI_SCHEME_DESBRUN = 6,
+    /// Δ⁴, Meyer et al.: "meyer".
+    BELTRAMI_SCHEME_MEYER = 7,
+    /// Δᴬ over the averaged gradient: "averaged-gradient".
+    BELTRAMI_SCHEME_AVERAGED_GRADIENT = 8,
+    /// Δᴸ over the Loop limit gradient: "loop-gradient".
+    BELTRAMI_SCHEME_LOOP_GRADIENT = 9,
+    /// Δᴰ, direct: "direct".
+    BELTRAMI_SCHEME_DIRECT = 10,
+    /// Δᶠ, one-ring quadratic fitting: "fitting".
+    BELTRAMI_SCHEME_FITTING = 11,
+    /// Δᶠ fitted on the two-ring: "fitting-2ring".
+    BELTRAMI_SCHEME_FITTING_2RING = 12,
+    /// Per-vertex choice by the convergence theorems: "auto".
+    BELTRAMI_SCHEME_AUTO = 13,
+}
+
+/// A discrete surface gradient (`3N × N` operator, rows `3i, 3i+1, 3i+2` = x, y, z at vertex `i`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum beltrami_gradient {
+    /// ∇ᴬ, the area-averaged face gradient.
+    BELTRAMI_GRADIENT_AVERAGED = 0,
+    /// ∇ᴸ, the Loop limit gradient.
+    BELTRAMI_GRADIENT_LOOP = 1,
+}
+
+/// A `beltrami_scheme` as it crosses the boundary: a 32-bit integer, checked before use so that a
+/// value outside the enumeration is an error, not undefined behaviour. (The header shows it as
+/// `beltrami_scheme`.)
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RawScheme(pub u32);
+
+/// A `beltrami_gradient` as it crosses the boundary (see [`RawScheme`]).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RawGradient(pub u32);
+
+// A C enum is `int`-sized on every supported ABI, like these integers.
+const _: () = assert!(std::mem::size_of::<beltrami_scheme>() == std::mem::size_of::<RawScheme>());
+
+impl From<beltrami_scheme> for RawScheme {
+    fn from(s: beltrami_scheme) -> Self {
+        RawScheme(s as u32)
+    }
+}
+
+impl From<beltrami_gradient> for RawGradient {
+    fn from(g: beltrami_gradient) -> Self {
+        RawGradient(g as u32)
+    }
+}
+
+const SCHEMES: [(beltrami_scheme, Scheme); 14] = {
+    use beltrami_scheme::*;
+    [
+        (BELTRAMI_SCHEME_UMBRELLA_UNIFORM, Scheme::UmbrellaUniform),
+        (BELTRAMI_SCHEME_UMBRELLA_AREA, Scheme::UmbrellaArea),
+        (
+            BELTRAMI_SCHEME_UMBRELLA_EDGE,
+            Scheme::UmbrellaEdge { alpha: -1.0 },
+        ),
+        (BELTRAMI_SCHEME_UMBRELLA_COT, Scheme::UmbrellaCot),
+        (BELTRAMI_SCHEME_POLTHIER, Scheme::Polthier),
+        (BELTRAMI_SCHEME_MAYER, Scheme::Mayer),
+        (BELTRAMI_SCHEME_DESBRUN, Scheme::Desbrun),
+        (BELTRAMI_SCHEME_MEYER, Scheme::Meyer),
+        (BELTRAMI_SCHEME_AVERAGED_GRADIENT, Scheme::AveragedGradient),
+        (BELTRAMI_SCHEME_LOOP_GRADIENT, Scheme::LoopGradient),
+        (BELTRAMI_SCHEME_DIRECT, Scheme::Direct),
+        (BELTRAMI_SCHEME_FITTING, Scheme::Fitting),
+        (BELTRAMI_SCHEME_FITTING_2RING, Scheme::Fitting2Ring),
+        (BELTRAMI_SCHEME_AUTO, Scheme::Auto),
+    ]
+};
+
+/// The Rust scheme for a C value; `alpha` is used by the edge-length umbrella only.
+pub(crate) fn scheme_from_raw(raw: RawScheme, alpha: f64) -> FfiResult<Scheme> {
+    let scheme = SCHEMES
+        .iter()
+        .find(|(c, _)| *c as u32 == raw.0)
+        .map(|&(_, s)| s)
+        .ok_or_else(|| {
+            invalid_option(format!("scheme value {} is not a beltrami_scheme", raw.0))
+        })?;
+    Ok(Scheme::from_name(scheme.name(), alpha)?)
+}
+
+/// The C value for a Rust scheme.
+pub(crate) fn scheme_to_c(scheme: Scheme) -> FfiResult<beltrami_scheme> {
+    SCHEMES
+        .iter()
+        .find(|(_, s)| s.name() == scheme.name())
+        .map(|&(c, _)| c)
+        .ok_or_else(|| invalid_option(format!("scheme '{scheme}' has no C value")))
+}
+
+/// Parses a command-line scheme name ("meyer", "fitting-2ring", …) into `*out`.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_OPTION` (unknown name; the message lists the
+/// known ones).
+///
+/// # Safety
+/// `name` must be a NUL-terminated string; `out` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_scheme_from_name(
+    name: *const c_char,
+    out: *mut RawScheme,
+) -> beltrami_status {
+    boundary(|| {
+        non_null(name, "name")?;
+        non_null(out, "out")?;
+        let name = unsafe { CStr::from_ptr(name) }
+            .to_str()
+            .map_err(|_| invalid_option("scheme name is not UTF-8"))?;
+        let scheme = Scheme::from_name(name, -1.0)?;
+        let c = scheme_to_c(scheme)?;
+        unsafe { *out = c.into() };
+        Ok(())
+    })
+}
+
+/// An assembled operator (opaque): a sparse matrix and one status per vertex.
+pub struct beltrami_operator {
+    pub(crate) op: Operator,
+}
+
+/// Assembles the Laplace–Beltrami operator of `scheme` on `mesh` (`N × N`). `alpha` is the
+/// exponent of `BELTRAMI_SCHEME_UMBRELLA_EDGE` (Fujiwara: −1) and ignored otherwise.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_OPTION`, `BELTRAMI_UNSUPPORTED`. Vertices
+/// where the scheme is undefined are not errors: read `beltrami_operator_vertex_status`.
+///
+/// # Safety
+/// `mesh` must be a live handle; `out` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_new(
+    mesh: *const beltrami_mesh,
+    scheme: RawScheme,
+    alpha: f64,
+    out: *mut *mut beltrami_operator,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        non_null(out, "out")?;
+        let scheme = scheme_from_raw(scheme, alpha)?;
+        let op = operator::assemble(&mesh.mesh, &mesh.topology, scheme)?;
+        unsafe { *out = Box::into_raw(Box::new(beltrami_operator { op })) };
+        Ok(())
+    })
+}
+
+/// Assembles a discrete surface gradient (`3N × N`).
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_OPTION`, `BELTRAMI_UNSUPPORTED`.
+///
+/// # Safety
+/// `mesh` must be a live handle; `out` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_gradient_new(
+    mesh: *const beltrami_mesh,
+    kind: RawGradient,
+    out: *mut *mut beltrami_operator,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        non_null(out, "out")?;
+        let op = match kind.0 {
+            k if k == beltrami_gradient::BELTRAMI_GRADIENT_AVERAGED as u32 => {
+                gradient::averaged_gradient(&mesh.mesh, &mesh.topology)?
+            }
+            k if k == beltrami_gradient::BELTRAMI_GRADIENT_LOOP as u32 => {
+                gradient::loop_gradient(&mesh.mesh, &mesh.topology)?
+            }
+            k => {
+                return Err(invalid_option(format!(
+                    "gradient value {k} is not a beltrami_gradient"
+                )))
+            }
+        };
+        unsafe { *out = Box::into_raw(Box::new(beltrami_operator { op })) };
+        Ok(())
+    })
+}
+
+/// Releases an operator. NULL is accepted and ignored.
+///
+/// # Safety
+/// `op` must be NULL or a handle from `beltrami_operator_new`/`beltrami_gradient_new` not yet freed.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_free(op: *mut beltrami_operator) {
+    let _ = boundary(|| {
+        if !op.is_null() {
+            drop(unsafe { Box::from_raw(op) });
+        }
+        Ok(())
+    });
+}
+
+/// The matrix's shape and number of stored entries. Any out-pointer may be NULL to skip it.
+///
+/// # Safety
+/// `op` must be a live handle; non-NULL out-pointers must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_dims(
+    op: *const beltrami_operator,
+    rows: *mut usize,
+    cols: *mut usize,
+    nnz: *mut usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let m = op.op.matrix();
+        for (ptr, value, what) in [
+            (rows, m.nrows(), "rows"),
+            (cols, m.ncols(), "cols"),
+            (nnz, m.nnz(), "nnz"),
+        ] {
+            if let Some(o) = unsafe { optional_output(ptr, 1, what) }? {
+                o[0] = value;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Copies the matrix in CSR form: `row_offsets` (`rows + 1`), `col_indices` and `values` (`nnz`
+/// each; columns strictly increasing within a row). Sizes come from `beltrami_operator_dims`; any
+/// buffer may be NULL to skip it.
+///
+/// # Safety
+/// `op` must be a live handle; non-NULL buffers must hold their stated lengths.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_csr(
+    op: *const beltrami_operator,
+    row_offsets: *mut usize,
+    row_offsets_len: usize,
+    col_indices: *mut u32,
+    col_indices_len: usize,
+    values: *mut f64,
+    values_len: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let m = op.op.matrix();
+        let ro = unsafe { optional_output(row_offsets, row_offsets_len, "row_offsets") }?;
+        let ci = unsafe { optional_output(col_indices, col_indices_len, "col_indices") }?;
+        let va = unsafe { optional_output(values, values_len, "values") }?;
+        if let Some(o) = &ro {
+            check_len("row_offsets", m.row_offsets().len(), o.len())?;
+        }
+        if let Some(o) = &ci {
+            check_len("col_indices", m.nnz(), o.len())?;
+        }
+        if let Some(o) = &va {
+            check_len("values", m.nnz(), o.len())?;
+        }
+        if let Some(o) = ro {
+            o.copy_from_slice(m.row_offsets());
+        }
+        if let Some(o) = ci {
+            o.copy_from_slice(m.col_indices());
+        }
+        if let Some(o) = va {
+            o.copy_from_slice(m.values());
+        }
+        Ok(())
+    })
+}
+
+/// `out = L f` for a scalar field: `f_len` must be the column count, `out_len` the row count.
+/// `f` and `out` must not overlap.
+///
+/// # Safety
+/// `op` must be a live handle; `f` and `out` must hold their stated lengths.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_apply(
+    op: *const beltrami_operator,
+    f: *const f64,
+    f_len: usize,
+    out: *mut f64,
+    out_len: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let f = unsafe { input(f, f_len, "f") }?;
+        let out = unsafe { output(out, out_len, "out") }?;
+        let m = op.op.matrix();
+        check_len("f", m.ncols(), f.len())?;
+        check_len("out", m.nrows(), out.len())?;
+        if overlaps(f, out) {
+            return Err(invalid_option("f and out overlap"));
+        }
+        Ok(op.op.apply_into(f, out)?)
+    })
+}
+
+/// `out = L x` for a field of 3-vectors, interleaved (x0 y0 z0 x1 …): `x_len` must be 3 × the column
+/// count, `out_len` 3 × the row count. With `x` the positions, `out` is `Δx = −(κ₁+κ₂) n`.
+///
+/// # Safety
+/// `op` must be a live handle; `x` and `out` must hold their stated lengths and not overlap.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_apply_vec3(
+    op: *const beltrami_operator,
+    x: *const f64,
+    x_len: usize,
+    out: *mut f64,
+    out_len: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let x = unsafe { input(x, x_len, "x") }?;
+        let out = unsafe { output(out, out_len, "out") }?;
+        let m = op.op.matrix();
+        check_len("x", 3 * m.ncols(), x.len())?;
+        check_len("out", 3 * m.nrows(), out.len())?;
+        if overlaps(x, out) {
+            return Err(invalid_option("x and out overlap"));
+        }
+        // SAFETY: `[f64; 3]` has the layout of three f64s and f64's alignment; lengths are multiples of 3.
+        let x3 = unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<[f64; 3]>(), x.len() / 3) };
+        let out3 = unsafe {
+            std::slice::from_raw_parts_mut(out.as_mut_ptr().cast::<[f64; 3]>(), out.len() / 3)
+        };
+        Ok(op.op.apply_vec3_into(x3, out3)?)
+    })
+}
+
+/// One status per vertex (`N` values): below 16 the row is usable (0 = the scheme's formula;
+/// 1–6 fallbacks and `auto` choices), 16 and above the row is zero (16 boundary, 17 near boundary,
+/// 18 degenerate, 19 isolated).
+///
+/// # Safety
+/// `op` must be a live handle; `out` must hold `out_len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_vertex_status(
+    op: *const beltrami_operator,
+    out: *mut u8,
+    out_len: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let out = unsafe { output(out, out_len, "out") }?;
+        check_len("out", op.op.status().len(), out.len())?;
+        for (o, s) in out.iter_mut().zip(op.op.status()) {
+            *o = *s as u8;
+        }
+        Ok(())
+    })
+}
+
+/// Curvature at every vertex from an `N × N` operator of this mesh; `n` must be `N`. Each output
+/// may be NULL to skip it:
+/// `mean` (`N`): `H = (κ₁+κ₂)/2`, positive on a sphere with outward normals;
+/// `mean_normal` (`3N`): the mean curvature normal `½Δx`;
+/// `gaussian` (`N`): angle defect over the mixed area (0 at boundary/degenerate vertices);
+/// `status` (`N`): the operator's vertex status (rows with status ≥ 16 give 0 curvature).
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator belongs to
+/// another mesh), `BELTRAMI_INVALID_OPTION` (a gradient operator).
+///
+/// # Safety
+/// `mesh` and `op` must be live handles; non-NULL outputs must hold their lengths.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_curvature(
+    mesh: *const beltrami_mesh,
+    op: *const beltrami_operator,
+    mean: *mut f64,
+    mean_normal: *mut f64,
+    gaussian: *mut f64,
+    status: *mut u8,
+    n: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        let op = unsafe { handle(op, "op") }?;
+        let nv = mesh.mesh.vertex_count();
+        check_len("n", nv, n)?;
+        let m = op.op.matrix();
+        check_len("operator columns", nv, m.ncols())?;
+        if m.nrows() != nv {
+            return Err(invalid_option(format!(
+                "operator is {}×{}, not a Laplacian of this mesh (a gradient?)",
+                m.nrows(),
+                m.ncols()
+            )));
+        }
+        let mean = unsafe { optional_output(mean, n, "mean") }?;
+        let mean_normal = unsafe { optional_output(mean_normal, 3 * n, "mean_normal") }?;
+        let gaussian = unsafe { optional_output(gaussian, n, "gaussian") }?;
+        let status = unsafe { optional_output(status, n, "status") }?;
+        // Compute everything before writing anything.
+        let h = match mean {
+            Some(_) => Some(curvature::mean_curvature(
+                &mesh.mesh,
+                &mesh.topology,
+                &op.op,
+            )?),
+            None => None,
+        };
+        let hn = match mean_normal {
+            Some(_) => Some(curvature::mean_curvature_normal(&mesh.mesh, &op.op)?),
+            None => None,
+        };
+        let k = gaussian
+            .as_ref()
+            .map(|_| curvature::gaussian_curvature(&mesh.mesh, &mesh.topology).0);
+        if let (Some(o), Some(h)) = (mean, h) {
+            o.copy_from_slice(&h);
+        }
+        if let (Some(o), Some(hn)) = (mean_normal, hn) {
+            o.copy_from_slice(hn.as_flattened());
+        }
+        if let (Some(o), Some(k)) = (gaussian, k) {
+            o.copy_from_slice(&k);
+        }
+        if let Some(o) = status {
+            for (o, s) in o.iter_mut().zip(op.op.status()) {
+                *o = *s as u8;
+            }
+        }
+        Ok(())
+    })
+}
