@@ -106,7 +106,7 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
     alpha: _alpha_prop()
     percentile: FloatProperty(
         name="Clip percentile",
-        default=98.0,
+        default=95.0,
         min=50.0,
         max=100.0,
         description="Colours saturate at this percentile of |H| over the valid vertices",

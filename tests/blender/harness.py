@@ -92,7 +92,8 @@ def fresh_scene():
 
 def activate(obj):
     for o in bpy.context.view_layer.objects:
-        o.select_set(False)
+        if o is not None:  # a view layer can hold stale entries right after removals
+            o.select_set(False)
     bpy.context.view_layer.objects.active = obj
     obj.select_set(True)
     return obj
