@@ -141,6 +141,14 @@ pub enum Error {
     /// The mesh lacks something the operation needs (for example a boundary to fill).
     #[error("{0}")]
     Unsupported(String),
+    /// An external library (OpenSubdiv, OpenMesh) refused the input or failed.
+    #[error("{library}: {message}")]
+    External {
+        /// The library's name.
+        library: &'static str,
+        /// What it reported.
+        message: String,
+    },
 }
 
 /// `Result` with the crate's [`Error`].

@@ -21,6 +21,8 @@
 //! ```
 #![deny(missing_docs)]
 
+#[cfg(any(feature = "opensubdiv", feature = "openmesh"))]
+pub mod bridges;
 pub mod convergence;
 pub mod curvature;
 pub mod error;
