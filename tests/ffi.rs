@@ -1,0 +1,680 @@
+//! The C ABI from Rust: the committed header is what cbindgen makes of `src/ffi` today, the version
+//! macros follow Cargo.toml, bad arguments give the documented statuses and messages, and the
+//! numbers are the Rust API's, bit for bit.
+
+use std::ffi::CStr;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::ptr::{null, null_mut};
+
+use beltrami::ffi::beltrami_status::{self, *};
+use beltrami::ffi::*;
+use beltrami::{assemble, curvature, shapes, Scheme, Topology, TriMesh};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn last_error() -> String {
+    unsafe { CStr::from_ptr(beltrami_last_error_message()) }
+        .to_str()
+        .expect("UTF-8 message")
+        .to_owned()
+}
+
+/// Asserts a status and that the message mentions `needle` (empty needle: message must be empty).
+fn expect(status: beltrami_status, want: beltrami_status, needle: &str) {
+    let message = last_error();
+    assert_eq!(status, want, "message: {message}");
+    if needle.is_empty() {
+        assert_eq!(message, "", "a successful call leaves no message");
+    } else {
+        assert!(
+            message.contains(needle),
+            "message {message:?} should mention {needle:?}"
+        );
+    }
+}
+
+/// An owned C mesh handle (freed on drop).
+struct CMesh(*mut beltrami_mesh);
+
+impl CMesh {
+    fn new(mesh: &TriMesh) -> Self {
+        let coords = mesh.positions().as_flattened();
+        let indices = mesh.faces().as_flattened();
+        let mut out = null_mut();
+        let s = unsafe {
+            beltrami_mesh_new(
+                coords.as_ptr(),
+                coords.len(),
+                indices.as_ptr(),
+                indices.len(),
+                &mut out,
+            )
+        };
+        expect(s, BELTRAMI_OK, "");
+        Self(out)
+    }
+}
+
+impl Drop for CMesh {
+    fn drop(&mut self) {
+        unsafe { beltrami_mesh_free(self.0) }
+    }
+}
+
+struct COp(*mut beltrami_operator);
+
+impl COp {
+    fn new(mesh: &CMesh, scheme: beltrami_scheme, alpha: f64) -> Self {
+        let mut out = null_mut();
+        let s = unsafe { beltrami_operator_new(mesh.0, scheme.into(), alpha, &mut out) };
+        expect(s, BELTRAMI_OK, "");
+        Self(out)
+    }
+}
+
+impl Drop for COp {
+    fn drop(&mut self) {
+        unsafe { beltrami_operator_free(self.0) }
+    }
+}
+
+fn find_cbindgen(want: &str) -> Option<PathBuf> {
+    let mut candidates: Vec<PathBuf> = std::env::var_os("CBINDGEN")
+        .map(PathBuf::from)
+        .into_iter()
+        .collect();
+    candidates.push(PathBuf::from("cbindgen"));
+    if let Some(home) = std::env::var_os("HOME") {
+        candidates.push(Path::new(&home).join(".cargo/bin/cbindgen"));
+    }
+    candidates.into_iter().find(|c| {
+        Command::new(c)
+            .arg("--version")
+            .output()
+            .ok()
+            .is_some_and(|o| {
+                String::from_utf8_lossy(&o.stdout).split_whitespace().nth(1) == Some(want)
+            })
+    })
+}
+
+#[test]
+fn committed_header_matches_cbindgen_output() {
+    let config = std::fs::read_to_string(root().join("cbindgen.toml")).unwrap();
+    let want = config
+        .lines()
+        .find_map(|l| l.strip_prefix("# CBINDGEN_VERSION = "))
+        .expect("cbindgen.toml pins CBINDGEN_VERSION")
+        .trim()
+        .to_owned();
+    let Some(cbindgen) = find_cbindgen(&want) else {
+        eprintln!(
+            "\n*** SKIPPED: cbindgen {want} is not installed, so the committed header was NOT checked. \
+             Install it with `cargo install cbindgen --version {want} --locked` (scripts/test-cpp does). ***\n"
+        );
+        return;
+    };
+    let config = config
+        .replace("@BELTRAMI_VERSION_MAJOR@", env!("CARGO_PKG_VERSION_MAJOR"))
+        .replace("@BELTRAMI_VERSION_MINOR@", env!("CARGO_PKG_VERSION_MINOR"))
+        .replace("@BELTRAMI_VERSION_PATCH@", env!("CARGO_PKG_VERSION_PATCH"));
+    let dir = std::env::temp_dir().join(format!("beltrami-ffi-header-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("cbindgen.toml");
+    let out = dir.join("beltrami.h");
+    std::fs::write(&cfg, config).unwrap();
+    let status = Command::new(&cbindgen)
+        .current_dir(root())
+        .arg("--quiet")
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--output")
+        .arg(&out)
+        .arg("src/ffi/mod.rs")
+        .status()
+        .expect("run cbindgen");
+    assert!(status.success(), "cbindgen failed");
+    let fresh = std::fs::read_to_string(&out).unwrap();
+    let committed = std::fs::read_to_string(root().join("include/beltrami.h")).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    if fresh != committed {
+        let line = fresh
+            .lines()
+            .zip(committed.lines())
+            .position(|(a, b)| a != b)
+            .map_or_else(
+                || fresh.lines().count().min(committed.lines().count()),
+                |l| l,
+            );
+        panic!(
+            "include/beltrami.h is stale (first difference at line {}): run scripts/gen-header",
+            line + 1
+        );
+    }
+}
+
+#[test]
+fn version_macros_follow_cargo_toml() {
+    let header = std::fs::read_to_string(root().join("include/beltrami.h")).unwrap();
+    let cargo = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    // Read the version from Cargo.toml itself, not from the build's environment.
+    let version = cargo
+        .lines()
+        .find_map(|l| l.strip_prefix("version = \""))
+        .and_then(|l| l.strip_suffix('"'))
+        .expect("version in Cargo.toml");
+    let parts: Vec<&str> = version.split(['.', '-']).collect();
+    for (name, value) in ["MAJOR", "MINOR", "PATCH"].iter().zip(&parts) {
+        let line = format!("#define BELTRAMI_VERSION_{name} {value}\n");
+        assert!(header.contains(&line), "header lacks {line:?}");
+    }
+    let s = unsafe { CStr::from_ptr(beltrami_version_string()) };
+    assert_eq!(s.to_str().unwrap(), version);
+}
+
+#[test]
+fn panics_come_out_as_a_status_with_a_message() {
+    expect(
+        beltrami_debug_panic(),
+        BELTRAMI_PANIC,
+        "debug panic at element 37",
+    );
+    // The boundary survives: the next call works and clears the message.
+    let mut v = 0usize;
+    let mesh = CMesh::new(&shapes::tetrahedron());
+    let s = unsafe { beltrami_mesh_vertex_count(mesh.0, &mut v) };
+    expect(s, BELTRAMI_OK, "");
+    assert_eq!(v, 4);
+}
+
+#[test]
+fn mesh_construction_rejects_bad_input_and_names_the_element() {
+    let coords = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+    let sentinel = 0x1 as *mut beltrami_mesh;
+    let mut out = sentinel;
+    let cases: [(&[f64], &[u32], beltrami_status, &str); 5] = [
+        (
+            &coords,
+            &[0, 1, 5],
+            BELTRAMI_INVALID_MESH,
+            "face 0 refers to vertex 5",
+        ),
+        (
+            &coords,
+            &[0, 1, 1],
+            BELTRAMI_INVALID_MESH,
+            "vertex 1 more than once",
+        ),
+        (&coords, &[0, 1], BELTRAMI_INVALID_LENGTH, "indices"),
+        (
+            &coords[..8],
+            &[0, 1, 2],
+            BELTRAMI_INVALID_LENGTH,
+            "coordinates",
+        ),
+        (
+            &[0.0, 0.0, f64::NAN, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            &[0, 1, 2],
+            BELTRAMI_INVALID_MESH,
+            "vertex 0",
+        ),
+    ];
+    for (c, i, want, needle) in cases {
+        let s = unsafe { beltrami_mesh_new(c.as_ptr(), c.len(), i.as_ptr(), i.len(), &mut out) };
+        expect(s, want, needle);
+        assert_eq!(out, sentinel, "out-pointer written on failure");
+    }
+    // Two faces with the same orientation of an edge.
+    let quad = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0];
+    let bad = [0, 1, 2, 0, 2, 3, 2, 0, 3];
+    let s = unsafe { beltrami_mesh_new(quad.as_ptr(), 12, bad.as_ptr(), 9, &mut out) };
+    assert!(s == BELTRAMI_INVALID_MESH, "got {s:?}: {}", last_error());
+    assert_eq!(out, sentinel);
+    // NULLs.
+    let s = unsafe { beltrami_mesh_new(null(), 9, [0u32, 1, 2].as_ptr(), 3, &mut out) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "coords is NULL");
+    let s = unsafe { beltrami_mesh_new(coords.as_ptr(), 9, null(), 3, &mut out) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "indices is NULL");
+    let s = unsafe { beltrami_mesh_new(coords.as_ptr(), 9, [0u32, 1, 2].as_ptr(), 3, null_mut()) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "out_mesh is NULL");
+    assert_eq!(out, sentinel);
+    // Freeing NULL is fine.
+    unsafe {
+        beltrami_mesh_free(null_mut());
+        beltrami_operator_free(null_mut());
+    }
+}
+
+#[test]
+fn mesh_read_back_and_one_rings_equal_the_rust_topology() {
+    for mesh in [shapes::icosphere(1.0, 2), shapes::grid(4, 3)] {
+        let topology = Topology::new(&mesh).unwrap();
+        let c = CMesh::new(&mesh);
+        let (mut nv, mut nf) = (0usize, 0usize);
+        unsafe {
+            expect(beltrami_mesh_vertex_count(c.0, &mut nv), BELTRAMI_OK, "");
+            expect(beltrami_mesh_face_count(c.0, &mut nf), BELTRAMI_OK, "");
+        }
+        assert_eq!((nv, nf), (mesh.vertex_count(), mesh.face_count()));
+        let mut pos = vec![0.0; 3 * nv];
+        let mut faces = vec![0u32; 3 * nf];
+        let mut flags = vec![9u8; nv];
+        unsafe {
+            expect(
+                beltrami_mesh_positions(c.0, pos.as_mut_ptr(), pos.len()),
+                BELTRAMI_OK,
+                "",
+            );
+            expect(
+                beltrami_mesh_faces(c.0, faces.as_mut_ptr(), faces.len()),
+                BELTRAMI_OK,
+                "",
+            );
+            expect(
+                beltrami_mesh_boundary_flags(c.0, flags.as_mut_ptr(), nv),
+                BELTRAMI_OK,
+                "",
+            );
+            // One too few: rejected, and nothing written.
+            let mut short = vec![7.0; 3 * nv - 1];
+            expect(
+                beltrami_mesh_positions(c.0, short.as_mut_ptr(), short.len()),
+                BELTRAMI_INVALID_LENGTH,
+                &format!("expected {}", 3 * nv),
+            );
+            assert!(short.iter().all(|&x| x == 7.0));
+            expect(
+                beltrami_mesh_positions(c.0, null_mut(), 3 * nv),
+                BELTRAMI_NULL_ARGUMENT,
+                "out",
+            );
+            expect(
+                beltrami_mesh_positions(null(), pos.as_mut_ptr(), 3 * nv),
+                BELTRAMI_NULL_ARGUMENT,
+                "mesh",
+            );
+        }
+        assert_eq!(pos, mesh.positions().as_flattened());
+        assert_eq!(faces, mesh.faces().as_flattened());
+        for (i, &f) in flags.iter().enumerate() {
+            assert_eq!(f != 0, topology.is_boundary(i));
+        }
+        // Ask the size, then copy.
+        let mut total = usize::MAX;
+        unsafe {
+            expect(
+                beltrami_mesh_one_rings(c.0, null_mut(), 0, null_mut(), 0, &mut total),
+                BELTRAMI_OK,
+                "",
+            );
+        }
+        let mut offsets = vec![0u32; nv + 1];
+        let mut ring = vec![0u32; total];
+        unsafe {
+            expect(
+                beltrami_mesh_one_rings(
+                    c.0,
+                    offsets.as_mut_ptr(),
+                    nv + 1,
+                    ring.as_mut_ptr(),
+                    total - 1,
+                    &mut total,
+                ),
+                BELTRAMI_INVALID_LENGTH,
+                "ring",
+            );
+            expect(
+                beltrami_mesh_one_rings(
+                    c.0,
+                    offsets.as_mut_ptr(),
+                    nv + 1,
+                    ring.as_mut_ptr(),
+                    total,
+                    &mut total,
+                ),
+                BELTRAMI_OK,
+                "",
+            );
+        }
+        for i in 0..nv {
+            let r = &ring[offsets[i] as usize..offsets[i + 1] as usize];
+            assert_eq!(r, topology.one_ring(i), "one-ring of vertex {i}");
+        }
+    }
+}
+
+#[test]
+fn schemes_round_trip_through_names_and_bad_values_are_rejected() {
+    for scheme in Scheme::ALL {
+        let name = std::ffi::CString::new(scheme.name()).unwrap();
+        let mut out = RawScheme(u32::MAX);
+        let s = unsafe { beltrami_scheme_from_name(name.as_ptr(), &mut out) };
+        expect(s, BELTRAMI_OK, "");
+        let idx = Scheme::ALL
+            .iter()
+            .position(|s| s.name() == scheme.name())
+            .unwrap();
+        // The header's values are the order of the agreed list, which is Scheme::ALL's.
+        assert_eq!(out.0 as usize, idx, "{}", scheme.name());
+    }
+    let mut out = RawScheme(77);
+    let s = unsafe { beltrami_scheme_from_name(c"cotan".as_ptr(), &mut out) };
+    expect(s, BELTRAMI_INVALID_OPTION, "unknown scheme 'cotan'");
+    assert_eq!(out.0, 77);
+    let s = unsafe { beltrami_scheme_from_name(null(), &mut out) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "name");
+
+    let mesh = CMesh::new(&shapes::icosahedron(1.0));
+    let mut op = null_mut();
+    let s = unsafe { beltrami_operator_new(mesh.0, RawScheme(14), -1.0, &mut op) };
+    expect(s, BELTRAMI_INVALID_OPTION, "scheme value 14");
+    let s = unsafe {
+        beltrami_operator_new(
+            mesh.0,
+            beltrami_scheme::BELTRAMI_SCHEME_UMBRELLA_EDGE.into(),
+            f64::NAN,
+            &mut op,
+        )
+    };
+    expect(s, BELTRAMI_INVALID_OPTION, "alpha");
+    let s = unsafe { beltrami_gradient_new(mesh.0, RawGradient(2), &mut op) };
+    expect(s, BELTRAMI_INVALID_OPTION, "gradient value 2");
+    let s = unsafe {
+        beltrami_operator_new(
+            null(),
+            beltrami_scheme::BELTRAMI_SCHEME_MEYER.into(),
+            0.0,
+            &mut op,
+        )
+    };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "mesh");
+    assert!(op.is_null());
+}
+
+/// The classic schemes that are assembled today; each must give the Rust API's matrix exactly.
+const CLASSIC: [(beltrami_scheme, Scheme); 5] = [
+    (
+        beltrami_scheme::BELTRAMI_SCHEME_UMBRELLA_UNIFORM,
+        Scheme::UmbrellaUniform,
+    ),
+    (
+        beltrami_scheme::BELTRAMI_SCHEME_UMBRELLA_EDGE,
+        Scheme::UmbrellaEdge { alpha: -0.5 },
+    ),
+    (beltrami_scheme::BELTRAMI_SCHEME_MAYER, Scheme::Mayer),
+    (beltrami_scheme::BELTRAMI_SCHEME_DESBRUN, Scheme::Desbrun),
+    (beltrami_scheme::BELTRAMI_SCHEME_MEYER, Scheme::Meyer),
+];
+
+#[test]
+fn operators_and_curvature_equal_the_rust_api() {
+    let mesh = shapes::jittered_torus(1.0, 0.4, 24, 12, 0.2, 3);
+    let topology = Topology::new(&mesh).unwrap();
+    let n = mesh.vertex_count();
+    let c = CMesh::new(&mesh);
+    for (cs, rs) in CLASSIC {
+        let rust = assemble(&mesh, &topology, rs).unwrap();
+        let op = COp::new(&c, cs, -0.5);
+        let (mut rows, mut cols, mut nnz) = (0, 0, 0);
+        unsafe {
+            expect(
+                beltrami_operator_dims(op.0, &mut rows, &mut cols, &mut nnz),
+                BELTRAMI_OK,
+                "",
+            )
+        };
+        let m = rust.matrix();
+        assert_eq!((rows, cols, nnz), (m.nrows(), m.ncols(), m.nnz()));
+        let mut ro = vec![0usize; rows + 1];
+        let mut ci = vec![0u32; nnz];
+        let mut va = vec![0.0; nnz];
+        unsafe {
+            expect(
+                beltrami_operator_csr(
+                    op.0,
+                    ro.as_mut_ptr(),
+                    rows + 1,
+                    ci.as_mut_ptr(),
+                    nnz,
+                    va.as_mut_ptr(),
+                    nnz,
+                ),
+                BELTRAMI_OK,
+                "",
+            );
+        }
+        assert_eq!(ro, m.row_offsets());
+        assert_eq!(ci, m.col_indices());
+        assert_eq!(va, m.values(), "{rs}");
+
+        // L·1 = 0 for the consistent schemes, and apply equals the Rust apply bit for bit.
+        let f: Vec<f64> = mesh
+            .positions()
+            .iter()
+            .map(|p| p[0] * p[1] + p[2])
+            .collect();
+        let mut lf = vec![0.0; n];
+        unsafe {
+            expect(
+                beltrami_operator_apply(op.0, f.as_ptr(), n, lf.as_mut_ptr(), n),
+                BELTRAMI_OK,
+                "",
+            )
+        };
+        assert_eq!(lf, rust.apply(&f).unwrap());
+        let ones = vec![1.0; n];
+        unsafe {
+            expect(
+                beltrami_operator_apply(op.0, ones.as_ptr(), n, lf.as_mut_ptr(), n),
+                BELTRAMI_OK,
+                "",
+            )
+        };
+        let scale = m.values().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(lf.iter().all(|v| v.abs() <= 1e-12 * scale), "{rs}: L·1 ≠ 0");
+
+        let pos = mesh.positions().as_flattened();
+        let mut lx = vec![0.0; 3 * n];
+        unsafe {
+            expect(
+                beltrami_operator_apply_vec3(op.0, pos.as_ptr(), 3 * n, lx.as_mut_ptr(), 3 * n),
+                BELTRAMI_OK,
+                "",
+            )
+        };
+        assert_eq!(
+            lx,
+            rust.apply_vec3(mesh.positions()).unwrap().as_flattened()
+        );
+
+        let (mut h, mut hn, mut k, mut st) =
+            (vec![0.0; n], vec![0.0; 3 * n], vec![0.0; n], vec![0u8; n]);
+        unsafe {
+            expect(
+                beltrami_curvature(
+                    c.0,
+                    op.0,
+                    h.as_mut_ptr(),
+                    hn.as_mut_ptr(),
+                    k.as_mut_ptr(),
+                    st.as_mut_ptr(),
+                    n,
+                ),
+                BELTRAMI_OK,
+                "",
+            );
+        }
+        assert_eq!(
+            h,
+            curvature::mean_curvature(&mesh, &topology, &rust).unwrap()
+        );
+        assert_eq!(
+            hn,
+            curvature::mean_curvature_normal(&mesh, &rust)
+                .unwrap()
+                .as_flattened()
+        );
+        assert_eq!(k, curvature::gaussian_curvature(&mesh, &topology).0);
+        let want: Vec<u8> = rust.status().iter().map(|s| *s as u8).collect();
+        assert_eq!(st, want);
+        let mut vs = vec![0u8; n];
+        unsafe {
+            expect(
+                beltrami_operator_vertex_status(op.0, vs.as_mut_ptr(), n),
+                BELTRAMI_OK,
+                "",
+            )
+        };
+        assert_eq!(vs, want);
+    }
+}
+
+#[test]
+fn operator_calls_check_lengths_nulls_and_aliasing() {
+    let mesh = shapes::icosphere(1.0, 1);
+    let n = mesh.vertex_count();
+    let c = CMesh::new(&mesh);
+    let op = COp::new(&c, beltrami_scheme::BELTRAMI_SCHEME_MEYER, 0.0);
+    let f = vec![1.0; n];
+    let mut out = vec![5.0; n];
+    unsafe {
+        expect(
+            beltrami_operator_apply(op.0, f.as_ptr(), n - 1, out.as_mut_ptr(), n),
+            BELTRAMI_INVALID_LENGTH,
+            "f has length",
+        );
+        expect(
+            beltrami_operator_apply(op.0, f.as_ptr(), n, out.as_mut_ptr(), n + 1),
+            BELTRAMI_INVALID_LENGTH,
+            "out has length",
+        );
+        expect(
+            beltrami_operator_apply(op.0, null(), n, out.as_mut_ptr(), n),
+            BELTRAMI_NULL_ARGUMENT,
+            "f is NULL",
+        );
+        expect(
+            beltrami_operator_apply(null(), f.as_ptr(), n, out.as_mut_ptr(), n),
+            BELTRAMI_NULL_ARGUMENT,
+            "op is NULL",
+        );
+        expect(
+            beltrami_operator_apply(op.0, out.as_ptr(), n, out.as_mut_ptr(), n),
+            BELTRAMI_INVALID_OPTION,
+            "overlap",
+        );
+        let misaligned = (f.as_ptr() as *const u8).add(1) as *const f64;
+        expect(
+            beltrami_operator_apply(op.0, misaligned, n, out.as_mut_ptr(), n),
+            BELTRAMI_NULL_ARGUMENT,
+            "misaligned",
+        );
+        expect(
+            beltrami_operator_apply_vec3(op.0, f.as_ptr(), n, out.as_mut_ptr(), n),
+            BELTRAMI_INVALID_LENGTH,
+            "x has length",
+        );
+        expect(
+            beltrami_operator_csr(op.0, null_mut(), 0, null_mut(), 0, null_mut(), 0),
+            BELTRAMI_OK,
+            "",
+        );
+        let mut ro = vec![0usize; n];
+        expect(
+            beltrami_operator_csr(op.0, ro.as_mut_ptr(), n, null_mut(), 0, null_mut(), 0),
+            BELTRAMI_INVALID_LENGTH,
+            "row_offsets",
+        );
+        expect(
+            beltrami_curvature(
+                c.0,
+                op.0,
+                out.as_mut_ptr(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                n + 1,
+            ),
+            BELTRAMI_INVALID_LENGTH,
+            "n has length",
+        );
+        // An operator of another mesh.
+        let other = CMesh::new(&shapes::icosahedron(1.0));
+        expect(
+            beltrami_curvature(
+                other.0,
+                op.0,
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                12,
+            ),
+            BELTRAMI_INVALID_LENGTH,
+            "operator columns",
+        );
+    }
+    assert!(out.iter().all(|&v| v == 5.0), "outputs written on failure");
+}
+
+#[test]
+fn boundary_vertices_are_flagged_and_left_zero() {
+    let mesh = shapes::grid(5, 5);
+    let topology = Topology::new(&mesh).unwrap();
+    let n = mesh.vertex_count();
+    let c = CMesh::new(&mesh);
+    let op = COp::new(&c, beltrami_scheme::BELTRAMI_SCHEME_MEYER, 0.0);
+    let mut st = vec![0u8; n];
+    let mut h = vec![1.0; n];
+    unsafe {
+        expect(
+            beltrami_curvature(
+                c.0,
+                op.0,
+                h.as_mut_ptr(),
+                null_mut(),
+                null_mut(),
+                st.as_mut_ptr(),
+                n,
+            ),
+            BELTRAMI_OK,
+            "",
+        )
+    };
+    for i in 0..n {
+        assert_eq!(st[i] >= 16, topology.is_boundary(i), "vertex {i}");
+        // A flat grid: H = 0 everywhere (interior exactly zero up to rounding; boundary rows are zero).
+        assert!(h[i].abs() < 1e-12, "vertex {i}: H = {}", h[i]);
+    }
+}
+
+#[test]
+fn flow_entry_points_check_their_options() {
+    let mesh = CMesh::new(&shapes::icosphere(1.0, 1));
+    let mut o = std::mem::MaybeUninit::<beltrami_flow_options>::uninit();
+    unsafe {
+        expect(
+            beltrami_flow_options_default(o.as_mut_ptr()),
+            BELTRAMI_OK,
+            "",
+        )
+    };
+    let good = unsafe { o.assume_init() };
+    let mut bad = good;
+    bad.flow = RawFlow(9);
+    let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_INVALID_OPTION, "flow value 9");
+    let mut bad = good;
+    bad.dt = -1.0;
+    let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_INVALID_OPTION, "dt");
+    let s = unsafe { beltrami_smooth(mesh.0, null(), null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "options");
+    let mut out = null_mut();
+    let s = unsafe { beltrami_fill_holes(null(), &good, &mut out) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "mesh");
+    assert!(out.is_null());
+}
