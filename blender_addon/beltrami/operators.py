@@ -181,6 +181,7 @@ class _FlowOperator:
 
     def _start(self, context):
         obj = context.active_object
+        self._obj = obj  # the object the result belongs to, whatever becomes active meanwhile
         self._guard = _ModeGuard(obj)
         self._guard.__enter__()
         mesh = obj.data
@@ -206,7 +207,7 @@ class _FlowOperator:
                     raise error
                 self.report({"ERROR"}, _error_text(error))
                 return {"CANCELLED"}
-            self.apply(context.active_object.data, result)
+            self.apply(self._obj.data, result)
             return {"FINISHED"}
         finally:
             self._guard.__exit__()

@@ -49,12 +49,14 @@ def smooth_vs_laplacian(subdivisions):
         ours.append(timed(lambda: bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=1, dt=1e-3, implicit=True)))
         bpy.data.objects.remove(obj, do_unlink=True)
         core.append(timed(lambda: nat.smooth(p, t, flow="mcf", scheme="meyer", steps=1, dt=1e-3, implicit=True)))
+    # The modifier takes minutes at 164k vertices (its solve dominates): timed once.
+    for _ in range(1):
         obj = copy_of(base)
         mod = obj.modifiers.new("LaplacianSmooth", "LAPLACIANSMOOTH")  # defaults: 1 iteration
         theirs.append(timed(lambda: bpy.ops.object.modifier_apply(modifier=mod.name)))
         bpy.data.objects.remove(obj, do_unlink=True)
     a, b, c = min(ours), min(theirs), min(core)
-    print("smooth  %7d vertices  beltrami Smooth %.3f s (core %.3f s)  Laplacian Smooth modifier %.3f s  ratio %.1fx"
+    print("smooth  %7d vertices  beltrami Smooth %.3f s (core %.3f s)  Laplacian Smooth modifier %.2f s (once)  ratio %.0fx"
           % (n, a, c, b, b / a), flush=True)
     return n, a, b
 

@@ -12,13 +12,31 @@ import numpy as np  # noqa: E402
 
 from harness import (  # noqa: E402
     addon, activate, check, fresh_scene, ico_sphere, main, point_attribute, positions, run_cli,
-    set_positions, test, uv_sphere,
+    set_positions, test, triangles, uv_sphere,
 )
 
-# Schemes whose convergence theorem's conditions hold on these spheres: Xu's fitting operator at any
-# valence >= 5 (and its two-ring variant everywhere), and `auto`, which picks such an operator per vertex.
-CONVERGENT = ("fitting", "fitting-2ring", "auto")
+# Schemes whose convergence conditions hold at every vertex of these spheres: Meyer's Δ⁴ (valence 6 with
+# Theorem 2.1's symmetry, and the pole fans' symmetry), Xu's fitting operator Δᶠ (valence >= 5) and its
+# two-ring variant (any valence).
+CONVERGENT = ("meyer", "fitting", "fitting-2ring")
+# Schemes whose theorems need a regular valence-6 neighbourhood: checked on the ico sphere's vertices
+# whose two-ring has valence 6 throughout (the indirect operators reach that far).
+VALENCE_SIX = ("direct", "averaged-gradient", "loop-gradient")
 RADIUS = 2.0
+
+
+def regular_vertices(obj, rings=2):
+    """Vertices whose k-ring has valence 6 throughout (closed mesh: valence = faces at a vertex)."""
+    t = triangles(obj)
+    n = len(obj.data.vertices)
+    ok = np.bincount(t.ravel(), minlength=n) == 6
+    for _ in range(rings):
+        grown = ok.copy()
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            np.logical_and.at(grown, t[:, a], ok[t[:, b]])
+            np.logical_and.at(grown, t[:, b], ok[t[:, a]])
+        ok = grown
+    return ok
 
 
 def sphere_errors(obj, scheme):
@@ -34,7 +52,7 @@ def sphere_errors(obj, scheme):
 def uv_sphere_mean_curvature_is_one_over_r():
     worst = {}
     for scheme in CONVERGENT:
-        obj = uv_sphere(RADIUS, 64, 32)  # quads and triangle fans: triangulated for the computation
+        obj = uv_sphere(RADIUS, 128, 64)  # quads and triangle fans: triangulated for the computation
         err = sphere_errors(obj, scheme)
         worst[scheme] = err.max()
         check(err.max() < 0.01, "%s: max |H r - 1| = %.4f at vertex %d" % (scheme, err.max(), err.argmax()))
@@ -44,11 +62,14 @@ def uv_sphere_mean_curvature_is_one_over_r():
 @test
 def ico_sphere_mean_curvature_is_one_over_r():
     worst = {}
-    for scheme in CONVERGENT + ("meyer",):
-        obj = ico_sphere(RADIUS, 5)
+    for scheme in CONVERGENT + VALENCE_SIX:
+        # The indirect operators' constant is larger: one subdivision finer for them.
+        obj = ico_sphere(RADIUS, 6 if scheme in VALENCE_SIX else 5)
         err = sphere_errors(obj, scheme)
+        if scheme in VALENCE_SIX:
+            err = err[regular_vertices(obj)]
         worst[scheme] = err.max()
-        check(err.max() < 0.01, "%s: max |H r - 1| = %.4f at vertex %d" % (scheme, err.max(), err.argmax()))
+        check(err.max() < 0.01, "%s: max |H r - 1| = %.4f" % (scheme, err.max()))
     return ", ".join("%s %.2e" % kv for kv in worst.items())
 
 
