@@ -1,26 +1,209 @@
-//! ∇ᴬ (4.1)–(4.2) and ∇ᴸ (Section 4.2): discrete surface gradients as `3N × N` operators.
-//! (Being written.)
+//! Discrete surface gradients ∇ᴬ (paper (4.1)–(4.2)) and ∇ᴸ (Section 4.2), as `3N × N` operators:
+//! rows `3i, 3i+1, 3i+2` hold the x, y, z components of `∇f(p_i)`, so `∇f = G·f`.
+//!
+//! # ∇ᴬ, the averaged gradient
+//! On each triangle `T = (i, j, j₊)` the gradient of the linear interpolant is (4.1)
+//! `∇_T f = Σ_{v∈T} f_v ∇φ_v` with `∇φ_v = n_T × e_v / (2A_T)`, `e_v` the edge opposite `v` walked
+//! counter-clockwise and `n_T` the unit face normal — the paper's dot-product form, written with a
+//! cross product. The vertex gradient is the area average (4.2) `∇ᴬf(p_i) = Σ_T A_T ∇_T f / 𝒜(p_i)`,
+//! so each face contributes `½ n_T × e_v` and only the total area is divided by.
+//!
+//! **Boundary:** the area average over an open fan is still well defined, exact for linear `f` on a
+//! plane and first-order accurate, so boundary vertices get it with status [`VertexStatus::Valid`].
+//! (Theorem 4.1's second-order rate needs the symmetry (4.4), which no boundary fan has; the
+//! indirect Δᴬ therefore does not use gradients of boundary vertices, see [`super::indirect`].)
+//!
+//! # ∇ᴸ, the Loop limit gradient
+//! The Loop limit surface's tangents at `p_i` of valence `n` are the cos/sin masks over the one-ring
+//! `t̃₁ = (2/n) Σ_k cos(2π(k−1)/n) p_{j_k}`, `t̃₂ = (2/n) Σ_k sin(2π(k−1)/n) p_{j_k}` (the paper's
+//! `a₁⁰`, `a⁰_{n−1}`), the partials of `f` likewise, and `∇ᴸf = [t̃₁ t̃₂] G⁻¹ [∂̃₁f ∂̃₂f]ᵀ` with
+//! `G = [t̃₁ t̃₂]ᵀ[t̃₁ t̃₂]`. The paper's pair `t̃₁, t̃₂ = cos(2π/n) a₁⁰ + sin(2π/n) a⁰_{n−1}` spans the
+//! same plane by a non-singular `S`, so by Lemma 2.1 the gradient is the same. By (4.6) the masks
+//! sum to zero: ∇ᴸ depends neither on `p_i` nor on `f(p_i)` (the row has no entry at column `i`).
+//!
+//! **Boundary:** the masks need a closed ring: boundary vertices get [`VertexStatus::Boundary`] and
+//! zero rows. A ring whose tangents are (nearly) parallel, `det G ≤ 10⁻¹² g₁₁g₂₂`, is
+//! [`VertexStatus::Degenerate`].
+//!
+//! # Accuracy
+//! Both are exact for linear `f` on planar meshes, `O(h)` in general and `O(h²)` under (4.4)
+//! (Theorems 4.1, 4.2). Both are tangent to the mesh (∇ᴬ: to the faces; ∇ᴸ: to the limit tangent
+//! plane).
+//!
+//! # Cost
+//! O(valence) per vertex, no allocation per vertex; `3(n+1)` (∇ᴬ) or `3n` (∇ᴸ) entries per vertex.
 
-use crate::error::{Error, Result};
-use crate::mesh::{Topology, TriMesh};
-use crate::operator::Operator;
+use crate::error::Result;
+use crate::geometry::{add, cross, dot, is_degenerate, norm, scale, sub};
+use crate::mesh::{Topology, TriMesh, NO_VERTEX};
+use crate::operator::{assemble_rows, Operator, RowBuilder, Scheme, VertexStatus};
 
-/// ∇ᴬ, the area-averaged face gradient (4.2), as a `3N × N` operator.
+/// ∇ᴬ, the area-averaged face gradient (4.1)–(4.2), as a `3N × N` operator.
 ///
 /// # Errors
-/// Not yet available.
-pub fn averaged_gradient(_mesh: &TriMesh, _topology: &Topology) -> Result<Operator> {
-    Err(Error::Unsupported(
-        "averaged-gradient is not implemented yet".into(),
-    ))
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+///
+/// # Examples
+/// ```
+/// use beltrami::{operator::gradient, Topology};
+/// let mesh = beltrami::shapes::grid(4, 4);
+/// let topology = Topology::new(&mesh)?;
+/// let grad = gradient::averaged_gradient(&mesh, &topology)?;
+/// let f: Vec<f64> = mesh.positions().iter().map(|p| 2.0 * p[0] - p[1]).collect();
+/// let g = grad.apply(&f)?;
+/// assert!((g[3 * 12] - 2.0).abs() < 1e-12 && (g[3 * 12 + 1] + 1.0).abs() < 1e-12);
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    crate::operator::check_topology(mesh, topology)?;
+    let n = mesh.vertex_count();
+    let (matrix, status) = assemble_rows(n, n, 3, |i, row| averaged_row(mesh, topology, i, row));
+    Ok(Operator::new(Scheme::AveragedGradient, matrix, status))
+}
+
+fn averaged_row(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    row: &mut RowBuilder,
+) -> VertexStatus {
+    let pos = mesh.positions();
+    let ring = topology.one_ring(i);
+    let faces = topology.fan_faces(i);
+    let m = ring.len();
+    if m == 0 {
+        return VertexStatus::Isolated;
+    }
+    if faces
+        .iter()
+        .any(|&f| f != NO_VERTEX && mesh.is_degenerate(f as usize))
+    {
+        return VertexStatus::Degenerate;
+    }
+    let nf = topology.face_valence(i);
+    let p = pos[i];
+    let at = |k: usize| pos[ring[k % m] as usize];
+    // Doubled area of face k and its unit normal.
+    let face = |k: usize| {
+        let nn = cross(sub(at(k), p), sub(at(k + 1), p));
+        let l = norm(nn);
+        (l, scale(nn, 1.0 / l))
+    };
+    let area: f64 = (0..nf).map(|k| 0.5 * face(k).0).sum();
+    let s = 0.5 / area;
+    let mut centre = [0.0; 3];
+    // Contribution of the previous face to its j₊ (the current j_k); none before the first face of
+    // an open fan.
+    let mut carry = [0.0; 3];
+    let mut first = [0.0; 3];
+    for k in 0..nf {
+        let (_, nt) = face(k);
+        let (pj, pn) = (at(k), at(k + 1));
+        centre = add(centre, cross(nt, sub(pn, pj)));
+        let wj = add(carry, cross(nt, sub(p, pn)));
+        carry = cross(nt, sub(pj, p));
+        if k == 0 {
+            first = wj;
+        } else {
+            push3(row, ring[k], scale(wj, s));
+        }
+    }
+    if nf == m {
+        // Closed fan: the last face's j₊ is j_1.
+        push3(row, ring[0], scale(add(first, carry), s));
+    } else {
+        push3(row, ring[0], scale(first, s));
+        push3(row, ring[m - 1], scale(carry, s));
+    }
+    push3(row, i as u32, scale(centre, s));
+    VertexStatus::Valid
+}
+
+#[inline]
+fn push3(row: &mut RowBuilder, col: u32, w: [f64; 3]) {
+    row.add(0, col, w[0]);
+    row.add(1, col, w[1]);
+    row.add(2, col, w[2]);
 }
 
 /// ∇ᴸ, the Loop limit gradient (Section 4.2), as a `3N × N` operator.
 ///
 /// # Errors
-/// Not yet available.
-pub fn loop_gradient(_mesh: &TriMesh, _topology: &Topology) -> Result<Operator> {
-    Err(Error::Unsupported(
-        "loop-gradient is not implemented yet".into(),
-    ))
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    crate::operator::check_topology(mesh, topology)?;
+    let n = mesh.vertex_count();
+    let (matrix, status) = assemble_rows(n, n, 3, |i, row| loop_row(mesh, topology, i, row));
+    Ok(Operator::new(Scheme::LoopGradient, matrix, status))
+}
+
+fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, row: &mut RowBuilder) -> VertexStatus {
+    let (t1, t2) = match loop_frame(mesh, topology, i) {
+        Ok(t) => t,
+        Err(s) => return s,
+    };
+    let ring = topology.one_ring(i);
+    let n = ring.len();
+    // [t̃₁ t̃₂] G⁻¹ precomputed as two vectors a, b: weight of f_{j_k} is a·V1_k + b·V2_k.
+    let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
+    let det = g11 * g22 - g12 * g12;
+    let a = scale(sub(scale(t1, g22), scale(t2, g12)), 1.0 / det);
+    let b = scale(sub(scale(t2, g11), scale(t1, g12)), 1.0 / det);
+    let step = std::f64::consts::TAU / n as f64;
+    let c = 2.0 / n as f64;
+    for (k, &j) in ring.iter().enumerate() {
+        let (s, co) = (step * k as f64).sin_cos();
+        push3(row, j, add(scale(a, c * co), scale(b, c * s)));
+    }
+    VertexStatus::Valid
+}
+
+/// The Loop limit tangents `(t̃₁, t̃₂)` at interior vertex `i`, from the cos and sin masks
+/// `(2/n) Σ_k cos(2π(k−1)/n) p_{j_k}` and `(2/n) Σ_k sin(2π(k−1)/n) p_{j_k}` over the one-ring in
+/// [`Topology::one_ring`] order (the paper's `a₁⁰`, `a⁰_{n−1}`). Their cross product points along the
+/// mesh orientation's normal.
+///
+/// `None` at boundary, isolated or out-of-range vertices, a degenerate fan, or (nearly) parallel
+/// tangents.
+pub fn loop_tangents(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+) -> Option<([f64; 3], [f64; 3])> {
+    if i >= mesh.vertex_count() || mesh.vertex_count() != topology.vertex_count() {
+        return None;
+    }
+    loop_frame(mesh, topology, i).ok()
+}
+
+fn loop_frame(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+) -> std::result::Result<([f64; 3], [f64; 3]), VertexStatus> {
+    if let Some(s) = crate::operator::one_ring_status(mesh, topology, i) {
+        return Err(s);
+    }
+    let pos = mesh.positions();
+    let p = pos[i];
+    let ring = topology.one_ring(i);
+    let n = ring.len();
+    let step = std::f64::consts::TAU / n as f64;
+    let (mut t1, mut t2) = ([0.0; 3], [0.0; 3]);
+    // Differences p_j − p_i: the masks sum to zero (4.6), and differences keep far-from-origin
+    // meshes accurate.
+    for (k, &j) in ring.iter().enumerate() {
+        let (s, c) = (step * k as f64).sin_cos();
+        let d = sub(pos[j as usize], p);
+        t1 = add(t1, scale(d, c));
+        t2 = add(t2, scale(d, s));
+    }
+    let c = 2.0 / n as f64;
+    let (t1, t2) = (scale(t1, c), scale(t2, c));
+    let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
+    let det = g11 * g22 - g12 * g12;
+    if !(det > 1e-12 * g11 * g22) || is_degenerate(p, add(p, t1), add(p, t2)) {
+        return Err(VertexStatus::Degenerate);
+    }
+    Ok((t1, t2))
 }

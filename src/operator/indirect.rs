@@ -1,25 +1,139 @@
-//! Δᴬ and Δᴸ: the indirect discretization (3.3) built on ∇ᴬ and ∇ᴸ. (Being written.)
+//! Δᴬ and Δᴸ: the indirect discretization (3.3) of the Gauss formula (3.2),
+//!
+//! `Δf(p_i) = 1/(2𝒜(p_i)) Σ_j n̄_jᵀ [∇f(p_j) + ∇f(p_{j₊})]`,
+//!
+//! with `n̄_j` the outward normal of the edge `[p_j p_{j₊}]` in the face `(i, j, j₊)`, of length
+//! `‖p_j − p_{j₊}‖` ((3.6); computed as `e × N/‖N‖`, `e = p_{j₊} − p_j`, `N` the face normal), and
+//! `𝒜(p_i)` the total area of the fan. The gradient is ∇ᴬ (4.2) for Δᴬ, ∇ᴸ (Section 4.2) for Δᴸ
+//! ([`super::gradient`]); the row is composed from the gradient operator's rows, so
+//! `Δ = D·G` exactly, with `D` the `N × 3N` edge-flux matrix. Neighbour `j_k` receives
+//! `(n̄_{k−1} + n̄_k)/(2𝒜)` against its three gradient rows.
+//!
+//! Convention: the crate's (Δ = div ∇, `L·1 = 0` to rounding, `Δx = −(κ₁+κ₂) n`). Exact (zero) for
+//! linear `f` on planar meshes. Convergent (Corollary 3.1) where the neighbours' gradients are
+//! `O(h²)`, i.e. under (4.4) at every neighbour — the four- and three-directional grids.
+//!
+//! **Boundary and validity:** vertex `i` is valid iff it is interior with a non-degenerate fan and
+//! every neighbour is interior with a valid gradient row. A boundary neighbour's ∇ᴬ is defined but
+//! only first-order (no fan symmetry), which Corollary 3.1 does not allow, so such vertices are
+//! [`VertexStatus::NearBoundary`] for both Δᴬ and Δᴸ; a neighbour with a degenerate gradient makes
+//! the vertex [`VertexStatus::Degenerate`].
+//!
+//! Cost: one gradient assembly plus O(Σ_j valence(j)) per vertex (two-ring support, about 19
+//! columns at valence 6).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::Operator;
+use crate::operator::gradient::{averaged_gradient, loop_gradient};
+use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
 
-/// Δᴬ.
+/// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
 ///
 /// # Errors
-/// Not yet available.
-pub fn averaged_gradient_laplacian(_mesh: &TriMesh, _topology: &Topology) -> Result<Operator> {
-    Err(Error::Unsupported(
-        "averaged-gradient is not implemented yet".into(),
-    ))
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    let grad = averaged_gradient(mesh, topology)?;
+    Ok(compose(mesh, topology, &grad, Scheme::AveragedGradient))
 }
 
-/// Δᴸ.
+/// Δᴸ: (3.3) on the Loop limit gradient ∇ᴸ.
 ///
 /// # Errors
-/// Not yet available.
-pub fn loop_gradient_laplacian(_mesh: &TriMesh, _topology: &Topology) -> Result<Operator> {
-    Err(Error::Unsupported(
-        "loop-gradient is not implemented yet".into(),
-    ))
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+pub fn loop_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    let grad = loop_gradient(mesh, topology)?;
+    Ok(compose(mesh, topology, &grad, Scheme::LoopGradient))
+}
+
+/// (3.3) on an arbitrary `3N × N` gradient operator `grad` (rows `3j..3j+2` = x, y, z at `p_j`):
+/// the divergence of `grad` over each interior fan. Rows follow the validity rule of the module docs.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `grad` or `topology` does not match `mesh`.
+pub fn divergence_of(
+    mesh: &TriMesh,
+    topology: &Topology,
+    grad: &Operator,
+    scheme: Scheme,
+) -> Result<Operator> {
+    crate::operator::check_topology(mesh, topology)?;
+    let n = mesh.vertex_count();
+    if grad.matrix().nrows() != 3 * n || grad.matrix().ncols() != n || grad.status().len() != n {
+        return Err(crate::Error::LengthMismatch {
+            what: "gradient operator rows",
+            expected: 3 * n,
+            found: grad.matrix().nrows(),
+        });
+    }
+    Ok(compose(mesh, topology, grad, scheme))
+}
+
+fn compose(mesh: &TriMesh, topology: &Topology, grad: &Operator, scheme: Scheme) -> Operator {
+    let n = mesh.vertex_count();
+    let pos = mesh.positions();
+    let g = grad.matrix();
+    let gstatus = grad.status();
+    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
+        if let Some(s) = one_ring_status(mesh, topology, i) {
+            return s;
+        }
+        let ring = topology.one_ring(i);
+        let m = ring.len();
+        for &j in ring {
+            let j = j as usize;
+            if topology.is_boundary(j) {
+                return VertexStatus::NearBoundary;
+            }
+            if !gstatus[j].is_valid() {
+                return VertexStatus::Degenerate;
+            }
+        }
+        let p = pos[i];
+        let at = |k: usize| pos[ring[k % m] as usize];
+        // Doubled area of face (i, j_k, j_{k+1}) and its n̄_k = e × N / ‖N‖.
+        let face = |k: usize| {
+            let (a, b) = (at(k), at(k + 1));
+            let nn = cross(sub(a, p), sub(b, p));
+            let l = norm(nn);
+            (scale(cross(sub(b, a), nn), 1.0 / l), l)
+        };
+        let area2: f64 = (0..m).map(|k| face(k).1).sum();
+        // 1/(2𝒜) = 1/area2.
+        let s = 1.0 / area2;
+        let mut prev = face(m - 1).0;
+        for k in 0..m {
+            let cur = face(k).0;
+            // j_k borders the edges k−1 and k.
+            add_gradient_rows(g, ring[k] as usize, scale(add(prev, cur), s), row);
+            prev = cur;
+        }
+        VertexStatus::Valid
+    });
+    Operator::new(scheme, matrix, status)
+}
+
+/// Adds `w · [row 3j; row 3j+1; row 3j+2]` of the gradient matrix to `row`.
+#[inline]
+fn add_gradient_rows(
+    g: &crate::SparseMatrix,
+    j: usize,
+    w: [f64; 3],
+    row: &mut crate::operator::RowBuilder,
+) {
+    let (c0, v0) = g.row(3 * j);
+    let (c1, v1) = g.row(3 * j + 1);
+    let (c2, v2) = g.row(3 * j + 2);
+    if c0 == c1 && c1 == c2 {
+        // The gradient schemes store the same columns in all three rows: merge them here.
+        for (idx, &c) in c0.iter().enumerate() {
+            row.push(c, w[0] * v0[idx] + w[1] * v1[idx] + w[2] * v2[idx]);
+        }
+    } else {
+        for (r, (cs, vs)) in [(c0, v0), (c1, v1), (c2, v2)].into_iter().enumerate() {
+            for (&c, &v) in cs.iter().zip(vs) {
+                row.push(c, w[r] * v);
+            }
+        }
+    }
 }
