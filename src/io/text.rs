@@ -25,9 +25,7 @@ impl<'a> Tokens<'a> {
             if !b.is_ascii_whitespace() {
                 break;
             }
-            if b == b'\n' {
-                self.line += 1;
-            }
+            self.newline(b);
             self.pos += 1;
         }
         if self.pos >= self.data.len() {
@@ -47,11 +45,19 @@ impl<'a> Tokens<'a> {
     /// Skips the rest of the current line (used for free text such as an STL solid's name).
     pub(crate) fn skip_line(&mut self) {
         while let Some(&b) = self.data.get(self.pos) {
+            self.newline(b);
             self.pos += 1;
             if b == b'\n' {
-                self.line += 1;
                 return;
             }
+        }
+    }
+
+    /// Counts a newline at `pos`, except the file's final one: at the end of the data the
+    /// scanner stays on the last line, which is where an "ends before" error belongs.
+    fn newline(&mut self, b: u8) {
+        if b == b'\n' && self.pos + 1 < self.data.len() {
+            self.line += 1;
         }
     }
 
