@@ -1,1 +1,399 @@
-//! Geometric flows of the paper's Section 6. (Being written.)
+//! Geometric flows of the paper's Section 6: mean curvature flow, averaged (volume-preserving) mean
+//! curvature flow, surface diffusion and Willmore flow, with any of the crate's discrete Δ.
+//!
+//! # Conventions (the one place for them)
+//! The crate's: `L ≈ Δ = div ∇`, `Δx = −(κ₁+κ₂) n = −2H n` for the outward unit normal `n`,
+//! `H = (κ₁+κ₂)/2 > 0` on a sphere. `K = κ₁κ₂` (angle defect over the mixed area). The flows, as
+//! velocities of the vertices:
+//!
+//! | flow | CLI | velocity `∂x/∂t` | on a sphere of radius `r` |
+//! |---|---|---|---|
+//! | mean curvature | `mcf` | `a·Δx = −2aH n` | shrinks: `r(t)² = r₀² − 4t` |
+//! | averaged mean curvature | `amcf` | `a·Δx + c n`, `c` keeping the volume | stays |
+//! | surface diffusion | `sdf` | `a·(Δ_M H) n` | stays |
+//! | Willmore | `willmore` | `a·(Δ_M H + 2H(H² − K)) n` | stays |
+//!
+//! `a(x) = A_i/Ā` (the paper's adaptive speed: barycentric vertex area over its mean) when
+//! [`FlowOptions::adaptive`] is set, else 1. In the paper's words the last two are "normal velocity
+//! `−Δ_M H`" and "`−(Δ_M H + 2H(H²−K))`" along the mean curvature normal `−n` (inward on convex
+//! parts). The paper writes the smoothing flow as `∂x/∂t = −a(x)Δ_M x` with the opposite sign of
+//! Δ; both shrink spheres. Mean curvature flow moves along the full `Δx` (which has a small
+//! tangential part on irregular meshes); the fourth-order flows move along vertex normals only.
+//! `H_i = −½⟨(Lx)_i, n_i⟩` with the area-weighted vertex normal; `Δ_M H` is `L` applied to it.
+//!
+//! # Time stepping
+//! - [`Stepping::Explicit`]: forward Euler. Before each step the stability bound is estimated from
+//!   the operator by Gershgorin's theorem, `ρ = maxᵢ aᵢ(|Lᵢᵢ| + Σⱼ|Lᵢⱼ|)`: `dt ≤ 2/ρ` for the
+//!   second-order flows, `dt ≤ 4/ρ²` for the fourth-order ones (their operator is `≈ ½aL²`).
+//!   The bound is conservative by up to about 2 (4 for fourth order) on regular meshes.
+//! - [`Stepping::SemiImplicit`]: the operator (and the normals) are assembled on the current surface,
+//!   the new positions solved implicitly, as in Desbrun et al.'s implicit fairing. Second order:
+//!   `(I − dt·A·L) x⁺ = x`. When `L = D⁻¹C` with `C` symmetric (Δ³, Δ⁴, the umbrellas: found by
+//!   propagating `dᵢ/dⱼ = Lⱼᵢ/Lᵢⱼ` over the mesh and checking every edge) the rows are multiplied
+//!   by `dᵢ/aᵢ`, giving the symmetric positive definite `(D A⁻¹ − dt C) x⁺ = D A⁻¹ x`, solved by
+//!   sparse Cholesky; otherwise (Δ², Xu's operators) by sparse LU. Fourth order: the splitting
+//!   into two second-order systems `H⁺ = −½ n·L x⁺`, `Y⁺ = L H⁺`, `x⁺ = x + dt·a·(Y⁺ + g) n`
+//!   (normals frozen; `g = 2H(H²−K)` for Willmore, explicit; 0 for surface diffusion), with `x⁺`
+//!   eliminated: one sparse LU of size `|H unknowns| + |free vertices|`.
+//!   The pattern is analysed symbolically once ([`SparseSolver`]) and refactored numerically each
+//!   step while it does not change.
+//!
+//! # Constraints and invalid rows
+//! A vertex moves only when it is not fixed by the caller, not fixed by the [`Constraint`]
+//! (boundary for G⁰; boundary and its one-ring for G¹), **and its operator row is valid**: vertices
+//! whose row is invalid (boundary, support leaving the mesh, degenerate) are held fixed, so they
+//! never move free vertices into garbage. In the fourth-order flows `H` is taken as 0 at vertices
+//! with invalid rows (a Navier-type condition at an open boundary); under
+//! [`Constraint::FixedBoundaryRing`] the fixed ring has valid rows, so `H` there comes from the
+//! surface and the result joins it with G¹ continuity.
+//!
+//! # Divergence guard
+//! An explicit step above the stability bound, a step producing a non-finite position, one moving a
+//! vertex by more than half the bounding-box diagonal, or one raising the energy (area; `∫H²dA` for
+//! Willmore) by more than 5 % stops with [`Error::Diverged`] naming the step and a suggested dt; the
+//! mesh is left at the last good positions. A progress callback returning `false` stops with
+//! [`Error::Cancelled`], also at the last good positions.
+
+mod measure;
+mod solver;
+mod step;
+
+pub use measure::{area, vertex_areas, volume, willmore_energy};
+pub use solver::{Factorization, SparseSolver};
+
+use crate::error::{Error, Result};
+use crate::mesh::{Topology, TriMesh};
+use crate::operator::{assemble, Operator, Scheme};
+
+/// A geometric flow.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Mean curvature flow `∂x/∂t = Δx`: `mcf`.
+    MeanCurvature,
+    /// Averaged (volume-preserving) mean curvature flow: `amcf`.
+    AveragedMeanCurvature,
+    /// Surface diffusion `∂x/∂t = (Δ_M H) n`: `sdf`.
+    SurfaceDiffusion,
+    /// Willmore flow `∂x/∂t = (Δ_M H + 2H(H² − K)) n`: `willmore`.
+    Willmore,
+}
+
+impl Flow {
+    /// Every flow.
+    pub const ALL: [Flow; 4] = [
+        Flow::MeanCurvature,
+        Flow::AveragedMeanCurvature,
+        Flow::SurfaceDiffusion,
+        Flow::Willmore,
+    ];
+
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Flow::MeanCurvature => "mcf",
+            Flow::AveragedMeanCurvature => "amcf",
+            Flow::SurfaceDiffusion => "sdf",
+            Flow::Willmore => "willmore",
+        }
+    }
+
+    /// Parses a CLI name.
+    ///
+    /// # Errors
+    /// [`Error::InvalidOption`] listing the known names.
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|f| f.name() == name)
+            .ok_or_else(|| Error::InvalidOption {
+                name: "flow",
+                message: format!("unknown flow '{name}'; known: mcf, amcf, sdf, willmore"),
+            })
+    }
+
+    /// Whether the flow is of fourth order (surface diffusion, Willmore).
+    pub fn is_fourth_order(self) -> bool {
+        matches!(self, Flow::SurfaceDiffusion | Flow::Willmore)
+    }
+}
+
+impl std::str::FromStr for Flow {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Flow::from_name(s)
+    }
+}
+
+/// The time-stepping scheme.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stepping {
+    /// Forward Euler, with the stability bound checked before every step.
+    Explicit,
+    /// Operator on the current surface, positions solved implicitly (sparse Cholesky or LU).
+    SemiImplicit,
+}
+
+/// Which vertices are held besides the caller's.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Constraint {
+    /// Only the caller's fixed vertices (and those with invalid rows).
+    Free,
+    /// G⁰: also every boundary vertex.
+    FixedBoundary,
+    /// G¹: also every boundary vertex and its one-ring.
+    FixedBoundaryRing,
+}
+
+/// Options of [`evolve`].
+#[non_exhaustive]
+#[derive(Debug, Clone)]
+pub struct FlowOptions {
+    /// The flow. Default: [`Flow::MeanCurvature`].
+    pub flow: Flow,
+    /// The discrete Δ. Default: [`Scheme::Meyer`].
+    pub scheme: Scheme,
+    /// Number of time steps. Default: 10.
+    pub steps: usize,
+    /// Time step (in the mesh's units: length² for second order, length⁴ for fourth). Default: 1e-3,
+    /// the paper's.
+    pub dt: f64,
+    /// Time stepping. Default: [`Stepping::SemiImplicit`].
+    pub stepping: Stepping,
+    /// The paper's adaptive speed `a = A_i/Ā`. Default: `false`.
+    pub adaptive: bool,
+    /// After every step, a uniform normal offset of the moving vertices restores the initial volume
+    /// (any flow; averaged mean curvature flow keeps each step's volume anyway). Default: `false`.
+    pub preserve_volume: bool,
+    /// Vertices held besides the caller's. Default: [`Constraint::Free`].
+    pub constraint: Constraint,
+}
+
+impl Default for FlowOptions {
+    fn default() -> Self {
+        Self {
+            flow: Flow::MeanCurvature,
+            scheme: Scheme::Meyer,
+            steps: 10,
+            dt: 1e-3,
+            stepping: Stepping::SemiImplicit,
+            adaptive: false,
+            preserve_volume: false,
+            constraint: Constraint::Free,
+        }
+    }
+}
+
+/// What [`evolve`] did.
+#[non_exhaustive]
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowReport {
+    /// Steps completed.
+    pub steps_taken: usize,
+    /// The flow's energy before the first step and after each: area for mean curvature flow, its
+    /// averaged form and surface diffusion; `∫H² dA` for Willmore flow.
+    pub energy: Vec<f64>,
+    /// Enclosed (signed cone) volume before the first step and after each.
+    pub volume: Vec<f64>,
+    /// Surface area before the first step and after each.
+    pub area: Vec<f64>,
+    /// The factorisation used by the semi-implicit steps (`None` for explicit ones).
+    pub factorization: Option<Factorization>,
+    /// Symbolic analyses done (1 when the pattern never changed).
+    pub symbolic_factorizations: usize,
+    /// Vertices held fixed in the last step (caller's, constraint's and invalid rows).
+    pub held_fixed: usize,
+}
+
+/// Evolves `mesh` by the flow of `options`. `fixed` (one flag per vertex) holds vertices in place;
+/// `progress(step, total)` is called after every step and cancels by returning `false`.
+///
+/// # Errors
+/// [`Error::InvalidOption`] for a non-positive or non-finite dt; [`Error::LengthMismatch`] for
+/// `fixed` or `topology` of another size; the operator's errors ([`Error::Unsupported`] for a scheme
+/// not available); [`Error::FactorizationFailed`]; [`Error::Diverged`]; [`Error::Cancelled`]. On
+/// every error the mesh is left at its last good positions.
+///
+/// # Examples
+/// ```
+/// use beltrami::flow::{evolve, FlowOptions};
+/// let mut mesh = beltrami::shapes::icosphere(1.0, 2);
+/// let topology = beltrami::Topology::new(&mesh)?;
+/// let mut options = FlowOptions::default();
+/// options.dt = 0.01;
+/// let report = evolve(&mut mesh, &topology, &options, None, &mut |_, _| true)?;
+/// // Mean curvature flow shrinks the sphere: r² ≈ 1 − 4·0.1.
+/// assert!(report.area.last().unwrap() < &report.area[0]);
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn evolve(
+    mesh: &mut TriMesh,
+    topology: &Topology,
+    options: &FlowOptions,
+    fixed: Option<&[bool]>,
+    progress: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<FlowReport> {
+    evolve_with(mesh, topology, options, fixed, None, progress)
+}
+
+/// The explicit stability bound of [`evolve`]'s first step on `mesh` (see the module docs): a dt
+/// at or below it passes the guard.
+///
+/// # Errors
+/// The operator's errors; [`Error::LengthMismatch`].
+pub fn stable_time_step(mesh: &TriMesh, topology: &Topology, options: &FlowOptions) -> Result<f64> {
+    let held = constraint_mask(topology, options.constraint, None);
+    let state = step::State::new(mesh, topology, options, None)?;
+    Ok(step::explicit_bound(&state, options, &held, None))
+}
+
+/// [`evolve`] with vertices where `H` is prescribed as 0 (`h_zero`, fourth-order flows): the G⁰
+/// condition of fairing.
+pub(crate) fn evolve_with(
+    mesh: &mut TriMesh,
+    topology: &Topology,
+    options: &FlowOptions,
+    fixed: Option<&[bool]>,
+    h_zero: Option<&[bool]>,
+    progress: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<FlowReport> {
+    crate::operator::check_topology(mesh, topology)?;
+    if !(options.dt > 0.0 && options.dt.is_finite()) {
+        return Err(Error::InvalidOption {
+            name: "dt",
+            message: format!("must be positive and finite, got {}", options.dt),
+        });
+    }
+    let n = mesh.vertex_count();
+    for (what, mask) in [("fixed", fixed), ("h_zero", h_zero)] {
+        if let Some(m) = mask {
+            if m.len() != n {
+                return Err(Error::LengthMismatch {
+                    what,
+                    expected: n,
+                    found: m.len(),
+                });
+            }
+        }
+    }
+    let held = constraint_mask(topology, options.constraint, fixed);
+    let diagonal = {
+        let (lo, hi) = mesh.bounding_box();
+        crate::geometry::norm(crate::geometry::sub(hi, lo))
+    };
+    let initial_volume = volume(mesh.positions(), mesh.faces());
+    let mut engine = step::Engine::default();
+    let mut state = step::State::new(mesh, topology, options, h_zero)?;
+    let mut report = FlowReport {
+        steps_taken: 0,
+        energy: vec![state.energy],
+        volume: vec![initial_volume],
+        area: vec![area(mesh.positions(), mesh.faces())],
+        factorization: None,
+        symbolic_factorizations: 0,
+        held_fixed: 0,
+    };
+    for k in 0..options.steps {
+        let last_good = mesh.positions().to_vec();
+        let (mut next, moving) = engine.step(mesh, &state, options, &held, h_zero, k)?;
+        report.held_fixed = moving.iter().filter(|&&m| !m).count();
+        let target = if options.preserve_volume {
+            Some(initial_volume)
+        } else if options.flow == Flow::AveragedMeanCurvature {
+            Some(*report.volume.last().expect("initial volume"))
+        } else {
+            None
+        };
+        if let Some(v) = target {
+            step::restore_volume(&mut next, mesh.faces(), &moving, v);
+        }
+        let suggested = if options.stepping == Stepping::Explicit {
+            0.5 * options.dt
+        } else {
+            0.25 * options.dt
+        };
+        if let Some(reason) = step::check_positions(&last_good, &next, diagonal) {
+            return Err(Error::Diverged {
+                step: k,
+                reason,
+                suggested_dt: suggested,
+            });
+        }
+        mesh.set_positions(next)?;
+        let new_state = match step::State::new(mesh, topology, options, h_zero) {
+            Ok(s) => s,
+            Err(e) => {
+                mesh.set_positions(last_good)?;
+                return Err(e);
+            }
+        };
+        let scale = state.energy.abs().max(1e-300);
+        if !new_state.energy.is_finite() || new_state.energy > state.energy + 0.05 * scale {
+            let reason = format!(
+                "the energy jumped from {:.6e} to {:.6e}",
+                state.energy, new_state.energy
+            );
+            mesh.set_positions(last_good)?;
+            return Err(Error::Diverged {
+                step: k,
+                reason,
+                suggested_dt: suggested,
+            });
+        }
+        state = new_state;
+        report.steps_taken = k + 1;
+        report.energy.push(state.energy);
+        report.volume.push(volume(mesh.positions(), mesh.faces()));
+        report.area.push(area(mesh.positions(), mesh.faces()));
+        report.factorization = engine.solver.factorization();
+        report.symbolic_factorizations = engine.solver.symbolic_count();
+        if !progress(k + 1, options.steps) {
+            return Err(Error::Cancelled { step: k + 1 });
+        }
+    }
+    Ok(report)
+}
+
+/// The caller's fixed vertices plus those of the constraint.
+fn constraint_mask(
+    topology: &Topology,
+    constraint: Constraint,
+    fixed: Option<&[bool]>,
+) -> Vec<bool> {
+    let n = topology.vertex_count();
+    let mut held: Vec<bool> = match fixed {
+        Some(f) => f.to_vec(),
+        None => vec![false; n],
+    };
+    match constraint {
+        Constraint::Free => {}
+        Constraint::FixedBoundary => {
+            for (h, &b) in held.iter_mut().zip(topology.boundary_flags()) {
+                *h |= b;
+            }
+        }
+        Constraint::FixedBoundaryRing => {
+            for i in 0..n {
+                if topology.is_boundary(i) {
+                    held[i] = true;
+                    for &j in topology.one_ring(i) {
+                        held[j as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+    held
+}
+
+/// Assembles the operator and fails early with the scheme's own error.
+pub(crate) fn operator_for(
+    mesh: &TriMesh,
+    topology: &Topology,
+    scheme: Scheme,
+) -> Result<Operator> {
+    assemble(mesh, topology, scheme)
+}

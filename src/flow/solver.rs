@@ -1,0 +1,254 @@
+//! A sparse direct solver that factorises a pattern once and refactors numerically: the repeated
+//! work of every semi-implicit flow step.
+//!
+//! The matrix is handed over as CSR arrays (`row_offsets`, sorted `cols`, `values`). A symmetric
+//! positive definite matrix is factorised by faer's sparse Cholesky (CSR = CSC for a symmetric
+//! matrix, and only its lower half is read); any other by faer's sparse LU applied to the
+//! transpose (CSR of `A` is CSC of `Aᵀ`), solved with `Aᵀᵀ`. The symbolic analysis (fill-reducing
+//! ordering, elimination tree, supernodes) is kept as long as the pattern stays the same; a new
+//! pattern, or a Cholesky that finds the matrix not positive definite, triggers a new analysis.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{MatMut, Side};
+
+use crate::error::{Error, Result};
+
+/// Which factorisation a [`SparseSolver`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Factorization {
+    /// Sparse Cholesky `LLᵀ` (symmetric positive definite systems).
+    Cholesky,
+    /// Sparse LU with partial pivoting (any non-singular system).
+    Lu,
+}
+
+impl Factorization {
+    /// A short lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Factorization::Cholesky => "cholesky",
+            Factorization::Lu => "lu",
+        }
+    }
+}
+
+enum Symbolic {
+    Llt(SymbolicLlt<usize>),
+    Lu(SymbolicLu<usize>),
+}
+
+enum Numeric {
+    Llt(Llt<usize, f64>),
+    Lu(Lu<usize, f64>),
+}
+
+/// Factorises square sparse systems that share one pattern: symbolic analysis once, numeric
+/// factorisation per call of [`SparseSolver::factorize`].
+pub struct SparseSolver {
+    n: usize,
+    row_offsets: Vec<usize>,
+    cols: Vec<usize>,
+    symbolic: Option<(Factorization, Symbolic)>,
+    numeric: Option<Numeric>,
+    symbolic_count: usize,
+}
+
+impl std::fmt::Debug for SparseSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseSolver")
+            .field("n", &self.n)
+            .field("nnz", &self.cols.len())
+            .field("factorization", &self.factorization())
+            .field("symbolic_count", &self.symbolic_count)
+            .finish()
+    }
+}
+
+impl Default for SparseSolver {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SparseSolver {
+    /// An empty solver; the first [`SparseSolver::factorize`] analyses the pattern.
+    pub fn new() -> Self {
+        Self {
+            n: 0,
+            row_offsets: Vec::new(),
+            cols: Vec::new(),
+            symbolic: None,
+            numeric: None,
+            symbolic_count: 0,
+        }
+    }
+
+    /// How many symbolic analyses were done so far (1 when the pattern never changed).
+    pub fn symbolic_count(&self) -> usize {
+        self.symbolic_count
+    }
+
+    /// The factorisation in use, once one was computed.
+    pub fn factorization(&self) -> Option<Factorization> {
+        self.symbolic.as_ref().map(|s| s.0)
+    }
+
+    /// Factorises the `n × n` matrix given in CSR form. `symmetric` promises that the matrix is
+    /// symmetric (and asks for Cholesky); when Cholesky fails it falls back to LU.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] for inconsistent arrays, [`Error::FactorizationFailed`] when the
+    /// matrix is singular.
+    pub fn factorize(
+        &mut self,
+        n: usize,
+        row_offsets: &[usize],
+        cols: &[usize],
+        values: &[f64],
+        symmetric: bool,
+    ) -> Result<()> {
+        if row_offsets.len() != n + 1 || row_offsets[n] != cols.len() || cols.len() != values.len()
+        {
+            return Err(Error::LengthMismatch {
+                what: "system matrix",
+                expected: row_offsets.last().copied().unwrap_or(0),
+                found: values.len(),
+            });
+        }
+        let wanted = if symmetric {
+            Factorization::Cholesky
+        } else {
+            Factorization::Lu
+        };
+        let same_pattern = self.n == n && self.row_offsets == row_offsets && self.cols == cols;
+        let same_kind = self.symbolic.as_ref().map(|s| s.0) == Some(wanted);
+        if !(same_pattern && same_kind) {
+            self.n = n;
+            self.row_offsets.clear();
+            self.row_offsets.extend_from_slice(row_offsets);
+            self.cols.clear();
+            self.cols.extend_from_slice(cols);
+            self.analyse(wanted)?;
+        }
+        self.numeric = None;
+        let result = self.numeric_factorize(values);
+        match result {
+            Err(_) if wanted == Factorization::Cholesky => {
+                // Not positive definite after all (e.g. a scheme with negative weights): LU.
+                self.analyse(Factorization::Lu)?;
+                self.numeric_factorize(values)
+            }
+            r => r,
+        }
+    }
+
+    fn pattern(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.row_offsets, None, &self.cols)
+    }
+
+    fn analyse(&mut self, kind: Factorization) -> Result<()> {
+        let pattern = self.pattern();
+        let symbolic = match kind {
+            Factorization::Cholesky => {
+                SymbolicLlt::try_new(pattern, Side::Lower).map(Symbolic::Llt)
+            }
+            Factorization::Lu => SymbolicLu::try_new(pattern).map(Symbolic::Lu),
+        }
+        .map_err(|e| Error::FactorizationFailed {
+            message: format!("symbolic analysis: {e:?}"),
+        })?;
+        self.symbolic = Some((kind, symbolic));
+        self.symbolic_count += 1;
+        Ok(())
+    }
+
+    fn numeric_factorize(&mut self, values: &[f64]) -> Result<()> {
+        let pattern = self.pattern();
+        let mat = SparseColMatRef::new(pattern, values);
+        let numeric = match &self.symbolic {
+            Some((_, Symbolic::Llt(s))) => Llt::try_new_with_symbolic(s.clone(), mat, Side::Lower)
+                .map(Numeric::Llt)
+                .map_err(|e| format!("{e:?}")),
+            Some((_, Symbolic::Lu(s))) => Lu::try_new_with_symbolic(s.clone(), mat)
+                .map(Numeric::Lu)
+                .map_err(|e| format!("{e:?}")),
+            None => Err("no symbolic factorisation".to_string()),
+        }
+        .map_err(|message| Error::FactorizationFailed { message })?;
+        self.numeric = Some(numeric);
+        Ok(())
+    }
+
+    /// Solves `A X = B` in place for `ncols` right-hand sides stored column after column in `rhs`.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] when `rhs` is not `n · ncols` long, [`Error::FactorizationFailed`]
+    /// when nothing was factorised, or the solution is not finite (a numerically singular system).
+    pub fn solve_in_place(&self, rhs: &mut [f64], ncols: usize) -> Result<()> {
+        if rhs.len() != self.n * ncols {
+            return Err(Error::LengthMismatch {
+                what: "right-hand side",
+                expected: self.n * ncols,
+                found: rhs.len(),
+            });
+        }
+        let b = MatMut::from_column_major_slice_mut(rhs, self.n, ncols);
+        match &self.numeric {
+            Some(Numeric::Llt(f)) => f.solve_in_place(b),
+            // The stored pattern is CSC of Aᵀ, so A x = b is the transposed solve.
+            Some(Numeric::Lu(f)) => f.solve_transpose_in_place(b),
+            None => {
+                return Err(Error::FactorizationFailed {
+                    message: "solve before factorisation".into(),
+                })
+            }
+        }
+        if rhs.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(Error::FactorizationFailed {
+                message: "the solution is not finite (singular system)".into(),
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3×3 SPD tridiagonal system and a non-symmetric one, against hand-solved answers.
+    #[test]
+    fn solves_small_systems() {
+        // [[4,1,0],[1,4,1],[0,1,4]] x = [1,2,3]  →  x = (1/56)[ 6, 32... ] checked by residual.
+        let ro = [0, 2, 5, 7];
+        let cols = [0, 1, 0, 1, 2, 1, 2];
+        let vals = [4.0, 1.0, 1.0, 4.0, 1.0, 1.0, 4.0];
+        let mut s = SparseSolver::new();
+        s.factorize(3, &ro, &cols, &vals, true).unwrap();
+        assert_eq!(s.factorization(), Some(Factorization::Cholesky));
+        let mut b = [1.0, 2.0, 3.0];
+        s.solve_in_place(&mut b, 1).unwrap();
+        let r = [
+            4.0 * b[0] + b[1] - 1.0,
+            b[0] + 4.0 * b[1] + b[2] - 2.0,
+            b[1] + 4.0 * b[2] - 3.0,
+        ];
+        assert!(r.iter().all(|v| v.abs() < 1e-12), "{r:?}");
+        // Refactor with new values, same pattern: no new analysis.
+        let vals2 = [5.0, 1.0, 1.0, 5.0, 1.0, 1.0, 5.0];
+        s.factorize(3, &ro, &cols, &vals2, true).unwrap();
+        assert_eq!(s.symbolic_count(), 1);
+        // Non-symmetric: [[2,1,0],[0,3,1],[1,0,4]].
+        let ro = [0, 2, 4, 6];
+        let cols = [0, 1, 1, 2, 0, 2];
+        let vals = [2.0, 1.0, 3.0, 1.0, 1.0, 4.0];
+        let mut lu = SparseSolver::new();
+        lu.factorize(3, &ro, &cols, &vals, false).unwrap();
+        let mut b = [3.0, 4.0, 5.0]; // x = (1, 1, 1)
+        lu.solve_in_place(&mut b, 1).unwrap();
+        assert!(b.iter().all(|v| (v - 1.0).abs() < 1e-12), "{b:?}");
+    }
+}
