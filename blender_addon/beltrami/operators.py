@@ -143,6 +143,10 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
         return {"FINISHED"}
 
 
+#: Flow jobs running on worker threads (modal operators); the panel and tests can look at them.
+RUNNING = set()
+
+
 class _FlowJob:
     """One call into the core on a worker thread; the progress callback only records and asks
     whether to stop, so Blender's data is touched on the main thread alone."""
@@ -249,6 +253,7 @@ class _FlowOperator:
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
+        RUNNING.add(self._job)
         self._job.thread.start()
         return {"RUNNING_MODAL"}
 
@@ -263,16 +268,30 @@ class _FlowOperator:
                 return {"RUNNING_MODAL"}
             context.window_manager.event_timer_remove(self._timer)
             context.workspace.status_text_set(None)
+            RUNNING.discard(job)
             return self._finish(context, job.result, job.error)
         return {"RUNNING_MODAL"}
 
 
-def _dt_or_none(dt):
-    return dt if dt > 0.0 else None
+_FOURTH_ORDER = ("sdf", "willmore")
 
 
-def _steps_or_none(steps):
-    return steps if steps > 0 else None
+def _auto_dt(dt, flow, positions, fairing=False):
+    """``dt`` when positive, else a time step scaled to the mesh: flows have units of length² (MCF)
+    or length⁴ (surface diffusion, Willmore) per time, so the step follows the size ``s`` (half the
+    bounding box diagonal over √3: 1 for the unit sphere). Smoothing takes gentle steps; fairing
+    steps large enough to reach the fair surface in about 20 semi-implicit steps."""
+    if dt > 0.0:
+        return dt
+    extent = positions.max(axis=0) - positions.min(axis=0) if len(positions) else np.ones(3)
+    s = max(float(np.linalg.norm(extent)) / (2.0 * 3.0**0.5), 1e-12)
+    if flow in _FOURTH_ORDER:
+        return (1e-2 if fairing else 1e-5) * s**4
+    return 1e-3 * s**2
+
+
+def _steps_or_default(steps, default=20):
+    return steps if steps > 0 else default
 
 
 class MESH_OT_beltrami_smooth(_FlowOperator, bpy.types.Operator):
@@ -291,7 +310,7 @@ class MESH_OT_beltrami_smooth(_FlowOperator, bpy.types.Operator):
         default=0.0,
         min=0.0,
         precision=6,
-        description="0 uses the core's default for the flow",
+        description="0: automatic, scaled to the mesh size (length² for MCF, length⁴ for fourth-order flows)",
     )
     implicit: BoolProperty(name="Semi-implicit", default=True, description="Backward Euler in the operator (stable at large steps)")
     adaptive: BoolProperty(name="Adaptive", default=False, description="Halve the time step when a step would blow up")
@@ -313,7 +332,7 @@ class MESH_OT_beltrami_smooth(_FlowOperator, bpy.types.Operator):
             scheme=self.scheme,
             alpha=self.alpha,
             steps=self.steps,
-            dt=_dt_or_none(self.dt),
+            dt=_auto_dt(self.dt, self.flow, p),
             implicit=self.implicit,
             adaptive=self.adaptive,
             preserve_volume=self.preserve_volume,
@@ -333,8 +352,8 @@ class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
     continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
     scheme: _scheme_prop()
     alpha: _alpha_prop()
-    steps: IntProperty(name="Steps", default=0, min=0, description="0 uses the core's default")
-    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0 uses the core's default")
+    steps: IntProperty(name="Steps", default=20, min=1, soft_max=500)
+    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0: automatic, scaled to the mesh size")
 
     @classmethod
     def poll(cls, context):
@@ -349,8 +368,8 @@ class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
             continuity=self.continuity,
             scheme=self.scheme,
             alpha=self.alpha,
-            steps=_steps_or_none(self.steps),
-            dt=_dt_or_none(self.dt),
+            steps=_steps_or_default(self.steps),
+            dt=_auto_dt(self.dt, self.flow, p, fairing=True),
         )
         return lambda progress: native.fair_region(p, t, region, progress=progress, **opts)
 
@@ -365,8 +384,8 @@ class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
     flow: EnumProperty(name="Flow", items=_FAIR_FLOW_ITEMS, default="sdf")
     continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
     scheme: _scheme_prop()
-    steps: IntProperty(name="Steps", default=0, min=0, description="0 uses the core's default")
-    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0 uses the core's default")
+    steps: IntProperty(name="Steps", default=20, min=1, soft_max=500)
+    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0: automatic, scaled to the mesh size")
 
     @classmethod
     def poll(cls, context):
@@ -385,8 +404,8 @@ class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
                     flow=self.flow,
                     continuity=self.continuity,
                     scheme=self.scheme,
-                    steps=_steps_or_none(self.steps),
-                    dt=_dt_or_none(self.dt),
+                    steps=_steps_or_default(self.steps),
+                    dt=_auto_dt(self.dt, self.flow, p, fairing=True),
                 )
             except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
                 self.report({"ERROR"}, _error_text(e))

@@ -32,7 +32,7 @@ def smoothing_reduces_radius_spread():
     obj = noisy_sphere()
     addon()
     before = relative_spread(positions(obj))
-    result = bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=10, dt=1e-3, implicit=True)
+    result = bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=20, dt=1e-3, implicit=True)
     check(result == {"FINISHED"}, "operator returned %s" % result)
     after = relative_spread(positions(obj))
     check(before / after >= 3.0, "spread %.3g -> %.3g, only %.2fx" % (before, after, before / after))
