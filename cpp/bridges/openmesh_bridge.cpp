@@ -38,7 +38,8 @@ int fail(int code, const std::string &what, char *err, size_t err_len) {
     return code;
 }
 
-// Builds an OpenMesh triangle mesh; returns the index of a face OpenMesh refused, or -1.
+// Builds an OpenMesh triangle mesh (double-precision points; note that OpenMesh's OBJ, OFF, PLY and
+// STL writers store single-precision coordinates all the same, only .om keeps doubles); returns the index of a face OpenMesh refused, or -1.
 long build(Mesh &mesh, const double *positions, size_t n_vertices, const uint32_t *faces,
            size_t n_faces) {
     mesh.reserve(n_vertices, 3 * n_faces, n_faces);
@@ -73,15 +74,11 @@ int beltrami_om_read(const char *path, const char *const *names, size_t n_names,
     try {
         if (!path || !out || (n_names > 0 && !names))
             return fail(BAD_ARGUMENT, "null pointer", err, err_len);
-        Mesh mesh;
-        std::vector<OpenMesh::VPropHandleT<double>> props(n_names);
-        for (size_t k = 0; k < n_names; ++k) {
+        for (size_t k = 0; k < n_names; ++k)
             if (!names[k]) return fail(BAD_ARGUMENT, "null property name", err, err_len);
-            // The .om reader restores a persistent property into an existing one of that name.
-            mesh.add_property(props[k], names[k]);
-        }
+        Mesh mesh;
         OpenMesh::IO::Options options;
-        if (!OpenMesh::IO::read_mesh(mesh, path, options, false))
+        if (!OpenMesh::IO::read_mesh(mesh, path, options))
             return fail(READ_FAILED, "OpenMesh could not read the file (unknown extension, "
                                      "missing file or malformed content)",
                         err, err_len);
@@ -103,14 +100,13 @@ int beltrami_om_read(const char *path, const char *const *names, size_t n_names,
         }
         result->scalars.resize(n_names);
         for (size_t k = 0; k < n_names; ++k) {
-            // A property that the file did not carry is left at its (uninitialised) defaults,
-            // so presence is judged by the file's own property list.
-            OpenMesh::VPropHandleT<double> check;
-            if (!mesh.get_property_handle(check, names[k])) continue;
-            if (!mesh.property(props[k]).persistent()) continue;
+            // The .om reader creates the properties the file stores (it records their types), so
+            // a property is present exactly when a double one of that name exists now.
+            OpenMesh::VPropHandleT<double> prop;
+            if (!mesh.get_property_handle(prop, names[k])) continue;
             result->scalars[k].resize(nv);
             for (size_t v = 0; v < nv; ++v)
-                result->scalars[k][v] = mesh.property(props[k], Mesh::VertexHandle((int)v));
+                result->scalars[k][v] = mesh.property(prop, Mesh::VertexHandle((int)v));
         }
         *out = result.release();
         return OK;
@@ -163,6 +159,12 @@ int beltrami_om_write(const char *path, const double *positions, size_t n_vertic
         std::vector<OpenMesh::VPropHandleT<double>> props(n_scalars);
         for (size_t k = 0; k < n_scalars; ++k) {
             if (!names[k]) return fail(BAD_ARGUMENT, "null property name", err, err_len);
+            // The .om writer silently skips names of the form "x:..." (its standard properties).
+            if (std::strlen(names[k]) >= 2 && names[k][1] == ':')
+                return fail(BAD_ARGUMENT,
+                            std::string("property name '") + names[k] +
+                                "' has the reserved form 'x:...'",
+                            err, err_len);
             mesh.add_property(props[k], names[k]);
             mesh.property(props[k]).set_persistent(true);
             for (size_t v = 0; v < n_vertices; ++v)

@@ -6,7 +6,11 @@
 //! Reading: OpenMesh splits polygons into triangle fans and, being a half-edge structure, drops
 //! faces that would make the mesh non-manifold (with a message on its error stream). Vertex order is
 //! the file's, except for STL, where OpenMesh merges the corners of the facet soup by position.
-//! Writing: text formats carry 17 significant digits, so doubles survive the round trip exactly.
+//! Writing: OpenMesh's OBJ, OFF, PLY and STL writers store single-precision coordinates (each
+//! coordinate comes back as the nearest `f32`, exactly: text is written with 17 digits); only `.om`
+//! keeps `f64`. Property names of the form `x:…` are OpenMesh's standard properties, which its `.om`
+//! writer skips, so they are refused. OpenMesh's PLY writer stores the properties too (as `double`
+//! vertex properties), readable by [`crate::io::read_ply_with_properties`] when the `io` feature is on.
 //! Calls are serialised: OpenMesh's readers and writers are process-wide singletons with state.
 
 use std::ffi::{c_char, CString};
@@ -82,10 +86,10 @@ pub fn read(path: impl AsRef<Path>) -> Result<TriMesh> {
 }
 
 /// Reads a mesh and the double vertex properties called `names`: one entry per name, `None` when
-/// the file does not carry it (only `.om` files carry properties).
+/// the file does not carry it (properties are restored from `.om` files only).
 ///
 /// # Errors
-/// As [`read`]; [`Error::InvalidOption`] for a name containing NUL.
+/// As [`read`]; [`Error::InvalidOption`] for a name containing NUL or of the form `x:…`.
 pub fn read_with_scalars(
     path: impl AsRef<Path>,
     names: &[&str],
@@ -150,11 +154,11 @@ pub fn write(path: impl AsRef<Path>, mesh: &TriMesh) -> Result<()> {
 }
 
 /// Writes `mesh` with the given encoding and, as persistent double vertex properties (kept by the
-/// `.om` format only), the named `scalars` (one value per vertex each).
+/// `.om` and PLY writers), the named `scalars` (one value per vertex each).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] for a field of the wrong length, [`Error::InvalidOption`] for a name
-/// containing NUL or a path that is not valid UTF-8, [`Error::External`] when OpenMesh rejects a face
+/// containing NUL or of the reserved form `x:…`, or a path that is not valid UTF-8, [`Error::External`] when OpenMesh rejects a face
 /// (naming it: a non-manifold configuration), [`Error::Io`] when the file cannot be written or the
 /// extension is unknown.
 pub fn write_with(
@@ -232,6 +236,12 @@ fn c_names(names: &[&str]) -> Result<Vec<CString>> {
     names
         .iter()
         .map(|name| {
+            if name.as_bytes().get(1) == Some(&b':') {
+                return Err(Error::InvalidOption {
+                    name: "property name",
+                    message: format!("{name:?} has OpenMesh's reserved form 'x:...'"),
+                });
+            }
             CString::new(*name).map_err(|_| Error::InvalidOption {
                 name: "property name",
                 message: format!("{name:?} contains a NUL byte"),
