@@ -1,0 +1,307 @@
+// beltrami C++17 core: RAII handles over the C ABI (beltrami.h), status codes turned into
+// exceptions carrying the library's message, and spans over the caller's data.
+//
+// This header wraps the C header only; it holds no numerics. Sign convention (the library's):
+// L approximates div grad, L x = -(k1 + k2) n for the outward normal n, and the mean curvature
+// H = (k1 + k2) / 2 is positive on a sphere.
+#ifndef BELTRAMI_CORE_HPP
+#define BELTRAMI_CORE_HPP
+
+#include <beltrami.h>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace beltrami {
+
+/// What a call returned; the values are the C ABI's.
+enum class Status : int {
+    ok = BELTRAMI_OK,
+    null_argument = BELTRAMI_NULL_ARGUMENT,
+    invalid_length = BELTRAMI_INVALID_LENGTH,
+    invalid_mesh = BELTRAMI_INVALID_MESH,
+    invalid_option = BELTRAMI_INVALID_OPTION,
+    numerical_failure = BELTRAMI_NUMERICAL_FAILURE,
+    diverged = BELTRAMI_DIVERGED,
+    cancelled = BELTRAMI_CANCELLED,
+    io = BELTRAMI_IO,
+    panic = BELTRAMI_PANIC,
+    unsupported = BELTRAMI_UNSUPPORTED,
+};
+
+/// A failed call: the status and the library's message (which names the element at fault).
+class Error : public std::runtime_error {
+public:
+    Error(Status status, const std::string& message)
+        : std::runtime_error(message), status_(status) {}
+    Status status() const noexcept { return status_; }
+
+private:
+    Status status_;
+};
+
+/// Throws `Error` unless `s` is `BELTRAMI_OK`.
+inline void check(beltrami_status s) {
+    if (s != BELTRAMI_OK) {
+        throw Error(static_cast<Status>(s), beltrami_last_error_message());
+    }
+}
+
+/// The library's version string ("MAJOR.MINOR.PATCH").
+inline std::string version() { return beltrami_version_string(); }
+
+/// A discretization; the names are the command line's `--scheme` names with '_' for '-'.
+enum class Scheme : int {
+    umbrella_uniform = BELTRAMI_SCHEME_UMBRELLA_UNIFORM,
+    umbrella_area = BELTRAMI_SCHEME_UMBRELLA_AREA,
+    umbrella_edge = BELTRAMI_SCHEME_UMBRELLA_EDGE,
+    umbrella_cot = BELTRAMI_SCHEME_UMBRELLA_COT,
+    polthier = BELTRAMI_SCHEME_POLTHIER,
+    mayer = BELTRAMI_SCHEME_MAYER,
+    desbrun = BELTRAMI_SCHEME_DESBRUN,
+    meyer = BELTRAMI_SCHEME_MEYER,
+    averaged_gradient = BELTRAMI_SCHEME_AVERAGED_GRADIENT,
+    loop_gradient = BELTRAMI_SCHEME_LOOP_GRADIENT,
+    direct = BELTRAMI_SCHEME_DIRECT,
+    fitting = BELTRAMI_SCHEME_FITTING,
+    fitting_2ring = BELTRAMI_SCHEME_FITTING_2RING,
+    automatic = BELTRAMI_SCHEME_AUTO,
+};
+
+/// A discrete surface gradient.
+enum class Gradient : int {
+    averaged = BELTRAMI_GRADIENT_AVERAGED,
+    loop = BELTRAMI_GRADIENT_LOOP,
+};
+
+/// Parses a command-line scheme name ("meyer", "fitting-2ring", ...).
+inline Scheme scheme_from_name(const std::string& name) {
+    beltrami_scheme s{};
+    check(beltrami_scheme_from_name(name.c_str(), &s));
+    return static_cast<Scheme>(s);
+}
+
+/// Whether a vertex status (from `Operator::vertex_status`) marks a usable row.
+constexpr bool is_valid(std::uint8_t status) noexcept { return status < 16; }
+
+/// A non-owning view of `size` contiguous elements (std::span is C++20).
+template <class T>
+class span {
+public:
+    constexpr span() noexcept = default;
+    constexpr span(T* data, std::size_t size) noexcept : data_(data), size_(size) {}
+    template <class C, class = decltype(std::declval<C&>().data())>
+    constexpr span(C& c) noexcept : data_(c.data()), size_(c.size()) {}
+    constexpr T* data() const noexcept { return data_; }
+    constexpr std::size_t size() const noexcept { return size_; }
+    constexpr T& operator[](std::size_t i) const noexcept { return data_[i]; }
+    constexpr T* begin() const noexcept { return data_; }
+    constexpr T* end() const noexcept { return data_ + size_; }
+
+private:
+    T* data_ = nullptr;
+    std::size_t size_ = 0;
+};
+
+namespace detail {
+struct MeshFree {
+    void operator()(beltrami_mesh* m) const noexcept { beltrami_mesh_free(m); }
+};
+struct OperatorFree {
+    void operator()(beltrami_operator* o) const noexcept { beltrami_operator_free(o); }
+};
+}  // namespace detail
+
+/// Ordered one-rings: `ring(i)` lists vertex i's neighbours so that (i, r[k], r[k+1]) are faces
+/// with that orientation (cyclic inside; an open fan from the outgoing boundary edge at the boundary).
+struct OneRings {
+    std::vector<std::uint32_t> offsets;  ///< N + 1 entries
+    std::vector<std::uint32_t> ring;     ///< all rings, concatenated
+    span<const std::uint32_t> operator()(std::size_t i) const {
+        return {ring.data() + offsets[i], std::size_t(offsets[i + 1] - offsets[i])};
+    }
+};
+
+/// A triangle mesh with its connectivity, validated on construction (throws `Error` with
+/// `Status::invalid_mesh` naming the element at fault).
+class Mesh {
+public:
+    /// `coords`: x0 y0 z0 x1 ... (3N values); `indices`: counter-clockwise triangles (3F values).
+    Mesh(span<const double> coords, span<const std::uint32_t> indices) {
+        beltrami_mesh* m = nullptr;
+        check(beltrami_mesh_new(coords.data(), coords.size(), indices.data(), indices.size(), &m));
+        handle_.reset(m);
+    }
+    /// Adopts a handle from the C ABI (e.g. beltrami_fill_holes); takes ownership.
+    explicit Mesh(beltrami_mesh* adopted) : handle_(adopted) {}
+
+    std::size_t vertex_count() const {
+        std::size_t n = 0;
+        check(beltrami_mesh_vertex_count(get(), &n));
+        return n;
+    }
+    std::size_t face_count() const {
+        std::size_t n = 0;
+        check(beltrami_mesh_face_count(get(), &n));
+        return n;
+    }
+    std::vector<double> positions() const {
+        std::vector<double> out(3 * vertex_count());
+        check(beltrami_mesh_positions(get(), out.data(), out.size()));
+        return out;
+    }
+    std::vector<std::uint32_t> faces() const {
+        std::vector<std::uint32_t> out(3 * face_count());
+        check(beltrami_mesh_faces(get(), out.data(), out.size()));
+        return out;
+    }
+    /// 1 for boundary (and isolated) vertices, 0 inside.
+    std::vector<std::uint8_t> boundary_flags() const {
+        std::vector<std::uint8_t> out(vertex_count());
+        check(beltrami_mesh_boundary_flags(get(), out.data(), out.size()));
+        return out;
+    }
+    OneRings one_rings() const {
+        std::size_t total = 0;
+        check(beltrami_mesh_one_rings(get(), nullptr, 0, nullptr, 0, &total));
+        OneRings r;
+        r.offsets.resize(vertex_count() + 1);
+        r.ring.resize(total);
+        check(beltrami_mesh_one_rings(get(), r.offsets.data(), r.offsets.size(), r.ring.data(),
+                                      r.ring.size(), &total));
+        return r;
+    }
+    const beltrami_mesh* get() const noexcept { return handle_.get(); }
+    beltrami_mesh* get() noexcept { return handle_.get(); }
+
+private:
+    std::unique_ptr<beltrami_mesh, detail::MeshFree> handle_;
+};
+
+/// A matrix in CSR form, copied out of an operator.
+struct Csr {
+    std::size_t rows = 0, cols = 0;
+    std::vector<std::size_t> row_offsets;
+    std::vector<std::uint32_t> col_indices;
+    std::vector<double> values;
+};
+
+/// An assembled operator: an N x N Laplacian or a 3N x N gradient, with one status per vertex.
+class Operator {
+public:
+    /// The Laplace-Beltrami operator of `scheme` (`alpha`: exponent of umbrella_edge only).
+    static Operator laplacian(const Mesh& mesh, Scheme scheme, double alpha = -1.0) {
+        beltrami_operator* o = nullptr;
+        check(beltrami_operator_new(mesh.get(), static_cast<beltrami_scheme>(scheme), alpha, &o));
+        return Operator(o);
+    }
+    /// A discrete surface gradient (3N x N; rows 3i..3i+2 are x, y, z at vertex i).
+    static Operator gradient(const Mesh& mesh, Gradient kind) {
+        beltrami_operator* o = nullptr;
+        check(beltrami_gradient_new(mesh.get(), static_cast<beltrami_gradient>(kind), &o));
+        return Operator(o);
+    }
+
+    std::size_t rows() const { return dims()[0]; }
+    std::size_t cols() const { return dims()[1]; }
+    std::size_t nnz() const { return dims()[2]; }
+
+    Csr csr() const {
+        auto d = dims();
+        Csr c;
+        c.rows = d[0];
+        c.cols = d[1];
+        c.row_offsets.resize(d[0] + 1);
+        c.col_indices.resize(d[2]);
+        c.values.resize(d[2]);
+        check(beltrami_operator_csr(get(), c.row_offsets.data(), c.row_offsets.size(),
+                                    c.col_indices.data(), c.col_indices.size(), c.values.data(),
+                                    c.values.size()));
+        return c;
+    }
+    /// out = L f (f: cols values, out: rows values; they must not overlap).
+    void apply(span<const double> f, span<double> out) const {
+        check(beltrami_operator_apply(get(), f.data(), f.size(), out.data(), out.size()));
+    }
+    std::vector<double> apply(span<const double> f) const {
+        std::vector<double> out(rows());
+        apply(f, span<double>(out));
+        return out;
+    }
+    /// out = L x for interleaved 3-vectors (x: 3 cols values, out: 3 rows values).
+    void apply_vec3(span<const double> x, span<double> out) const {
+        check(beltrami_operator_apply_vec3(get(), x.data(), x.size(), out.data(), out.size()));
+    }
+    /// One status per vertex; `is_valid(s)` tells whether the row is usable.
+    std::vector<std::uint8_t> vertex_status(std::size_t vertex_count) const {
+        std::vector<std::uint8_t> out(vertex_count);
+        check(beltrami_operator_vertex_status(get(), out.data(), out.size()));
+        return out;
+    }
+    const beltrami_operator* get() const noexcept { return handle_.get(); }
+
+private:
+    explicit Operator(beltrami_operator* o) : handle_(o) {}
+    std::array<std::size_t, 3> dims() const;
+    std::unique_ptr<beltrami_operator, detail::OperatorFree> handle_;
+};
+
+/// Per-vertex curvature; empty vectors were not requested.
+struct Curvature {
+    std::vector<double> mean;         ///< H = (k1 + k2) / 2
+    std::vector<double> mean_normal;  ///< 1/2 L x, interleaved
+    std::vector<double> gaussian;     ///< angle defect over the mixed area
+    std::vector<std::uint8_t> status; ///< the operator's vertex status
+};
+
+/// Curvature into caller buffers; an empty span skips that output. Sizes: N, 3N, N, N.
+inline void curvature(const Mesh& mesh, const Operator& op, span<double> mean,
+                      span<double> mean_normal, span<double> gaussian,
+                      span<std::uint8_t> status, std::size_t n) {
+    // The C call checks each buffer against n; a span of the wrong size is rejected here so that
+    // the message says which.
+    auto want = [](std::size_t have, std::size_t need, const char* what) {
+        if (have != 0 && have != need) {
+            throw Error(Status::invalid_length,
+                        std::string(what) + " has length " + std::to_string(have) +
+                            ", expected " + std::to_string(need));
+        }
+    };
+    want(mean.size(), n, "mean");
+    want(mean_normal.size(), 3 * n, "mean_normal");
+    want(gaussian.size(), n, "gaussian");
+    want(status.size(), n, "status");
+    check(beltrami_curvature(mesh.get(), op.get(), mean.size() ? mean.data() : nullptr,
+                             mean_normal.size() ? mean_normal.data() : nullptr,
+                             gaussian.size() ? gaussian.data() : nullptr,
+                             status.size() ? status.data() : nullptr, n));
+}
+
+/// All four curvature outputs as vectors.
+inline Curvature curvature(const Mesh& mesh, const Operator& op) {
+    const std::size_t n = mesh.vertex_count();
+    Curvature c;
+    c.mean.resize(n);
+    c.mean_normal.resize(3 * n);
+    c.gaussian.resize(n);
+    c.status.resize(n);
+    curvature(mesh, op, span<double>(c.mean), span<double>(c.mean_normal),
+              span<double>(c.gaussian), span<std::uint8_t>(c.status), n);
+    return c;
+}
+
+inline std::array<std::size_t, 3> Operator::dims() const {
+    std::array<std::size_t, 3> d{};
+    check(beltrami_operator_dims(get(), &d[0], &d[1], &d[2]));
+    return d;
+}
+
+}  // namespace beltrami
+
+#endif  // BELTRAMI_CORE_HPP

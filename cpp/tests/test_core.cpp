@@ -1,0 +1,90 @@
+// beltrami::core: RAII handles, exceptions with the library's status and message, spans, and
+// results equal to the C ABI's.
+#include <beltrami/core.hpp>
+
+#include "common.hpp"
+
+#include <cstring>
+#include <utility>
+
+int main() {
+    CHECK(beltrami::version() == std::to_string(BELTRAMI_VERSION_MAJOR) + "." +
+                                     std::to_string(BELTRAMI_VERSION_MINOR) + "." +
+                                     std::to_string(BELTRAMI_VERSION_PATCH),
+          "version %s", beltrami::version().c_str());
+
+    // Bad input: the exception carries the status and the element at fault.
+    {
+        const std::vector<double> coords = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+        const std::vector<std::uint32_t> bad = {0, 1, 3};
+        try {
+            beltrami::Mesh m{beltrami::span<const double>(coords), beltrami::span<const std::uint32_t>(bad)};
+            CHECK(false, "no exception for an out-of-range index");
+        } catch (const beltrami::Error& e) {
+            CHECK(e.status() == beltrami::Status::invalid_mesh, "status %d", int(e.status()));
+            CHECK(std::strstr(e.what(), "face 0 refers to vertex 3") != nullptr, "message '%s'", e.what());
+        }
+        try {
+            beltrami::scheme_from_name("cotan");
+            CHECK(false, "no exception for an unknown scheme");
+        } catch (const beltrami::Error& e) {
+            CHECK(e.status() == beltrami::Status::invalid_option, "status %d", int(e.status()));
+            CHECK(std::strstr(e.what(), "meyer") != nullptr, "message lists the schemes: '%s'", e.what());
+        }
+        CHECK(beltrami::scheme_from_name("fitting-2ring") == beltrami::Scheme::fitting_2ring, "name");
+    }
+
+    const test::Soup s = test::octasphere(1.5, 3);
+    const std::vector<double> f = test::field(s);
+    const test::Reference ref = test::reference(s, BELTRAMI_SCHEME_MEYER, f);
+    const std::size_t n = s.nv();
+
+    beltrami::Mesh mesh{beltrami::span<const double>(s.coords), beltrami::span<const std::uint32_t>(s.tris)};
+    CHECK(mesh.vertex_count() == n && mesh.face_count() == s.nf(), "counts");
+    CHECK(mesh.positions() == s.coords && mesh.faces() == s.tris, "read-back");
+    const beltrami::OneRings rings = mesh.one_rings();
+    CHECK(rings.offsets == ref.offsets && rings.ring == ref.ring, "one-rings");
+    CHECK(rings(0).size() == 4, "vertex 0 of the octasphere has valence 4, got %zu", rings(0).size());
+
+    // Moving a handle moves ownership (ASan would catch a double free).
+    beltrami::Mesh moved = std::move(mesh);
+    const beltrami::Operator op = beltrami::Operator::laplacian(moved, beltrami::Scheme::meyer);
+    CHECK(op.rows() == n && op.cols() == n, "dims");
+    const beltrami::Curvature c = beltrami::curvature(moved, op);
+    for (std::size_t i = 0; i < n; ++i) {
+        CHECK(test::close(c.mean[i], ref.mean[i]), "H[%zu]", i);
+        CHECK(c.status[i] == ref.status[i], "status[%zu]", i);
+        for (int k = 0; k < 3; ++k) CHECK(test::close(c.mean_normal[3 * i + k], ref.normal[3 * i + k]), "Hn[%zu]", i);
+        CHECK(std::fabs(c.mean[i] * 1.5 - 1.0) < 1e-3, "H[%zu] = %g, not near 1/r", i, c.mean[i]);
+    }
+    const std::vector<double> lf = op.apply(beltrami::span<const double>(f));
+    for (std::size_t i = 0; i < n; ++i) CHECK(test::close(lf[i], ref.lf[i]), "Lf[%zu]", i);
+
+    // A span of the wrong length is an exception, and the output is untouched.
+    std::vector<double> short_out(n - 1, 7.0);
+    try {
+        op.apply(beltrami::span<const double>(f), beltrami::span<double>(short_out));
+        CHECK(false, "no exception for a short output");
+    } catch (const beltrami::Error& e) {
+        CHECK(e.status() == beltrami::Status::invalid_length, "status %d", int(e.status()));
+        CHECK(std::strstr(e.what(), "out has length") != nullptr, "message '%s'", e.what());
+    }
+    for (double v : short_out) CHECK(v == 7.0, "output written on failure");
+
+    // CSR read-back reproduces apply.
+    const beltrami::Csr csr = op.csr();
+    for (std::size_t r = 0; r < csr.rows; ++r) {
+        double acc = 0.0;
+        for (std::size_t k = csr.row_offsets[r]; k < csr.row_offsets[r + 1]; ++k) acc += csr.values[k] * f[csr.col_indices[k]];
+        CHECK(acc == lf[r], "CSR row %zu", r);
+    }
+
+    // A panic inside the core comes back as an exception, not an abort.
+    try {
+        beltrami::check(beltrami_debug_panic());
+        CHECK(false, "no exception from the panic hook");
+    } catch (const beltrami::Error& e) {
+        CHECK(e.status() == beltrami::Status::panic, "status %d", int(e.status()));
+    }
+    return test::finish("test_core");
+}
