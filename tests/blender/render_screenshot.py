@@ -22,15 +22,15 @@ bpy.ops.object.modifier_apply(modifier=mod.name)
 bpy.ops.object.shade_smooth()
 obj.rotation_euler = (0.0, 0.0, math.radians(20.0))
 addon()
-bpy.ops.mesh.beltrami_curvature(scheme=os.environ.get("BELTRAMI_SCHEME", "fitting"))
+bpy.ops.mesh.beltrami_curvature(scheme=os.environ.get("BELTRAMI_SCHEME", "fitting"), percentile=85.0)
 
 scene = bpy.context.scene
 cam_data = bpy.data.cameras.new("Camera")
 cam = bpy.data.objects.new("Camera", cam_data)
 scene.collection.objects.link(cam)
-cam.location = (1.2, -5.2, 0.9)
-cam.rotation_euler = (math.radians(83), 0.0, math.radians(12))
-cam_data.lens = 62
+cam.location = (1.3, -6.6, 0.5)
+cam.rotation_euler = (math.radians(87), 0.0, math.radians(11))
+cam_data.lens = 55
 scene.camera = cam
 engine = "BLENDER_WORKBENCH"
 scene.render.engine = engine
