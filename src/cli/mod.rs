@@ -65,10 +65,7 @@ pub fn parse_scheme(name: &str, alpha: f64) -> Result<Scheme> {
 pub fn load_mesh(path: Option<&Path>) -> Result<TriMesh> {
     match path {
         None => Ok(beltrami::shapes::default_mesh()),
-        Some(p) => Err(Error::Unsupported(format!(
-            "reading {} needs the io module",
-            p.display()
-        ))),
+        Some(p) => beltrami::io::read(p),
     }
 }
 
@@ -79,9 +76,11 @@ pub fn write_ply_with(
     scalars: &[(&str, &[f64])],
     colors: Option<&[[u8; 3]]>,
 ) -> Result<()> {
-    let _ = (mesh, scalars, colors);
-    Err(Error::Unsupported(format!(
-        "writing {} needs the io module",
-        path.display()
-    )))
+    beltrami::io::write_ply_file(
+        path,
+        mesh,
+        scalars,
+        colors,
+        beltrami::io::Encoding::BinaryLittleEndian,
+    )
 }
