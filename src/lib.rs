@@ -39,3 +39,8 @@ pub mod shapes;
 pub use error::{Error, Result};
 pub use mesh::{Topology, TriMesh};
 pub use operator::{assemble, Operator, Scheme, SparseMatrix, VertexStatus};
+
+/// The README's Rust examples, compiled and run as doc tests so they cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
