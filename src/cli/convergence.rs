@@ -1,10 +1,328 @@
-//! `beltrami convergence`. (Being written.)
+//! `beltrami convergence`: the paper's Section 5 experiment. Prints the law table of a domain
+//! (Tables 5.1–5.3), or with `--noise` the noisy errors at h = 2⁻⁶ and their timings (Tables 5.4,
+//! 5.5); optionally writes every measurement as CSV and a log–log plot of error against h.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use beltrami::convergence::{
+    law_table, measure, sci, Domain, DomainSetup, Measurement, Noise, Table, TestFunction,
+    NOISE_STEP, SCHEMES,
+};
+use beltrami::{Error, Result, Scheme};
+use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `beltrami convergence`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Domain triangulation of the paper's Fig. 5.1: a (three-directional), b (four-directional),
+    /// c (unstructured, midpoint subdivision).
+    #[arg(long, default_value = "a")]
+    pub domain: String,
+    /// Test functions, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "F1,F2,F3,F4")]
+    pub functions: Vec<String>,
+    /// Schemes (the `--scheme` names), comma-separated; default: the paper's seven and `auto`.
+    #[arg(long, value_delimiter = ',')]
+    pub schemes: Vec<String>,
+    /// Write one row per measurement: domain,function,operator,h,max_error.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw the errors against h on log–log axes into a PNG (one panel per function).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Table 5.4 mode: perturb the function values by this relative amount (0.001 = 0.1%) at
+    /// h = 2⁻⁶ and report the errors and the time each operator took (Table 5.5).
+    #[arg(long)]
+    pub noise: Option<f64>,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print the tables with the paper's cells only (no fitted orders).
+    #[arg(long)]
+    pub brief: bool,
+}
 
 /// Runs `beltrami convergence`.
-pub fn run(_args: Args) -> beltrami::Result<()> {
-    Err(beltrami::Error::Unsupported("'convergence' is not available yet".into()))
+pub fn run(args: Args) -> Result<()> {
+    let domain = Domain::from_name(&args.domain)?;
+    let functions = args
+        .functions
+        .iter()
+        .map(|f| TestFunction::from_name(f))
+        .collect::<Result<Vec<_>>>()?;
+    let schemes = if args.schemes.is_empty() {
+        SCHEMES.to_vec()
+    } else {
+        args.schemes
+            .iter()
+            .map(|s| super::parse_scheme(s, -1.0))
+            .collect::<Result<Vec<_>>>()?
+    };
+    let noise = match args.noise {
+        Some(fraction) => Some(Noise {
+            fraction,
+            seed: args.seed,
+        }),
+        None => None,
+    };
+    let steps = match noise {
+        None => domain.default_steps(),
+        Some(_) => vec![noise_step(domain)],
+    };
+    let setup = DomainSetup::with_steps(domain, &steps)?;
+    let total = (functions.len() * schemes.len() * setup.levels().len()) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{msg:>24} [{bar:40}] {pos}/{len} {elapsed}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let mut measurements = Vec::new();
+    let mut seconds = Vec::new();
+    let mut unavailable: Vec<(Scheme, String)> = Vec::new();
+    for &f in &functions {
+        for &s in &schemes {
+            bar.set_message(format!("{f} {s}"));
+            if unavailable.iter().any(|u| u.0 == s) {
+                bar.inc(setup.levels().len() as u64);
+                continue;
+            }
+            let t = Instant::now();
+            let mut these = Vec::with_capacity(setup.levels().len());
+            let mut failed = None;
+            for level in 0..setup.levels().len() {
+                match measure(&setup, level, f, s, noise) {
+                    Ok(m) => these.push(m),
+                    Err(Error::Unsupported(why)) => {
+                        failed = Some(why);
+                        break;
+                    }
+                    Err(e) => {
+                        bar.abandon();
+                        return Err(e);
+                    }
+                }
+                bar.inc(1);
+            }
+            match failed {
+                Some(why) => {
+                    bar.inc((setup.levels().len() - these.len()) as u64);
+                    unavailable.push((s, why));
+                }
+                None => {
+                    seconds.push((f, s, t.elapsed().as_secs_f64()));
+                    measurements.extend(these);
+                }
+            }
+        }
+    }
+    bar.finish_and_clear();
+    for (s, why) in &unavailable {
+        eprintln!("note: {s} left out: {why}");
+    }
+
+    if let Some(fraction) = args.noise {
+        let h = setup.levels()[0].h;
+        let errors = value_table(
+            format!(
+                "Maximal errors for domain ({}) with h = {} and {}% noise on the function values (Table 5.4)",
+                domain.name(),
+                sci(h),
+                fraction * 100.0
+            ),
+            &functions,
+            &schemes,
+            |f, s| {
+                measurements
+                    .iter()
+                    .find(|m| m.function == f && m.scheme == s)
+                    .map(|m| m.max_error)
+            },
+        );
+        println!("{}", errors.to_markdown(|v| format!("{v:.3}")));
+        let times = value_table(
+            "Seconds spent per entry of the table above (Table 5.5)".into(),
+            &functions,
+            &schemes,
+            |f, s| seconds.iter().find(|t| t.0 == f && t.1 == s).map(|t| t.2),
+        );
+        println!("{}", times.to_markdown(|v| format!("{v:.3}")));
+    } else {
+        let table = law_table(domain, &functions, &schemes, &measurements)?;
+        if args.brief {
+            println!("{}", table.to_paper_markdown());
+        } else {
+            println!("{}", table.to_detailed_markdown());
+        }
+        if domain == Domain::Unstructured {
+            println!(
+                "h0 = {:.4}; Δᶠ (fitting) leaves out centres of valence 3 and 4.",
+                steps[0]
+            );
+        }
+    }
+    if let Some(path) = &args.csv {
+        write_csv(path, &measurements)?;
+    }
+    if let Some(path) = &args.plot {
+        if noise.is_some() {
+            eprintln!("note: --plot needs several mesh sizes; not drawn in --noise mode");
+        } else {
+            plot(path, domain, &functions, &schemes, &measurements)?;
+        }
+    }
+    Ok(())
+}
+
+/// h = 2⁻⁶ for (a) and (b); for (c) the subdivision level nearest to it.
+fn noise_step(domain: Domain) -> f64 {
+    match domain {
+        Domain::Unstructured => {
+            let steps = domain.default_steps();
+            let l = (steps[0] / NOISE_STEP).log2().round().max(0.0) as i32;
+            steps[0] / f64::powi(2.0, l)
+        }
+        _ => NOISE_STEP,
+    }
+}
+
+fn value_table(
+    title: String,
+    functions: &[TestFunction],
+    schemes: &[Scheme],
+    value: impl Fn(TestFunction, Scheme) -> Option<f64>,
+) -> Table<f64> {
+    Table {
+        title,
+        functions: functions.to_vec(),
+        schemes: schemes.to_vec(),
+        entries: functions
+            .iter()
+            .map(|&f| schemes.iter().map(|&s| value(f, s)).collect())
+            .collect(),
+    }
+}
+
+fn io_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn write_csv(path: &Path, measurements: &[Measurement]) -> Result<()> {
+    let file = std::fs::File::create(path).map_err(|e| io_error(path, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    let mut write = || -> std::io::Result<()> {
+        writeln!(w, "domain,function,operator,h,max_error")?;
+        for m in measurements {
+            writeln!(
+                w,
+                "{},{},{},{:e},{:e}",
+                m.domain.name(),
+                m.function,
+                m.scheme.name(),
+                m.h,
+                m.max_error
+            )?;
+        }
+        w.flush()
+    };
+    write().map_err(|e| io_error(path, e))
+}
+
+fn plot(
+    path: &Path,
+    domain: Domain,
+    functions: &[TestFunction],
+    schemes: &[Scheme],
+    measurements: &[Measurement],
+) -> Result<()> {
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| io_error(path, e);
+    let cols = if functions.len() > 1 { 2 } else { 1 };
+    let rows = functions.len().div_ceil(cols);
+    let root = BitMapBackend::new(path, (640 * cols as u32, 480 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = root
+        .titled(
+            &format!(
+                "Maximal error of ‖Δx‖ against h, domain ({}): {}",
+                domain.name(),
+                domain.description()
+            ),
+            ("sans-serif", 26),
+        )
+        .map_err(|e| err(&e))?;
+    let panels = root.split_evenly((rows, cols));
+    for (&f, area) in functions.iter().zip(panels.iter()) {
+        let ms: Vec<&Measurement> = measurements.iter().filter(|m| m.function == f).collect();
+        if ms.is_empty() {
+            continue;
+        }
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let (mut h_lo, mut h_hi, mut e_lo, mut e_hi) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
+        for m in ms.iter().filter(|m| positive(m.max_error)) {
+            h_lo = h_lo.min(m.h);
+            h_hi = h_hi.max(m.h);
+            e_lo = e_lo.min(m.max_error);
+            e_hi = e_hi.max(m.max_error);
+        }
+        if h_lo >= h_hi {
+            continue;
+        }
+        let mut chart = ChartBuilder::on(area)
+            .caption(f.name(), ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            // x is log₂ h so that the ticks fall on the powers of two the paper uses.
+            .build_cartesian_2d(
+                h_lo.log2() - 0.25..h_hi.log2() + 0.25,
+                (e_lo / 2.0..e_hi * 2.0).log_scale(),
+            )
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("h")
+            .y_desc("max error")
+            .x_labels((h_hi.log2() - h_lo.log2()).ceil() as usize + 2)
+            .x_label_formatter(&|v| format!("2^{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (i, &s) in schemes.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = ms
+                .iter()
+                .filter(|m| m.scheme == s && positive(m.max_error))
+                .map(|m| (m.h.log2(), m.max_error))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(|e| err(&e))?
+                .label(s.name())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(|e| err(&e))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font(("sans-serif", 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
 }

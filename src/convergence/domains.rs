@@ -358,8 +358,8 @@ const UNSTRUCTURED_SIDE: usize = 10;
 const UNSTRUCTURED_STEP: f64 = 0.2;
 const UNSTRUCTURED_ORIGIN: f64 = -0.4;
 /// Interior points move by up to this much in x and y; the seed fixes the triangulation.
-const UNSTRUCTURED_JITTER: f64 = 0.07;
-const UNSTRUCTURED_SEED: u64 = 20;
+const UNSTRUCTURED_JITTER: f64 = 0.05;
+const UNSTRUCTURED_SEED: u64 = 2;
 
 /// The coarse unstructured triangulation (c), planar (z = 0): a 10 × 10 grid of step 0.2 over
 /// `[−0.4, 1.4]²` whose interior points are jittered (fixed seed), each cell split by the diagonal
