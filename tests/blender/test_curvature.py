@@ -11,7 +11,7 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from harness import (  # noqa: E402
-    addon, activate, check, fresh_scene, ico_sphere, main, point_attribute, positions, run_cli,
+    addon, activate, check, fresh_scene, ico_sphere, main, object_from_arrays, point_attribute, positions, run_cli,
     set_positions, test, triangles, uv_sphere,
 )
 
@@ -148,9 +148,11 @@ def export_obj(path):
 def suzanne_matches_command_line():
     fresh_scene()
     bpy.ops.mesh.primitive_monkey_add(size=2.0)
-    obj = activate(bpy.context.active_object)
-    bpy.ops.object.modifier_add(type="TRIANGULATE")
-    bpy.ops.object.modifier_apply(modifier=obj.modifiers[0].name)
+    monkey = activate(bpy.context.active_object)
+    # A triangle mesh from Blender's own loop triangles (the Triangulate modifier makes Suzanne
+    # non-manifold: edge 70-138 ends up in three faces), so both sides see the same triangles.
+    obj = object_from_arrays("suzanne", positions(monkey), triangles(monkey))
+    bpy.data.objects.remove(monkey, do_unlink=True)
     # Coordinates on a 1/64 grid are exact in float32 and in the exporter's six decimals, so the
     # command-line program reads the very mesh the add-on sees.
     set_positions(obj, np.round(positions(obj) * 32.0 * 64.0) / 64.0)
