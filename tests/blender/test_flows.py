@@ -63,7 +63,12 @@ def preserve_volume_keeps_volume():
     bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=20, dt=2e-3, implicit=True, preserve_volume=True)
     v1 = volume(positions(obj), t)
     check(abs(v1 / v0 - 1.0) < 0.005, "volume %.6f -> %.6f (%.3f%%)" % (v0, v1, 100 * (v1 / v0 - 1)))
-    return "volume change %.4f%%" % (100 * (v1 / v0 - 1))
+    # The same run without the option shrinks the sphere (r² ≈ 1 − 4t): the option is what holds it.
+    obj = noisy_sphere()
+    bpy.ops.mesh.beltrami_smooth(flow="mcf", scheme="meyer", steps=20, dt=2e-3, implicit=True, preserve_volume=False)
+    v2 = volume(positions(obj), t)
+    check(v2 / v0 < 0.95, "without preserve volume the volume went %.6f -> %.6f" % (v0, v2))
+    return "volume change %.4f%% (without the option %.1f%%)" % (100 * (v1 / v0 - 1), 100 * (v2 / v0 - 1))
 
 
 @test
