@@ -673,7 +673,7 @@ fn stl_errors_name_the_line_or_byte() {
         (STL_ASCII.replace("endsolid\n", ""), "line 24"),
     ];
     for (text, location) in cases {
-        assert_parse_error(io::read_stl(text.as_bytes()), "STL", &location.to_string());
+        assert_parse_error(io::read_stl(text.as_bytes()), "STL", location);
     }
     let mut bytes = binary_stl(b"header");
     bytes.truncate(84 + 50 + 20);
@@ -750,8 +750,8 @@ fn prefix_may_be_valid(format: Format, prefix: &[u8], whole: &[u8]) -> bool {
         Format::Ply | Format::Off => prefix.trim_ascii_end() == whole.trim_ascii_end(),
         Format::Stl => String::from_utf8_lossy(prefix)
             .lines()
-            .filter(|l| !l.trim().is_empty())
-            .last()
+            .rev()
+            .find(|l| !l.trim().is_empty())
             .is_some_and(|l| l.trim_start().starts_with("endsolid")),
     }
 }

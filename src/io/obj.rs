@@ -88,6 +88,8 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
         }
     }
 
+    // The update covers fields that exist only under tobj's optional features.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
