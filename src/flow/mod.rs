@@ -397,3 +397,61 @@ pub(crate) fn operator_for(
 ) -> Result<Operator> {
     assemble(mesh, topology, scheme)
 }
+
+/// One explicit mean-curvature step on an assembled operator, fused into a single pass over the
+/// matrix: `out_i = x_i + dt·(Lx)_i` at vertices with a valid row, `x_i` elsewhere. Returns the
+/// stability bound `2/ρ` (Gershgorin, module docs) of the rows it used; the caller compares `dt`
+/// with it. The building block of repeated explicit smoothing on a fixed operator.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] when `positions` or `out` do not match the operator.
+pub fn explicit_mcf_step_into(
+    op: &Operator,
+    positions: &[[f64; 3]],
+    dt: f64,
+    out: &mut [[f64; 3]],
+) -> Result<f64> {
+    use rayon::prelude::*;
+    let m = op.matrix();
+    for (what, len) in [("positions", positions.len()), ("out", out.len())] {
+        if len != m.nrows() || m.ncols() != m.nrows() {
+            return Err(Error::LengthMismatch {
+                what,
+                expected: m.nrows(),
+                found: len,
+            });
+        }
+    }
+    let (offsets, cols, vals) = (m.row_offsets(), m.col_indices(), m.values());
+    let status = op.status();
+    const CHUNK: usize = 4096;
+    let rho = out
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(b, chunk)| {
+            let mut rho: f64 = 0.0;
+            for (k, o) in chunk.iter_mut().enumerate() {
+                let i = b * CHUNK + k;
+                let x = positions[i];
+                if !status[i].is_valid() {
+                    *o = x;
+                    continue;
+                }
+                let mut acc = [0.0; 3];
+                let mut g = 0.0;
+                for idx in offsets[i]..offsets[i + 1] {
+                    let w = vals[idx];
+                    let p = positions[cols[idx] as usize];
+                    acc[0] += w * p[0];
+                    acc[1] += w * p[1];
+                    acc[2] += w * p[2];
+                    g += w.abs();
+                }
+                rho = rho.max(g);
+                *o = [x[0] + dt * acc[0], x[1] + dt * acc[1], x[2] + dt * acc[2]];
+            }
+            rho
+        })
+        .reduce(|| 0.0, f64::max);
+    Ok(2.0 / rho)
+}
