@@ -257,29 +257,80 @@ fn mean_edge(m: &TriMesh) -> f64 {
     sum / (3 * m.face_count()) as f64
 }
 
-/// Δᴰ and Δᴸ on a Loop hierarchy of an irregular closed mesh, with the vertices moved to their limit
-/// points (so they lie on a smooth surface sampled over a three-directional grid near every regular
-/// point, the setting of Theorems 3.2 and 4.2). The error `‖Δx − (κ₁+κ₂)n‖` is measured at a fixed
-/// set of surface points — the level-2 vertices whose level-2 two-ring is regular — as the
-/// hierarchy is refined; the exact value comes from Bfr's second derivatives of the limit surface.
+/// Convergence orders `log₂(e_l / e_{l+1})` of a sequence of errors.
+fn orders(e: &[f64]) -> Vec<f64> {
+    e.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
+
+/// Δᴰ and Δᴸ (and Δᴬ, Δ⁴ for comparison) on a Loop hierarchy of an irregular closed mesh subdivided
+/// by OpenSubdiv, with the vertices moved to their limit points: they lie on the limit surface,
+/// sampled over a three-directional grid near every regular point (the setting of Theorems 3.2 and
+/// 4.2 and of the paper's remark in Section 4.3). The error `‖Δx − (κ₁+κ₂)n‖` is measured at fixed
+/// surface points — level-2 vertices, which keep their index at finer levels — against Bfr's exact
+/// second derivatives of the limit surface. Two classes of points:
+/// * inside a base triangle whose three corners are regular, where the limit surface is one quartic
+///   polynomial patch (smooth): the paper's setting;
+/// * on a base edge between two such triangles, where the surface is only C² (third derivatives
+///   jump across the edge) and Taylor arguments beyond second order fail.
 #[test]
 fn direct_and_loop_laplacians_converge_on_loop_hierarchy() {
     const LEVELS: usize = 6;
-    let base = split_faces(&shapes::jittered_torus(1.0, 0.4, 8, 6, 0.2, 4), 7, 0.05);
+    let base = perturb(&split_faces(&shapes::icosphere(1.0, 2), 11, 0.05), 0.01, 21);
     let hierarchy = opensubdiv::subdivide(&base, EDGE_ONLY, LEVELS).unwrap();
-
-    // The fixed points: valence-6 vertices of level 2 with no extraordinary vertex in their 2-ring.
-    let level2 = &hierarchy[2];
-    let t2 = Topology::new(level2).unwrap();
-    let mut scratch = vec![false; level2.vertex_count()];
-    let mut ring = Vec::new();
-    let points: Vec<usize> = (0..level2.vertex_count())
-        .filter(|&v| {
-            t2.k_ring(v, 2, &mut scratch, &mut ring);
-            t2.valence(v) == 6 && ring.iter().all(|&u| t2.valence(u as usize) == 6)
-        })
-        .collect();
-    assert!(points.len() > 50, "{} fixed points", points.len());
+    let (n0, n1) = (hierarchy[0].vertex_count(), hierarchy[1].vertex_count());
+    let t0 = Topology::new(&hierarchy[0]).unwrap();
+    let t1 = Topology::new(&hierarchy[1]).unwrap();
+    let t2 = Topology::new(&hierarchy[2]).unwrap();
+    // Level-1 vertices at or above n0 are base-edge midpoints; their base endpoints:
+    let base_edge = |m: usize| -> Vec<usize> {
+        t1.one_ring(m)
+            .iter()
+            .map(|&u| u as usize)
+            .filter(|&u| u < n0)
+            .collect()
+    };
+    let regular0 = |v: usize| t0.valence(v) == 6;
+    let (mut inside, mut on_edge) = (Vec::new(), Vec::new());
+    for v in n1..hierarchy[2].vertex_count() {
+        // A level-2 edge vertex: its two level-1 parents are its neighbours below n1.
+        let parents: Vec<usize> = t2
+            .one_ring(v)
+            .iter()
+            .map(|&u| u as usize)
+            .filter(|&u| u < n1)
+            .collect();
+        assert_eq!(parents.len(), 2, "level-2 vertex {v}");
+        let mut corners: Vec<usize> = Vec::new();
+        let mids = parents.iter().filter(|&&p| p >= n0).count();
+        for &p in &parents {
+            if p >= n0 {
+                corners.extend(base_edge(p));
+            } else {
+                corners.push(p);
+            }
+        }
+        corners.sort_unstable();
+        corners.dedup();
+        if mids == 2 && corners.len() == 3 && corners.iter().all(|&c| regular0(c)) {
+            inside.push(v);
+        } else if mids == 1 && corners.len() == 2 && corners.iter().all(|&c| regular0(c)) {
+            // On base edge (a, b): both triangles at it must be regular patches too.
+            let (a, b) = (corners[0], corners[1]);
+            let ring = t0.one_ring(a);
+            let k = ring.iter().position(|&u| u as usize == b).unwrap();
+            let n = ring.len();
+            let (prev, next) = (ring[(k + n - 1) % n] as usize, ring[(k + 1) % n] as usize);
+            if regular0(prev) && regular0(next) && !t0.is_boundary(a) {
+                on_edge.push(v);
+            }
+        }
+    }
+    assert!(
+        inside.len() >= 30 && on_edge.len() >= 30,
+        "{} / {}",
+        inside.len(),
+        on_edge.len()
+    );
 
     let schemes = [
         Scheme::Direct,
@@ -287,7 +338,8 @@ fn direct_and_loop_laplacians_converge_on_loop_hierarchy() {
         Scheme::AveragedGradient,
         Scheme::Meyer,
     ];
-    let mut errors = vec![Vec::new(); schemes.len()];
+    // errors[class][scheme][level]
+    let mut errors = vec![vec![Vec::new(); schemes.len()]; 2];
     for (l, control) in hierarchy.iter().enumerate().skip(2) {
         let limit = opensubdiv::limit(control, EDGE_ONLY, &[]).unwrap();
         let jets = opensubdiv::limit_jets(control, EDGE_ONLY).unwrap();
@@ -296,36 +348,47 @@ fn direct_and_loop_laplacians_converge_on_loop_hierarchy() {
         for (s, &scheme) in schemes.iter().enumerate() {
             let op = assemble(&on_surface, &topology, scheme).unwrap();
             let lx = op.apply_vec3(on_surface.positions()).unwrap();
-            let mut worst = 0.0f64;
-            for &v in &points {
-                assert!(op.is_valid(v), "{scheme} level {l}: vertex {v} invalid");
-                let jet = jets[v].expect("closed mesh");
-                assert!(norm(sub(jet.p, on_surface.positions()[v])) < 1e-12);
-                worst = worst.max(norm(sub(lx[v], jet.laplacian_of_position())));
+            for (c, points) in [&inside, &on_edge].into_iter().enumerate() {
+                let mut worst = 0.0f64;
+                for &v in points {
+                    assert!(op.is_valid(v), "{scheme} level {l}: vertex {v} invalid");
+                    let jet = jets[v].expect("closed mesh");
+                    assert!(jet.regular, "level {l}: vertex {v} has no regular face");
+                    assert!(norm(sub(jet.p, on_surface.positions()[v])) < 1e-12);
+                    worst = worst.max(norm(sub(lx[v], jet.laplacian_of_position())));
+                }
+                errors[c][s].push(worst);
             }
-            errors[s].push(worst);
         }
     }
     let mut summary = String::new();
-    let mut all_orders = Vec::new();
-    for (s, scheme) in schemes.iter().enumerate() {
-        let e = &errors[s];
-        let orders: Vec<f64> = e.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
-        let e_text: Vec<String> = e.iter().map(|x| format!("{x:.3e}")).collect();
-        let o_text: Vec<String> = orders.iter().map(|o| format!("{o:.2}")).collect();
-        summary += &format!(
-            "{scheme}: max errors at levels 2..={LEVELS}: {}; observed orders {}\n",
-            e_text.join(", "),
-            o_text.join(", ")
-        );
-        all_orders.push(orders);
+    for (c, class) in ["inside regular patches", "on patch edges"]
+        .iter()
+        .enumerate()
+    {
+        for (s, scheme) in schemes.iter().enumerate() {
+            let e = &errors[c][s];
+            let e_text: Vec<String> = e.iter().map(|x| format!("{x:.2e}")).collect();
+            let o_text: Vec<String> = orders(e).iter().map(|o| format!("{o:.2}")).collect();
+            summary += &format!(
+                "{class}, {scheme}: max errors at levels 2..={LEVELS}: {}; orders {}\n",
+                e_text.join(", "),
+                o_text.join(", ")
+            );
+        }
     }
     eprintln!("{summary}");
-    for (s, scheme) in schemes.iter().enumerate() {
-        let o = &all_orders[s];
-        assert!(
-            o[o.len() - 2..].iter().all(|&o| o > 0.9),
-            "{scheme} does not converge: {summary}"
-        );
+    // Δᴰ and Δᴸ converge at both classes of regular points: at second order inside the smooth
+    // patches, at first order on the C² patch edges (each of the last two refinements must gain at
+    // least 2^1.8, resp. 2^0.9).
+    for (c, least) in [1.8, 0.9].into_iter().enumerate() {
+        for s in 0..2 {
+            let o = orders(&errors[c][s]);
+            assert!(
+                o[o.len() - 2..].iter().all(|&o| o > least),
+                "{} does not converge at order {least}:\n{summary}",
+                schemes[s]
+            );
+        }
     }
 }
