@@ -214,9 +214,11 @@ fn polthier_is_symmetric() {
             for (&j, &v) in cols.iter().zip(vals) {
                 let j = j as usize;
                 if o.is_valid(j) {
+                    // Exact: both corners of a shared angle compute it from the same products
+                    // (see `fan_face`), so L is symmetric bit for bit, sliver included.
                     let w = o.matrix().get(j, i);
                     assert!(
-                        (v - w).abs() <= 1e-12 * v.abs().max(w.abs()).max(1e-300),
+                        v == w,
                         "{} L[{i}][{j}] = {v:e}, L[{j}][{i}] = {w:e}",
                         case.name
                     );

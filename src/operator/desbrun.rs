@@ -7,13 +7,13 @@
 //!
 //! Convention: the crate's (Δ = div ∇; `L·1 = 0`; negative semi-definite up to the diagonal area
 //! scaling). Converges at valence-6 vertices meeting Theorem 2.1's condition (three-directional grids).
-//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex.
+//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex, no allocation.
 
 use crate::error::Result;
-use crate::geometry::triangle_area;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::umbrella::cotangent_sums;
-use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+use crate::operator::sparse::assemble_one_ring;
+use crate::operator::umbrella::{cot_sum, interior_fan, write_row};
+use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ³.
 ///
@@ -21,29 +21,15 @@ use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexSt
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn desbrun(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
     let pos = mesh.positions();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        if let Some(s) = one_ring_status(mesh, topology, i) {
-            return s;
-        }
-        let ring = topology.one_ring(i);
-        let m = ring.len();
-        let p = pos[i];
-        let area: f64 = (0..m)
-            .map(|k| triangle_area(p, pos[ring[k] as usize], pos[ring[(k + 1) % m] as usize]))
-            .sum();
-        let mut cots = Vec::with_capacity(m);
-        cotangent_sums(pos, i, ring, &mut cots);
-        let scale = 1.5 / area;
-        let mut diagonal = 0.0;
-        for (k, &j) in ring.iter().enumerate() {
-            let w = cots[k] * scale;
-            row.push(j, w);
-            diagonal -= w;
-        }
-        row.push(i as u32, diagonal);
-        VertexStatus::Valid
+    let (matrix, status) = assemble_one_ring(topology, |i, w| {
+        interior_fan(pos, topology, i, |fan| {
+            let area: f64 = 0.5 * fan.iter().map(|f| f.twice_area).sum::<f64>();
+            // 3/𝒜 · ½(cot α + cot β).
+            write_row(w, 1.5 / area, |k| cot_sum(fan, k));
+            VertexStatus::Valid
+        })
+        .unwrap_or_else(|s| s)
     });
     Ok(Operator::new(Scheme::Desbrun, matrix, status))
 }

@@ -6,12 +6,13 @@
 //!
 //! Convention: the crate's (Δ = div ∇; `L·1 = 0`). It does not converge (the paper's Tables 5.1–5.3:
 //! a constant error on regular grids, growing like h⁻¹ on refined irregular ones).
-//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex.
+//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex, no allocation.
 
 use crate::error::Result;
-use crate::geometry::{norm, sub, triangle_area};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+use crate::operator::sparse::assemble_one_ring;
+use crate::operator::umbrella::{interior_fan, write_row};
+use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ².
 ///
@@ -19,29 +20,20 @@ use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexSt
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn mayer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
     let pos = mesh.positions();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        if let Some(s) = one_ring_status(mesh, topology, i) {
-            return s;
-        }
-        let ring = topology.one_ring(i);
-        let m = ring.len();
-        let p = pos[i];
-        let area: f64 = (0..m)
-            .map(|k| triangle_area(p, pos[ring[k] as usize], pos[ring[(k + 1) % m] as usize]))
-            .sum();
-        let mut diagonal = 0.0;
-        for k in 0..m {
-            let pj = pos[ring[k] as usize];
-            let prev = pos[ring[(k + m - 1) % m] as usize];
-            let next = pos[ring[(k + 1) % m] as usize];
-            let w = 0.5 * (norm(sub(prev, pj)) + norm(sub(next, pj))) / norm(sub(pj, p)) / area;
-            row.push(ring[k], w);
-            diagonal -= w;
-        }
-        row.push(i as u32, diagonal);
-        VertexStatus::Valid
+    let (matrix, status) = assemble_one_ring(topology, |i, w| {
+        interior_fan(pos, topology, i, |fan| {
+            let n = fan.len();
+            let area: f64 = 0.5 * fan.iter().map(|f| f.twice_area).sum::<f64>();
+            // Face k−1 is (i, j_{k−1}, j_k) and face k is (i, j_k, j_{k+1}): their far edges are
+            // [j_{k−1}, j_k] and [j_k, j_{k+1}].
+            write_row(w, 0.5 / area, |k| {
+                let prev = if k == 0 { n - 1 } else { k - 1 };
+                (fan[prev].len2_ab.sqrt() + fan[k].len2_ab.sqrt()) / fan[k].len2_ia.sqrt()
+            });
+            VertexStatus::Valid
+        })
+        .unwrap_or_else(|s| s)
     });
     Ok(Operator::new(Scheme::Mayer, matrix, status))
 }

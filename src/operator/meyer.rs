@@ -8,13 +8,14 @@
 //!
 //! Convention: the crate's (Δ = div ∇; `L·1 = 0`). Equal to libigl's `M⁻¹ L` with
 //! `L = cotmatrix`, `M = massmatrix(VORONOI)`. Converges at valence-6 vertices meeting Theorem 2.1's
-//! condition. Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex.
+//! condition. Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex (one square root and one division per fan face), no allocation.
 
 use crate::error::Result;
 use crate::geometry::mixed_area_at;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::umbrella::cotangent_sums;
-use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+use crate::operator::sparse::assemble_one_ring;
+use crate::operator::umbrella::{cot_sum, interior_fan, write_row};
+use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ⁴.
 ///
@@ -22,26 +23,14 @@ use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexSt
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
     let pos = mesh.positions();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        if let Some(s) = one_ring_status(mesh, topology, i) {
-            return s;
-        }
-        let ring = topology.one_ring(i);
-        let m = ring.len();
-        let area = mixed_area(pos, i, ring);
-        let mut cots = Vec::with_capacity(m);
-        cotangent_sums(pos, i, ring, &mut cots);
-        let scale = 0.5 / area;
-        let mut diagonal = 0.0;
-        for (k, &j) in ring.iter().enumerate() {
-            let w = cots[k] * scale;
-            row.push(j, w);
-            diagonal -= w;
-        }
-        row.push(i as u32, diagonal);
-        VertexStatus::Valid
+    let (matrix, status) = assemble_one_ring(topology, |i, w| {
+        interior_fan(pos, topology, i, |fan| {
+            let area: f64 = fan.iter().map(|f| f.mixed).sum();
+            write_row(w, 0.5 / area, |k| cot_sum(fan, k));
+            VertexStatus::Valid
+        })
+        .unwrap_or_else(|s| s)
     });
     Ok(Operator::new(Scheme::Meyer, matrix, status))
 }

@@ -6,6 +6,8 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::mesh::Topology;
+use crate::operator::VertexStatus;
 
 /// CSR matrix with `u32` column indices; within a row, columns are strictly increasing.
 #[derive(Debug, Clone, PartialEq)]
@@ -263,5 +265,112 @@ fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
             expected,
             found,
         })
+    }
+}
+
+/// Assembles an `N × N` operator whose row `i` has the one-ring pattern: vertex `i` and its
+/// neighbours. `row(i, w)` fills `w[k]` with the weight of neighbour `one_ring(i)[k]` and `w[n]` with
+/// the diagonal (`n` the valence); `w` arrives zeroed.
+///
+/// The pattern is known from the topology, so every row is written in place into the final CSR
+/// arrays, in parallel blocks, and sorted there by a short insertion sort: no triplets, no merge,
+/// no per-vertex allocation. Rows whose status is invalid, or that hold a non-finite value (then
+/// reported as [`VertexStatus::Degenerate`]), are removed afterwards, leaving them empty as
+/// [`crate::operator::assemble_rows`] does; a mesh without such rows skips that pass.
+pub(crate) fn assemble_one_ring<F>(topology: &Topology, row: F) -> (SparseMatrix, Vec<VertexStatus>)
+where
+    F: Fn(usize, &mut [f64]) -> VertexStatus + Sync,
+{
+    const BLOCK: usize = 4096;
+    let n = topology.vertex_count();
+    let (ring_offsets, ring) = topology.ring_arrays();
+    let full = ring.len() + n;
+    let mut cols = vec![0u32; full];
+    let mut vals = vec![0.0f64; full];
+    let mut status = vec![VertexStatus::Valid; n];
+
+    // Cut the output arrays at block boundaries so each block owns its rows.
+    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+    {
+        let (mut c_rest, mut v_rest, mut s_rest) = (&mut cols[..], &mut vals[..], &mut status[..]);
+        for lo in (0..n).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(n);
+            let len = (ring_offsets[hi] - ring_offsets[lo]) as usize + (hi - lo);
+            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
+            let (s, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
+            (c_rest, v_rest, s_rest) = (cr, vr, sr);
+            pieces.push((lo, hi, c, v, s));
+        }
+    }
+    let all_valid = pieces
+        .into_par_iter()
+        .map(|(lo, hi, c, v, s)| {
+            let mut at = 0;
+            let mut all_valid = true;
+            for i in lo..hi {
+                let nbrs = &ring[ring_offsets[i] as usize..ring_offsets[i + 1] as usize];
+                let m = nbrs.len() + 1;
+                let (rc, rv) = (&mut c[at..at + m], &mut v[at..at + m]);
+                let mut st = row(i, rv);
+                if st.is_valid() && !rv.iter().all(|x| x.is_finite()) {
+                    st = VertexStatus::Degenerate;
+                }
+                if !st.is_valid() {
+                    rv.fill(0.0);
+                    all_valid = false;
+                }
+                rc[..m - 1].copy_from_slice(nbrs);
+                rc[m - 1] = i as u32;
+                sort_row(rc, rv);
+                s[i - lo] = st;
+                at += m;
+            }
+            all_valid
+        })
+        .reduce(|| true, |a, b| a && b);
+
+    if all_valid {
+        let offsets = (0..=n).map(|i| ring_offsets[i] as usize + i).collect();
+        return (
+            SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals),
+            status,
+        );
+    }
+    // Drop the invalid rows' entries, compacting in place (rows only move towards the front).
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0usize);
+    let mut write = 0;
+    for i in 0..n {
+        let start = ring_offsets[i] as usize + i;
+        let end = ring_offsets[i + 1] as usize + i + 1;
+        if status[i].is_valid() {
+            cols.copy_within(start..end, write);
+            vals.copy_within(start..end, write);
+            write += end - start;
+        }
+        offsets.push(write);
+    }
+    cols.truncate(write);
+    vals.truncate(write);
+    (
+        SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals),
+        status,
+    )
+}
+
+/// Sorts a short row by column, moving values along (insertion sort: rows hold a one-ring).
+#[inline]
+fn sort_row(cols: &mut [u32], vals: &mut [f64]) {
+    for k in 1..cols.len() {
+        let (c, v) = (cols[k], vals[k]);
+        let mut j = k;
+        while j > 0 && cols[j - 1] > c {
+            cols[j] = cols[j - 1];
+            vals[j] = vals[j - 1];
+            j -= 1;
+        }
+        cols[j] = c;
+        vals[j] = v;
     }
 }

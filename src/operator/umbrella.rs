@@ -13,12 +13,16 @@
 //!
 //! Boundary vertices: [`VertexStatus::Boundary`], zero row. Normalised weights whose sum is not
 //! positive (cotangent weights around a very obtuse fan) give [`VertexStatus::Degenerate`].
-//! Cost: O(valence) per vertex.
+//! Cost: O(valence) per vertex, no allocation (fans up to [`STACK_VALENCE`] faces live on the stack).
 
 use crate::error::Result;
-use crate::geometry::{cot_at, norm, sub, triangle_area};
+use crate::geometry::{cot_at, cross, dot, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
+use crate::operator::sparse::assemble_one_ring;
+use crate::operator::{Operator, Scheme, VertexStatus};
+
+/// Fans with at most this many faces are evaluated in stack buffers; larger ones fall back to the heap.
+pub const STACK_VALENCE: usize = 16;
 
 /// Assembles the Δ¹ operator for one of the umbrella schemes (any other scheme gives uniform weights).
 ///
@@ -26,9 +30,9 @@ use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Sche
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn umbrella(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        umbrella_row(mesh, topology, scheme, i, row)
+    let pos = mesh.positions();
+    let (matrix, status) = assemble_one_ring(topology, |i, w| {
+        interior_fan(pos, topology, i, |fan| umbrella_row(fan, scheme, w)).unwrap_or_else(|s| s)
     });
     Ok(Operator::new(scheme, matrix, status))
 }
@@ -47,55 +51,159 @@ pub fn cotangent_sums(positions: &[[f64; 3]], i: usize, ring: &[u32], out: &mut 
     }
 }
 
-fn umbrella_row(
-    mesh: &TriMesh,
+/// What the classic one-ring schemes need of one fan face `(i, a, b)`, computed once from the three
+/// edge vectors: one square root and one division per face.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct FanFace {
+    /// `‖(p_a − p_i) × (p_b − p_i)‖`, twice the area.
+    pub twice_area: f64,
+    /// Cotangent of the angle at `a` (opposite the edge `[i, b]`).
+    pub cot_a: f64,
+    /// Cotangent of the angle at `b` (opposite the edge `[i, a]`).
+    pub cot_b: f64,
+    /// `‖p_a − p_i‖²`.
+    pub len2_ia: f64,
+    /// `‖p_b − p_a‖²`.
+    pub len2_ab: f64,
+    /// The face's share of Meyer's mixed area at `i` (as [`crate::geometry::mixed_area_at`]).
+    pub mixed: f64,
+}
+
+/// The [`FanFace`] of `(p, pa, pb)` (vertex indices `(i, a, b)`), or `None` when it is degenerate in
+/// the sense of [`crate::geometry::is_degenerate`].
+///
+/// Every vertex of the face gets bit-identical shared quantities: the dot products are the same
+/// products up to exact negations, and the cross product is taken at the face's lowest-indexed
+/// corner, in the face's cyclic order. So a symmetric scheme (Polthier) assembles an exactly
+/// symmetric matrix, and all three corners agree on whether the face is degenerate.
+#[inline]
+pub(crate) fn fan_face(
+    p: [f64; 3],
+    pa: [f64; 3],
+    pb: [f64; 3],
+    [i, a, b]: [u32; 3],
+) -> Option<FanFace> {
+    let (e1, e2, e3) = (sub(pa, p), sub(pb, p), sub(pb, pa));
+    let (l1, l2, l3) = (dot(e1, e1), dot(e2, e2), dot(e3, e3));
+    let c = if i < a && i < b {
+        cross(e1, e2)
+    } else if a < b {
+        cross(e3, sub(p, pa))
+    } else {
+        cross(sub(p, pb), sub(pa, pb))
+    };
+    let twice_area = dot(c, c).sqrt();
+    if !(twice_area > 1e-14 * l1.max(l2).max(l3)) {
+        return None;
+    }
+    let inv = 1.0 / twice_area;
+    let (d12, d13, d23) = (dot(e1, e2), dot(e1, e3), dot(e2, e3));
+    // At a the sides are −e1 and e3; at b they are −e2 and −e3.
+    let (cot_a, cot_b) = (-d13 * inv, d23 * inv);
+    let area = 0.5 * twice_area;
+    let mixed = if d12 < 0.0 {
+        0.5 * area
+    } else if d13 > 0.0 || d23 < 0.0 {
+        0.25 * area
+    } else {
+        (l2 * cot_a + l1 * cot_b) * 0.125
+    };
+    Some(FanFace {
+        twice_area,
+        cot_a,
+        cot_b,
+        len2_ia: l1,
+        len2_ab: l3,
+        mixed,
+    })
+}
+
+/// Evaluates `f` on the fan faces of vertex `i` (face `k` is `(i, j_k, j_{k+1})`), in a stack buffer
+/// up to [`STACK_VALENCE`] faces. `Err` with the row's status when the vertex is isolated, on the
+/// boundary, or has a degenerate face.
+#[inline]
+pub(crate) fn interior_fan<R>(
+    positions: &[[f64; 3]],
     topology: &Topology,
-    scheme: Scheme,
     i: usize,
-    row: &mut RowBuilder,
-) -> VertexStatus {
-    if let Some(status) = one_ring_status(mesh, topology, i) {
-        return status;
-    }
-    let pos = mesh.positions();
+    f: impl FnOnce(&[FanFace]) -> R,
+) -> std::result::Result<R, VertexStatus> {
     let ring = topology.one_ring(i);
-    let n = ring.len();
-    let p = pos[i];
-    let mut w = Vec::with_capacity(n);
-    match scheme {
-        Scheme::UmbrellaArea => {
-            for k in 0..n {
-                let pj = pos[ring[k] as usize];
-                let prev = pos[ring[(k + n - 1) % n] as usize];
-                let next = pos[ring[(k + 1) % n] as usize];
-                w.push(triangle_area(p, prev, pj) + triangle_area(p, pj, next));
-            }
-        }
-        Scheme::UmbrellaEdge { alpha } => {
-            w.extend(
-                ring.iter()
-                    .map(|&j| norm(sub(pos[j as usize], p)).powf(alpha)),
-            );
-        }
-        Scheme::UmbrellaCot | Scheme::Polthier => cotangent_sums(pos, i, ring, &mut w),
-        _ => w.resize(n, 1.0),
+    if ring.is_empty() {
+        return Err(VertexStatus::Isolated);
     }
-    let normalise = !matches!(scheme, Scheme::Polthier);
-    let scale = if normalise {
-        let total: f64 = w.iter().sum();
+    if topology.is_boundary(i) {
+        return Err(VertexStatus::Boundary);
+    }
+    let n = ring.len();
+    let p = positions[i];
+    let mut stack = [FanFace::default(); STACK_VALENCE];
+    let mut heap = Vec::new();
+    let faces: &mut [FanFace] = if n <= STACK_VALENCE {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, FanFace::default());
+        &mut heap
+    };
+    let (mut ja, mut a) = (ring[0], positions[ring[0] as usize]);
+    for k in 0..n {
+        let jb = ring[if k + 1 == n { 0 } else { k + 1 }];
+        let b = positions[jb as usize];
+        faces[k] = fan_face(p, a, b, [i as u32, ja, jb]).ok_or(VertexStatus::Degenerate)?;
+        (ja, a) = (jb, b);
+    }
+    Ok(f(faces))
+}
+
+/// `cot α + cot β` of neighbour `k`: the angle at `j_{k+1}` in face `k` and at `j_{k−1}` in face `k−1`.
+#[inline]
+pub(crate) fn cot_sum(fan: &[FanFace], k: usize) -> f64 {
+    let prev = if k == 0 { fan.len() - 1 } else { k - 1 };
+    fan[k].cot_b + fan[prev].cot_a
+}
+
+/// Writes `scale · weight(k)` for each neighbour and minus their sum as the diagonal.
+#[inline]
+pub(crate) fn write_row(w: &mut [f64], scale: f64, weight: impl Fn(usize) -> f64) {
+    let n = w.len() - 1;
+    let mut diagonal = 0.0;
+    for k in 0..n {
+        let wk = weight(k) * scale;
+        w[k] = wk;
+        diagonal -= wk;
+    }
+    w[n] = diagonal;
+}
+
+fn umbrella_row(fan: &[FanFace], scheme: Scheme, w: &mut [f64]) -> VertexStatus {
+    let n = fan.len();
+    let prev = |k: usize| if k == 0 { n - 1 } else { k - 1 };
+    let weight = |k: usize| -> f64 {
+        match scheme {
+            Scheme::UmbrellaArea => 0.5 * (fan[prev(k)].twice_area + fan[k].twice_area),
+            Scheme::UmbrellaEdge { alpha } => {
+                let l2 = fan[k].len2_ia;
+                if alpha == -1.0 {
+                    1.0 / l2.sqrt()
+                } else if alpha == 2.0 {
+                    l2
+                } else {
+                    l2.powf(0.5 * alpha)
+                }
+            }
+            Scheme::UmbrellaCot | Scheme::Polthier => cot_sum(fan, k),
+            _ => 1.0,
+        }
+    };
+    let scale = if matches!(scheme, Scheme::Polthier) {
+        0.5
+    } else {
+        let total: f64 = (0..n).map(weight).sum();
         if !(total > 0.0) {
             return VertexStatus::Degenerate;
         }
         1.0 / total
-    } else {
-        0.5
     };
-    let mut diagonal = 0.0;
-    for (k, &j) in ring.iter().enumerate() {
-        let wk = w[k] * scale;
-        row.push(j, wk);
-        diagonal -= wk;
-    }
-    row.push(i as u32, diagonal);
+    write_row(w, scale, weight);
     VertexStatus::Valid
 }
