@@ -214,8 +214,8 @@ fn far_and_bfr_limits_agree_and_are_invariant_under_subdivision() {
     let limit0 = opensubdiv::limit(&levels[0], EDGE_ONLY, &[]).unwrap();
     let limit1 = opensubdiv::limit(&levels[1], EDGE_ONLY, &[]).unwrap();
     let jets = opensubdiv::limit_jets(&levels[0], EDGE_ONLY).unwrap();
-    for v in 0..base.vertex_count() {
-        let jet = jets[v].expect("every vertex has a face");
+    for (v, jet) in jets.iter().enumerate() {
+        let jet = jet.expect("every vertex has a face");
         assert!(norm(sub(jet.p, limit0.positions[v])) < 1e-12, "vertex {v}");
         assert!(norm(sub(limit1.positions[v], limit0.positions[v])) < 1e-12);
     }
