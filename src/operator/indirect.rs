@@ -26,7 +26,7 @@ use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{averaged_gradient, loop_gradient};
-use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
 ///
@@ -71,56 +71,61 @@ pub fn divergence_of(
 
 fn compose(mesh: &TriMesh, topology: &Topology, grad: &Operator, scheme: Scheme) -> Operator {
     let n = mesh.vertex_count();
-    let pos = mesh.positions();
-    let g = grad.matrix();
-    let gstatus = grad.status();
     let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        if let Some(s) = one_ring_status(mesh, topology, i) {
-            return s;
-        }
-        let ring = topology.one_ring(i);
-        let m = ring.len();
-        for &j in ring {
-            let j = j as usize;
-            if topology.is_boundary(j) {
-                return VertexStatus::NearBoundary;
-            }
-            if !gstatus[j].is_valid() {
-                return VertexStatus::Degenerate;
-            }
-        }
-        let p = pos[i];
-        let at = |k: usize| pos[ring[k % m] as usize];
-        // Doubled area of face (i, j_k, j_{k+1}) and its n̄_k = e × N / ‖N‖.
-        let face = |k: usize| {
-            let (a, b) = (at(k), at(k + 1));
-            let nn = cross(sub(a, p), sub(b, p));
-            let l = norm(nn);
-            (scale(cross(sub(b, a), nn), 1.0 / l), l)
-        };
-        let area2: f64 = (0..m).map(|k| face(k).1).sum();
-        // 1/(2𝒜) = 1/area2.
-        let s = 1.0 / area2;
-        let mut prev = face(m - 1).0;
-        for k in 0..m {
-            let cur = face(k).0;
-            // j_k borders the edges k−1 and k.
-            add_gradient_rows(g, ring[k] as usize, scale(add(prev, cur), s), row);
-            prev = cur;
-        }
-        VertexStatus::Valid
+        divergence_row(mesh, topology, grad, i, row)
     });
     Operator::new(scheme, matrix, status)
 }
 
+/// Writes vertex `i`'s row of (3.3) on the gradient operator `grad` and returns its status.
+pub(crate) fn divergence_row(
+    mesh: &TriMesh,
+    topology: &Topology,
+    grad: &Operator,
+    i: usize,
+    row: &mut RowBuilder,
+) -> VertexStatus {
+    if let Some(s) = one_ring_status(mesh, topology, i) {
+        return s;
+    }
+    let pos = mesh.positions();
+    let g = grad.matrix();
+    let ring = topology.one_ring(i);
+    let m = ring.len();
+    for &j in ring {
+        let j = j as usize;
+        if topology.is_boundary(j) {
+            return VertexStatus::NearBoundary;
+        }
+        if !grad.status()[j].is_valid() {
+            return VertexStatus::Degenerate;
+        }
+    }
+    let p = pos[i];
+    let at = |k: usize| pos[ring[k % m] as usize];
+    // Doubled area of face (i, j_k, j_{k+1}) and its n̄_k = e × N / ‖N‖.
+    let face = |k: usize| {
+        let (a, b) = (at(k), at(k + 1));
+        let nn = cross(sub(a, p), sub(b, p));
+        let l = norm(nn);
+        (scale(cross(sub(b, a), nn), 1.0 / l), l)
+    };
+    let area2: f64 = (0..m).map(|k| face(k).1).sum();
+    // 1/(2𝒜) = 1/area2.
+    let s = 1.0 / area2;
+    let mut prev = face(m - 1).0;
+    for k in 0..m {
+        let cur = face(k).0;
+        // j_k borders the edges k−1 and k.
+        add_gradient_rows(g, ring[k] as usize, scale(add(prev, cur), s), row);
+        prev = cur;
+    }
+    VertexStatus::Valid
+}
+
 /// Adds `w · [row 3j; row 3j+1; row 3j+2]` of the gradient matrix to `row`.
 #[inline]
-fn add_gradient_rows(
-    g: &crate::SparseMatrix,
-    j: usize,
-    w: [f64; 3],
-    row: &mut crate::operator::RowBuilder,
-) {
+fn add_gradient_rows(g: &crate::SparseMatrix, j: usize, w: [f64; 3], row: &mut RowBuilder) {
     let (c0, v0) = g.row(3 * j);
     let (c1, v1) = g.row(3 * j + 1);
     let (c2, v2) = g.row(3 * j + 2);
