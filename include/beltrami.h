@@ -504,8 +504,9 @@ enum beltrami_status beltrami_curvature(const struct beltrami_mesh *mesh,
                                         size_t n);
 
 /**
- * Fills `*out` with the default options: mean curvature flow with Meyer's operator, 10
- * semi-implicit steps of `dt = 1e-3`, G1 continuity.
+ * Fills `*out` with the default options of `beltrami_smooth` (those of the Rust `FlowOptions`):
+ * mean curvature flow with Meyer's operator, 10 semi-implicit steps of `dt = 1e-3`, not
+ * adaptive, no volume correction; continuity G1.
  *
  * # Safety
  * `out` must be writable.
@@ -513,11 +514,22 @@ enum beltrami_status beltrami_curvature(const struct beltrami_mesh *mesh,
 enum beltrami_status beltrami_flow_options_default(struct beltrami_flow_options *out);
 
 /**
+ * Fills `*out` with the default options of `beltrami_fair_region` and `beltrami_fill_holes`
+ * (those of the Rust `FairOptions`): surface diffusion with Meyer's operator, 20 semi-implicit
+ * steps, `dt = 0` (chosen from the region's size), G1 continuity.
+ *
+ * # Safety
+ * `out` must be writable.
+ */
+enum beltrami_status beltrami_fair_options_default(struct beltrami_flow_options *out);
+
+/**
  * Runs a flow on `mesh`, updating its positions in place (unchanged on any error). `fixed` (`N`
- * bytes, non-zero = pinned) may be NULL. `progress` may be NULL.
+ * bytes, non-zero = pinned) may be NULL. `progress` may be NULL. `continuity` is not used.
  *
  * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_INVALID_OPTION`,
- * `BELTRAMI_DIVERGED`, `BELTRAMI_NUMERICAL_FAILURE`, `BELTRAMI_CANCELLED`, `BELTRAMI_UNSUPPORTED`.
+ * `BELTRAMI_DIVERGED` (the message names the step and suggests a time step),
+ * `BELTRAMI_NUMERICAL_FAILURE`, `BELTRAMI_CANCELLED`, `BELTRAMI_UNSUPPORTED`.
  *
  * # Safety
  * `mesh` must be a live handle not used by another thread during the call; `options` readable;
@@ -533,7 +545,8 @@ enum beltrami_status beltrami_smooth(struct beltrami_mesh *mesh,
 /**
  * Fairs the vertices of `mesh` marked in `region` (`N` bytes, non-zero = may move) by the flow of
  * `options`; with `BELTRAMI_CONTINUITY_G1` the ring just outside the region stays fixed too.
- * Positions are updated in place and unchanged on any error.
+ * Positions are updated in place and unchanged on any error. `implicit`, `adaptive` and
+ * `preserve_volume` are not used (fairing is semi-implicit); `dt = 0` chooses the step.
  *
  * # Safety
  * As for `beltrami_smooth`; `region` must hold `region_len` bytes.
@@ -547,7 +560,7 @@ enum beltrami_status beltrami_fair_region(struct beltrami_mesh *mesh,
 
 /**
  * Fills every hole of `mesh` with a fair patch, giving a new mesh in `*out`: the original vertices
- * keep their indices and positions, new vertices are appended.
+ * keep their indices and positions, new vertices are appended. A closed mesh comes back as a copy.
  *
  * # Safety
  * `mesh` must be a live handle; `options` readable; `out` writable.

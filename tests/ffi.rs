@@ -651,9 +651,21 @@ fn boundary_vertices_are_flagged_and_left_zero() {
     }
 }
 
-#[test]
-fn flow_entry_points_check_their_options() {
-    let mesh = CMesh::new(&shapes::icosphere(1.0, 1));
+fn positions_of(c: &CMesh) -> Vec<f64> {
+    let mut n = 0usize;
+    unsafe { expect(beltrami_mesh_vertex_count(c.0, &mut n), BELTRAMI_OK, "") };
+    let mut out = vec![0.0; 3 * n];
+    unsafe {
+        expect(
+            beltrami_mesh_positions(c.0, out.as_mut_ptr(), 3 * n),
+            BELTRAMI_OK,
+            "",
+        )
+    };
+    out
+}
+
+fn default_options() -> beltrami_flow_options {
     let mut o = std::mem::MaybeUninit::<beltrami_flow_options>::uninit();
     unsafe {
         expect(
@@ -662,19 +674,222 @@ fn flow_entry_points_check_their_options() {
             "",
         )
     };
-    let good = unsafe { o.assume_init() };
+    unsafe { o.assume_init() }
+}
+
+unsafe extern "C" fn count_calls(_step: usize, _total: usize, user: *mut std::ffi::c_void) -> i32 {
+    unsafe { *(user as *mut usize) += 1 };
+    0
+}
+
+unsafe extern "C" fn cancel_at_third(
+    step: usize,
+    _total: usize,
+    _user: *mut std::ffi::c_void,
+) -> i32 {
+    (step >= 3) as i32
+}
+
+#[test]
+fn flow_entry_points_check_their_options() {
+    let mesh = CMesh::new(&shapes::icosphere(1.0, 1));
+    let good = default_options();
+    let defaults = beltrami::flow::FlowOptions::default();
+    assert_eq!(
+        (good.steps, good.dt, good.implicit),
+        (defaults.steps, defaults.dt, 1)
+    );
     let mut bad = good;
     bad.flow = RawFlow(9);
     let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_INVALID_OPTION, "flow value 9");
+    let mut bad = good;
+    bad.continuity = RawContinuity(2);
+    let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_INVALID_OPTION, "continuity value 2");
     let mut bad = good;
     bad.dt = -1.0;
     let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_INVALID_OPTION, "dt");
     let s = unsafe { beltrami_smooth(mesh.0, null(), null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_NULL_ARGUMENT, "options");
+    let fixed = [0u8; 3];
+    let s = unsafe { beltrami_smooth(mesh.0, &good, fixed.as_ptr(), 3, None, null_mut()) };
+    expect(s, BELTRAMI_INVALID_LENGTH, "fixed has length 3");
+    let s = unsafe { beltrami_fair_region(mesh.0, &good, null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "region");
     let mut out = null_mut();
     let s = unsafe { beltrami_fill_holes(null(), &good, &mut out) };
     expect(s, BELTRAMI_NULL_ARGUMENT, "mesh");
     assert!(out.is_null());
+}
+
+#[test]
+fn smoothing_equals_the_rust_flow_and_keeps_the_mesh_on_failure() {
+    let rust_mesh = shapes::jittered_torus(1.0, 0.4, 24, 12, 0.2, 5);
+    let topology = Topology::new(&rust_mesh).unwrap();
+    let c = CMesh::new(&rust_mesh);
+    let before = positions_of(&c);
+    let mut options = default_options();
+    options.steps = 4;
+    let n = rust_mesh.vertex_count();
+    let fixed: Vec<u8> = (0..n).map(|i| (i % 7 == 0) as u8).collect();
+    let mut calls = 0usize;
+    let s = unsafe {
+        beltrami_smooth(
+            c.0,
+            &options,
+            fixed.as_ptr(),
+            n,
+            Some(count_calls),
+            (&mut calls as *mut usize).cast(),
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    assert!(calls >= 4, "progress called {calls} times");
+    let mut want = rust_mesh.clone();
+    let fixed_bool: Vec<bool> = fixed.iter().map(|&b| b != 0).collect();
+    let mut ro = beltrami::flow::FlowOptions::default();
+    ro.steps = 4;
+    beltrami::flow::evolve(&mut want, &topology, &ro, Some(&fixed_bool), &mut |_, _| {
+        true
+    })
+    .unwrap();
+    let after = positions_of(&c);
+    assert_eq!(
+        after,
+        want.positions().as_flattened(),
+        "C smoothing differs from the Rust flow"
+    );
+    assert_ne!(after, before, "the flow moved nothing");
+    for i in (0..n).step_by(7) {
+        assert_eq!(
+            after[3 * i..3 * i + 3],
+            before[3 * i..3 * i + 3],
+            "fixed vertex {i} moved"
+        );
+    }
+
+    // Cancelled: status, message, and positions unchanged.
+    options.steps = 10;
+    let s = unsafe { beltrami_smooth(c.0, &options, null(), 0, Some(cancel_at_third), null_mut()) };
+    expect(s, BELTRAMI_CANCELLED, "cancelled");
+    assert_eq!(positions_of(&c), after, "a cancelled flow changed the mesh");
+
+    // Diverged: an explicit step far beyond the stability bound.
+    options.implicit = 0;
+    options.dt = 10.0;
+    let s = unsafe { beltrami_smooth(c.0, &options, null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_DIVERGED, "step");
+    assert_eq!(positions_of(&c), after, "a diverged flow changed the mesh");
+}
+
+/// The C call must do what the Rust call does: the same positions, or the same error.
+fn same_outcome<T>(status: beltrami_status, rust: &beltrami::Result<T>, what: &str) -> bool {
+    match rust {
+        Ok(_) => {
+            expect(status, BELTRAMI_OK, "");
+            true
+        }
+        Err(e) => {
+            assert_ne!(
+                status, BELTRAMI_OK,
+                "{what}: Rust failed ({e}) but C succeeded"
+            );
+            assert_eq!(last_error(), e.to_string(), "{what}: messages differ");
+            eprintln!("{what}: both fail with: {e}");
+            false
+        }
+    }
+}
+
+#[test]
+fn hole_filling_and_fairing_equal_the_rust_api() {
+    let cone = shapes::cone(16, 4, 1.0);
+    let c = CMesh::new(&cone);
+    let mut options = std::mem::MaybeUninit::<beltrami_flow_options>::uninit();
+    unsafe {
+        expect(
+            beltrami_fair_options_default(options.as_mut_ptr()),
+            BELTRAMI_OK,
+            "",
+        )
+    };
+    let options = unsafe { options.assume_init() };
+    let mut out = null_mut();
+    let s = unsafe { beltrami_fill_holes(c.0, &options, &mut out) };
+    let want = beltrami::fairing::fill_holes(&cone, &beltrami::fairing::FairOptions::default());
+    if same_outcome(s, &want, "fill_holes") {
+        let want = want.unwrap();
+        let filled = CMesh(out);
+        let got = positions_of(&filled);
+        assert_eq!(got, want.positions().as_flattened());
+        assert_eq!(
+            got[..3 * cone.vertex_count()],
+            *cone.positions().as_flattened(),
+            "original vertices moved"
+        );
+        let mut flags = vec![0u8; want.vertex_count()];
+        unsafe {
+            expect(
+                beltrami_mesh_boundary_flags(filled.0, flags.as_mut_ptr(), flags.len()),
+                BELTRAMI_OK,
+                "",
+            )
+        };
+        assert!(
+            flags.iter().all(|&f| f == 0),
+            "the filled mesh still has a boundary"
+        );
+    } else {
+        assert!(out.is_null(), "out written on failure");
+    }
+
+    // Fairing the unfaired patch as a region: equal to the Rust call, the rest untouched.
+    let (patch, original) = beltrami::fairing::initial_patch(&cone).unwrap();
+    let topology = Topology::new(&patch).unwrap();
+    let c = CMesh::new(&patch);
+    let region: Vec<u8> = (0..patch.vertex_count())
+        .map(|i| (i >= original) as u8)
+        .collect();
+    let s = unsafe {
+        beltrami_fair_region(
+            c.0,
+            &options,
+            region.as_ptr(),
+            region.len(),
+            None,
+            null_mut(),
+        )
+    };
+    let mut again = patch.clone();
+    let region_bool: Vec<bool> = region.iter().map(|&r| r != 0).collect();
+    let rust = beltrami::fairing::fair_region(
+        &mut again,
+        &topology,
+        &region_bool,
+        &Default::default(),
+        &mut |_, _| true,
+    );
+    let ok = same_outcome(s, &rust, "fair_region");
+    let got = positions_of(&c);
+    if ok {
+        assert_eq!(got, again.positions().as_flattened());
+        assert_ne!(
+            got,
+            patch.positions().as_flattened(),
+            "fairing moved nothing"
+        );
+    } else {
+        assert_eq!(
+            got,
+            patch.positions().as_flattened(),
+            "a failed fairing changed the mesh"
+        );
+    }
+    assert_eq!(
+        got[..3 * original],
+        patch.positions().as_flattened()[..3 * original],
+        "vertices outside the region moved"
+    );
 }

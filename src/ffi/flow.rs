@@ -2,10 +2,12 @@
 
 use std::ffi::c_void;
 
-use super::beltrami_status::{self, *};
+use super::beltrami_status;
 use super::mesh::{beltrami_mesh, invalid_option};
-use super::operator::{scheme_from_raw, RawScheme};
-use super::{boundary, handle, non_null, Failure, FfiResult};
+use super::operator::{scheme_from_raw, scheme_to_c, RawScheme};
+use super::{boundary, check_len, handle, handle_mut, input, non_null, FfiResult};
+use crate::fairing::{self, Continuity, FairOptions};
+use crate::flow::{self, Constraint, Flow, FlowOptions, Stepping};
 
 /// A geometric flow. The values are part of the ABI.
 #[repr(C)]
@@ -71,39 +73,118 @@ pub struct beltrami_flow_options {
 pub type beltrami_progress_fn =
     Option<unsafe extern "C" fn(step: usize, total: usize, user_data: *mut c_void) -> i32>;
 
-fn flow_unavailable() -> Failure {
-    Failure::new(
-        BELTRAMI_UNSUPPORTED,
-        "flows are not available in this build of beltrami yet",
-    )
+fn flow_of(raw: RawFlow) -> FfiResult<Flow> {
+    use beltrami_flow::*;
+    Ok(match raw.0 {
+        v if v == BELTRAMI_FLOW_MEAN_CURVATURE as u32 => Flow::MeanCurvature,
+        v if v == BELTRAMI_FLOW_AVERAGED_MEAN_CURVATURE as u32 => Flow::AveragedMeanCurvature,
+        v if v == BELTRAMI_FLOW_SURFACE_DIFFUSION as u32 => Flow::SurfaceDiffusion,
+        v if v == BELTRAMI_FLOW_WILLMORE as u32 => Flow::Willmore,
+        v => {
+            return Err(invalid_option(format!(
+                "flow value {v} is not a beltrami_flow"
+            )))
+        }
+    })
 }
 
-/// Checks every field so that a bad option is reported before any work.
-fn check_options(o: &beltrami_flow_options) -> FfiResult {
-    if o.flow.0 > beltrami_flow::BELTRAMI_FLOW_WILLMORE as u32 {
+fn continuity_of(raw: RawContinuity) -> FfiResult<Continuity> {
+    use beltrami_continuity::*;
+    Ok(match raw.0 {
+        v if v == BELTRAMI_CONTINUITY_G0 as u32 => Continuity::G0,
+        v if v == BELTRAMI_CONTINUITY_G1 as u32 => Continuity::G1,
+        v => {
+            return Err(invalid_option(format!(
+                "continuity value {v} is not a beltrami_continuity"
+            )))
+        }
+    })
+}
+
+fn flow_to_raw(flow: Flow) -> RawFlow {
+    use beltrami_flow::*;
+    #[allow(unreachable_patterns)] // `Flow` may grow; new flows map to the first.
+    let c = match flow {
+        Flow::MeanCurvature => BELTRAMI_FLOW_MEAN_CURVATURE,
+        Flow::AveragedMeanCurvature => BELTRAMI_FLOW_AVERAGED_MEAN_CURVATURE,
+        Flow::SurfaceDiffusion => BELTRAMI_FLOW_SURFACE_DIFFUSION,
+        Flow::Willmore => BELTRAMI_FLOW_WILLMORE,
+        _ => BELTRAMI_FLOW_MEAN_CURVATURE,
+    };
+    RawFlow(c as u32)
+}
+
+fn continuity_to_raw(c: Continuity) -> RawContinuity {
+    use beltrami_continuity::*;
+    #[allow(unreachable_patterns)]
+    let c = match c {
+        Continuity::G0 => BELTRAMI_CONTINUITY_G0,
+        _ => BELTRAMI_CONTINUITY_G1,
+    };
+    RawContinuity(c as u32)
+}
+
+/// The flow options of the core, checked field by field before any work.
+fn flow_options(o: &beltrami_flow_options) -> FfiResult<FlowOptions> {
+    continuity_of(o.continuity)?;
+    if !(o.dt.is_finite() && o.dt >= 0.0) {
         return Err(invalid_option(format!(
-            "flow value {} is not a beltrami_flow",
-            o.flow.0
-        )));
-    }
-    if o.continuity.0 > beltrami_continuity::BELTRAMI_CONTINUITY_G1 as u32 {
-        return Err(invalid_option(format!(
-            "continuity value {} is not a beltrami_continuity",
-            o.continuity.0
-        )));
-    }
-    scheme_from_raw(o.scheme, o.alpha)?;
-    if !(o.dt.is_finite() && o.dt > 0.0) {
-        return Err(invalid_option(format!(
-            "dt must be finite and positive, got {}",
+            "dt must be finite and not negative, got {}",
             o.dt
         )));
     }
-    Ok(())
+    Ok(FlowOptions {
+        flow: flow_of(o.flow)?,
+        scheme: scheme_from_raw(o.scheme, o.alpha)?,
+        steps: o.steps,
+        dt: o.dt,
+        stepping: if o.implicit != 0 {
+            Stepping::SemiImplicit
+        } else {
+            Stepping::Explicit
+        },
+        adaptive: o.adaptive != 0,
+        preserve_volume: o.preserve_volume != 0,
+        constraint: Constraint::Free,
+    })
 }
 
-/// Fills `*out` with the default options: mean curvature flow with Meyer's operator, 10
-/// semi-implicit steps of `dt = 1e-3`, G1 continuity.
+fn fair_options(o: &beltrami_flow_options) -> FfiResult<FairOptions> {
+    let f = flow_options(o)?;
+    Ok(FairOptions {
+        flow: f.flow,
+        continuity: continuity_of(o.continuity)?,
+        scheme: f.scheme,
+        steps: f.steps,
+        dt: f.dt,
+    })
+}
+
+/// The core's progress closure over a C callback: a non-zero return cancels.
+fn progress_of(
+    progress: beltrami_progress_fn,
+    user_data: *mut c_void,
+) -> impl FnMut(usize, usize) -> bool {
+    move |step, total| match progress {
+        // SAFETY: the caller promises a callable function and matching user data.
+        Some(f) => (unsafe { f(step, total, user_data) }) == 0,
+        None => true,
+    }
+}
+
+/// A caller's per-vertex byte mask as booleans.
+///
+/// # Safety
+/// When non-NULL, `ptr` must point to `len` readable bytes.
+unsafe fn mask(ptr: *const u8, len: usize, n: usize, what: &str) -> FfiResult<Vec<bool>> {
+    let bytes = unsafe { input(ptr, len, what) }?;
+    check_len(what, n, bytes.len())?;
+    Ok(bytes.iter().map(|&b| b != 0).collect())
+}
+
+/// Fills `*out` with the default options of `beltrami_smooth` (those of the Rust `FlowOptions`):
+/// mean curvature flow with Meyer's operator, 10 semi-implicit steps of `dt = 1e-3`, not
+/// adaptive, no volume correction; continuity G1.
 ///
 /// # Safety
 /// `out` must be writable.
@@ -113,16 +194,46 @@ pub unsafe extern "C" fn beltrami_flow_options_default(
 ) -> beltrami_status {
     boundary(|| {
         non_null(out, "out")?;
+        let f = FlowOptions::default();
         let options = beltrami_flow_options {
-            flow: RawFlow(beltrami_flow::BELTRAMI_FLOW_MEAN_CURVATURE as u32),
-            scheme: super::beltrami_scheme::BELTRAMI_SCHEME_MEYER.into(),
+            flow: flow_to_raw(f.flow),
+            scheme: scheme_to_c(f.scheme)?.into(),
             alpha: -1.0,
-            steps: 10,
-            dt: 1e-3,
+            steps: f.steps,
+            dt: f.dt,
+            implicit: (f.stepping == Stepping::SemiImplicit) as u8,
+            adaptive: f.adaptive as u8,
+            preserve_volume: f.preserve_volume as u8,
+            continuity: continuity_to_raw(FairOptions::default().continuity),
+        };
+        unsafe { *out = options };
+        Ok(())
+    })
+}
+
+/// Fills `*out` with the default options of `beltrami_fair_region` and `beltrami_fill_holes`
+/// (those of the Rust `FairOptions`): surface diffusion with Meyer's operator, 20 semi-implicit
+/// steps, `dt = 0` (chosen from the region's size), G1 continuity.
+///
+/// # Safety
+/// `out` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_fair_options_default(
+    out: *mut beltrami_flow_options,
+) -> beltrami_status {
+    boundary(|| {
+        non_null(out, "out")?;
+        let f = FairOptions::default();
+        let options = beltrami_flow_options {
+            flow: flow_to_raw(f.flow),
+            scheme: scheme_to_c(f.scheme)?.into(),
+            alpha: -1.0,
+            steps: f.steps,
+            dt: f.dt,
             implicit: 1,
             adaptive: 0,
             preserve_volume: 0,
-            continuity: RawContinuity(beltrami_continuity::BELTRAMI_CONTINUITY_G1 as u32),
+            continuity: continuity_to_raw(f.continuity),
         };
         unsafe { *out = options };
         Ok(())
@@ -130,10 +241,11 @@ pub unsafe extern "C" fn beltrami_flow_options_default(
 }
 
 /// Runs a flow on `mesh`, updating its positions in place (unchanged on any error). `fixed` (`N`
-/// bytes, non-zero = pinned) may be NULL. `progress` may be NULL.
+/// bytes, non-zero = pinned) may be NULL. `progress` may be NULL. `continuity` is not used.
 ///
 /// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_INVALID_OPTION`,
-/// `BELTRAMI_DIVERGED`, `BELTRAMI_NUMERICAL_FAILURE`, `BELTRAMI_CANCELLED`, `BELTRAMI_UNSUPPORTED`.
+/// `BELTRAMI_DIVERGED` (the message names the step and suggests a time step),
+/// `BELTRAMI_NUMERICAL_FAILURE`, `BELTRAMI_CANCELLED`, `BELTRAMI_UNSUPPORTED`.
 ///
 /// # Safety
 /// `mesh` must be a live handle not used by another thread during the call; `options` readable;
@@ -147,18 +259,33 @@ pub unsafe extern "C" fn beltrami_smooth(
     progress: beltrami_progress_fn,
     user_data: *mut c_void,
 ) -> beltrami_status {
-    let _ = (fixed, fixed_len, progress, user_data);
     boundary(|| {
-        unsafe { handle(mesh.cast_const(), "mesh") }?;
-        let options = unsafe { handle(options, "options") }?;
-        check_options(options)?;
-        Err(flow_unavailable())
+        let mesh = unsafe { handle_mut(mesh, "mesh") }?;
+        let options = flow_options(unsafe { handle(options, "options") }?)?;
+        let n = mesh.mesh.vertex_count();
+        let fixed = if fixed.is_null() {
+            None
+        } else {
+            Some(unsafe { mask(fixed, fixed_len, n, "fixed") }?)
+        };
+        let mut work = mesh.mesh.clone();
+        flow::evolve(
+            &mut work,
+            &mesh.topology,
+            &options,
+            fixed.as_deref(),
+            &mut progress_of(progress, user_data),
+        )?;
+        // Only a completed flow is kept: on error the caller's mesh is untouched.
+        mesh.mesh = work;
+        Ok(())
     })
 }
 
 /// Fairs the vertices of `mesh` marked in `region` (`N` bytes, non-zero = may move) by the flow of
 /// `options`; with `BELTRAMI_CONTINUITY_G1` the ring just outside the region stays fixed too.
-/// Positions are updated in place and unchanged on any error.
+/// Positions are updated in place and unchanged on any error. `implicit`, `adaptive` and
+/// `preserve_volume` are not used (fairing is semi-implicit); `dt = 0` chooses the step.
 ///
 /// # Safety
 /// As for `beltrami_smooth`; `region` must hold `region_len` bytes.
@@ -171,17 +298,25 @@ pub unsafe extern "C" fn beltrami_fair_region(
     progress: beltrami_progress_fn,
     user_data: *mut c_void,
 ) -> beltrami_status {
-    let _ = (region, region_len, progress, user_data);
     boundary(|| {
-        unsafe { handle(mesh.cast_const(), "mesh") }?;
-        let options = unsafe { handle(options, "options") }?;
-        check_options(options)?;
-        Err(flow_unavailable())
+        let mesh = unsafe { handle_mut(mesh, "mesh") }?;
+        let options = fair_options(unsafe { handle(options, "options") }?)?;
+        let region = unsafe { mask(region, region_len, mesh.mesh.vertex_count(), "region") }?;
+        let mut work = mesh.mesh.clone();
+        fairing::fair_region(
+            &mut work,
+            &mesh.topology,
+            &region,
+            &options,
+            &mut progress_of(progress, user_data),
+        )?;
+        mesh.mesh = work;
+        Ok(())
     })
 }
 
 /// Fills every hole of `mesh` with a fair patch, giving a new mesh in `*out`: the original vertices
-/// keep their indices and positions, new vertices are appended.
+/// keep their indices and positions, new vertices are appended. A closed mesh comes back as a copy.
 ///
 /// # Safety
 /// `mesh` must be a live handle; `options` readable; `out` writable.
@@ -192,10 +327,11 @@ pub unsafe extern "C" fn beltrami_fill_holes(
     out: *mut *mut beltrami_mesh,
 ) -> beltrami_status {
     boundary(|| {
-        unsafe { handle(mesh, "mesh") }?;
-        let options = unsafe { handle(options, "options") }?;
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        let options = fair_options(unsafe { handle(options, "options") }?)?;
         non_null(out, "out")?;
-        check_options(options)?;
-        Err(flow_unavailable())
+        let filled = beltrami_mesh::new(fairing::fill_holes(&mesh.mesh, &options)?)?;
+        unsafe { *out = Box::into_raw(Box::new(filled)) };
+        Ok(())
     })
 }

@@ -246,6 +246,16 @@ pub(crate) unsafe fn handle<'a, T>(ptr: *const T, what: &str) -> FfiResult<&'a T
     Ok(unsafe { &*ptr })
 }
 
+/// A handle borrowed for modification.
+///
+/// # Safety
+/// As for [`handle`], and no other reference to it may be live during the call.
+pub(crate) unsafe fn handle_mut<'a, T>(ptr: *mut T, what: &str) -> FfiResult<&'a mut T> {
+    non_null(ptr, what)?;
+    // SAFETY: checked non-NULL; liveness and exclusivity are the caller's contract.
+    Ok(unsafe { &mut *ptr })
+}
+
 /// Whether two buffers share memory (outputs must not alias inputs).
 pub(crate) fn overlaps<T, U>(a: &[T], b: &[U]) -> bool {
     let (a0, a1) = (
