@@ -520,6 +520,11 @@ fn ply_errors_name_the_line_or_byte() {
     bytes[header + 75] = 2;
     let location = format!("byte {}", header + 75);
     assert_parse_error(io::read_ply(&bytes[..]), "PLY", &location);
+    // Face 0's first index (an int, just after its count) set to -1.
+    let mut bytes = binary_ply(false, false);
+    bytes[header + 76..header + 80].copy_from_slice(&(-1i32).to_le_bytes());
+    let location = format!("byte {}", header + 76);
+    assert_parse_error(io::read_ply(&bytes[..]), "PLY", &location);
     let mut bytes = binary_ply(false, false);
     bytes.truncate(bytes.len() - 3);
     // The last face's last index (4 bytes) starts 4 + 1 bytes before the old end.

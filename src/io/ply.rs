@@ -263,13 +263,6 @@ enum Body<'a> {
 }
 
 impl Body<'_> {
-    fn location_error(&self, message: String) -> Error {
-        match self {
-            Self::Text(t) => at_line(FORMAT, t.line(), message),
-            Self::Binary { pos, base, .. } => at_byte(FORMAT, base + pos, message),
-        }
-    }
-
     fn is_binary(&self) -> bool {
         matches!(self, Self::Binary { .. })
     }
@@ -339,15 +332,11 @@ impl Body<'_> {
         }
     }
 
-    /// Where the next value starts (for errors about a whole record).
-    fn mark(&mut self) -> String {
+    /// An error about the value just read, of type `ty`: at its line, or at its first byte.
+    fn error_at_last(&self, ty: Scalar, message: String) -> Error {
         match self {
-            Self::Text(t) => {
-                // The next token's line: peek by scanning a copy.
-                let line = t.clone().next_token().map_or(t.line(), |(_, line)| line);
-                format!("line {line}")
-            }
-            Self::Binary { pos, base, .. } => format!("byte {}", *base + *pos),
+            Self::Text(t) => at_line(FORMAT, t.line(), message),
+            Self::Binary { pos, base, .. } => at_byte(FORMAT, base + pos - ty.size(), message),
         }
     }
 }
@@ -487,23 +476,21 @@ fn read_faces(body: &mut Body, element: &Element, cap: usize) -> Result<Vec<[u32
                     body.value(ty, &|| format!("property {} of face {f}", p.name))?;
                 }
                 Kind::List { count, item } if k == indices => {
-                    let start = body.mark();
                     let raw = body.value(count, &|| format!("the corner count of face {f}"))?;
                     let n = whole(raw, f64::from(u32::MAX)).ok_or_else(|| {
-                        body.location_error(format!("bad corner count {raw} of face {f}"))
+                        body.error_at_last(count, format!("bad corner count {raw} of face {f}"))
                     })? as usize;
                     if n < 3 {
-                        return Err(Error::Parse {
-                            format: FORMAT,
-                            location: start,
-                            message: format!("face {f} has {n} corners, at least 3 are needed"),
-                        });
+                        return Err(body.error_at_last(
+                            count,
+                            format!("face {f} has {n} corners, at least 3 are needed"),
+                        ));
                     }
                     polygon.clear();
                     for c in 0..n {
                         let raw = body.value(item, &|| format!("corner {c} of face {f}"))?;
                         let index = whole(raw, f64::from(u32::MAX - 1)).ok_or_else(|| {
-                            body.location_error(format!("bad vertex index {raw} in face {f}"))
+                            body.error_at_last(item, format!("bad vertex index {raw} in face {f}"))
                         })?;
                         polygon.push(index);
                     }
@@ -527,7 +514,7 @@ fn skip_list(
         format!("the length of list {name} of record {record}")
     })?;
     let n = whole(raw, f64::from(u32::MAX))
-        .ok_or_else(|| body.location_error(format!("bad length {raw} of list {name}")))?;
+        .ok_or_else(|| body.error_at_last(count, format!("bad length {raw} of list {name}")))?;
     for _ in 0..n {
         body.value(item, &|| {
             format!("an item of list {name} of record {record}")
