@@ -93,7 +93,8 @@ impl Domain {
             .collect()
     }
 
-    /// The default mesh sizes: `2⁻³ … 2⁻⁹` for (a) and (b), `h₀ … h₀/2⁷` for (c).
+    /// The default mesh sizes: `2⁻³ … 2⁻⁹` for (a) and (b), `h₀ … h₀/2⁷` for (c) (finer, Δᶠ meets its
+    /// round-off floor near 6·10⁻⁸ on F1).
     pub fn default_steps(self) -> Vec<f64> {
         match self {
             Domain::Unstructured => {
