@@ -213,9 +213,21 @@ fn duplicate_faces_are_typed_errors_naming_both_faces() {
     let e = Topology::new(&mesh).unwrap_err();
     assert_eq!(e, Error::DuplicateFace { face: 4, first: 0 });
     assert!(e.to_string().contains("face 4") && e.to_string().contains("face 0"));
-    // A rotated copy is the same face.
-    let e = Topology::new(&tetrahedron_with([2, 0, 1])).unwrap_err();
-    assert_eq!(e, Error::DuplicateFace { face: 4, first: 0 });
+    // A rotated copy is the same face, and so is a flipped one.
+    for copy in [[2, 0, 1], [0, 2, 1], [2, 1, 0]] {
+        let e = Topology::new(&tetrahedron_with(copy)).unwrap_err();
+        assert_eq!(e, Error::DuplicateFace { face: 4, first: 0 }, "{copy:?}");
+    }
+    // A "pillow": one triangle twice, oppositely oriented, every edge used once each way.
+    let pillow = TriMesh::new(
+        shapes::tetrahedron().positions()[..3].to_vec(),
+        vec![[0, 1, 2], [0, 2, 1]],
+    )
+    .unwrap();
+    assert_eq!(
+        Topology::new(&pillow).unwrap_err(),
+        Error::DuplicateFace { face: 1, first: 0 }
+    );
     let fatal = validate(&mesh);
     assert_eq!(fatal.len(), 1);
     assert_eq!(fatal[0].severity, Severity::Fatal);

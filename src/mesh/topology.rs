@@ -16,6 +16,9 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 
+/// Fans with at most this many corners are ordered in stack buffers.
+const STACK_FAN: usize = 16;
+
 /// Marks "no vertex" (or "no face") in the `u32` arrays: the vertex across a boundary edge, the
 /// closing face of an open fan.
 pub const NO_VERTEX: u32 = u32::MAX;
@@ -30,16 +33,6 @@ pub struct Topology {
     boundary: Vec<bool>,
     boundary_loops: Vec<Vec<u32>>,
     isolated: Vec<u32>,
-}
-
-/// Per-vertex result of ordering the fan, before compaction into the shared arrays.
-struct Block {
-    lens: Vec<u32>,
-    ring: Vec<u32>,
-    opposite: Vec<u32>,
-    fan_faces: Vec<u32>,
-    boundary: Vec<bool>,
-    error: Option<(usize, Error)>,
 }
 
 impl Topology {
@@ -77,55 +70,65 @@ impl Topology {
             |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];
 
         const BLOCK: usize = 4096;
-        let blocks: Vec<Block> = (0..n.div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| {
-                let range = b * BLOCK..((b + 1) * BLOCK).min(n);
-                let mut block = Block {
-                    lens: Vec::with_capacity(range.len()),
-                    ring: Vec::new(),
-                    opposite: Vec::new(),
-                    fan_faces: Vec::new(),
-                    boundary: Vec::with_capacity(range.len()),
-                    error: None,
-                };
-                for v in range {
-                    match order_fan(v, faces, &corners_of, &mut block) {
-                        Ok(()) => {}
-                        Err(e) => {
-                            block.error = Some((v, e));
-                            break;
-                        }
-                    }
-                }
-                block
-            })
-            .collect();
-
-        if let Some((_, e)) = blocks
-            .iter()
-            .filter_map(|b| b.error.as_ref())
-            .min_by_key(|(v, _)| *v)
-        {
-            return Err(e.clone());
-        }
-        let total: usize = blocks.iter().map(|b| b.ring.len()).sum();
+        // Ring lengths first (a fan has one more neighbour than faces when it is open), so the
+        // ordered fans can be written in place into the final arrays, block by block in parallel.
+        let mut lens = vec![0u32; n];
+        lens.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+            for (k, len) in out.iter_mut().enumerate() {
+                let cs = corners_of(b * BLOCK + k);
+                let open = cs.iter().any(|c| !cs.iter().any(|d| d[1] == c[0]));
+                *len = cs.len() as u32 + u32::from(open);
+            }
+        });
         let mut offsets = Vec::with_capacity(n + 1);
         offsets.push(0u32);
-        let mut ring = Vec::with_capacity(total);
-        let mut opposite = Vec::with_capacity(total);
-        let mut fan_faces = Vec::with_capacity(total);
-        let mut boundary = Vec::with_capacity(n);
         let mut acc = 0u32;
-        for b in blocks {
-            for len in b.lens {
-                acc += len;
-                offsets.push(acc);
+        for &len in &lens {
+            acc += len;
+            offsets.push(acc);
+        }
+        drop(lens);
+        let total = acc as usize;
+        let mut ring = vec![0u32; total];
+        let mut opposite = vec![0u32; total];
+        let mut fan_faces = vec![0u32; total];
+        let mut boundary = vec![false; n];
+        let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+        {
+            let (mut r_rest, mut o_rest, mut f_rest, mut b_rest) = (
+                &mut ring[..],
+                &mut opposite[..],
+                &mut fan_faces[..],
+                &mut boundary[..],
+            );
+            for lo in (0..n).step_by(BLOCK) {
+                let hi = (lo + BLOCK).min(n);
+                let len = (offsets[hi] - offsets[lo]) as usize;
+                let (r, rr) = std::mem::take(&mut r_rest).split_at_mut(len);
+                let (o, or) = std::mem::take(&mut o_rest).split_at_mut(len);
+                let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(len);
+                let (bd, br) = std::mem::take(&mut b_rest).split_at_mut(hi - lo);
+                (r_rest, o_rest, f_rest, b_rest) = (rr, or, fr, br);
+                pieces.push((lo, hi, r, o, f, bd));
             }
-            ring.extend_from_slice(&b.ring);
-            opposite.extend_from_slice(&b.opposite);
-            fan_faces.extend_from_slice(&b.fan_faces);
-            boundary.extend_from_slice(&b.boundary);
+        }
+        let first_error = pieces
+            .into_par_iter()
+            .filter_map(|(lo, hi, r, o, f, bd)| {
+                let base = offsets[lo] as usize;
+                for v in lo..hi {
+                    let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
+                    let out = (&mut r[span.clone()], &mut o[span.clone()], &mut f[span]);
+                    match order_fan(v, &corners_of, out) {
+                        Ok(is_boundary) => bd[v - lo] = is_boundary,
+                        Err(e) => return Some((v, e)),
+                    }
+                }
+                None
+            })
+            .min_by_key(|(v, _)| *v);
+        if let Some((_, e)) = first_error {
+            return Err(e);
         }
         let isolated = (0..n)
             .filter(|&v| offsets[v] == offsets[v + 1])
@@ -268,57 +271,98 @@ impl Topology {
     }
 }
 
-/// Orders the corners around `v` into a fan, checks manifoldness, and appends the results to `block`.
+/// Orders the corners around `v` into a fan written to `(ring, opposite, fan_faces)` (exactly the
+/// ring's length), checking manifoldness; returns whether the fan is open (a boundary vertex).
 fn order_fan<'a>(
     v: usize,
-    faces: &[[u32; 3]],
     corners_of: &impl Fn(usize) -> &'a [[u32; 3]],
-    block: &mut Block,
-) -> Result<()> {
+    (ring, opposite, fan_faces): (&mut [u32], &mut [u32], &mut [u32]),
+) -> Result<bool> {
     let cs = corners_of(v);
     if cs.is_empty() {
-        block.lens.push(0);
-        block.boundary.push(true);
-        return Ok(());
+        return Ok(true);
     }
-    check_edges(v, faces, cs)?;
-    // A fan starts at a corner whose `next` is no corner's `prev`: there the fan is open.
-    let open_starts: Vec<usize> = (0..cs.len())
-        .filter(|&k| !cs.iter().any(|c| c[1] == cs[k][0]))
-        .collect();
-    let is_boundary = !open_starts.is_empty();
-    let start = open_starts.first().copied().unwrap_or(0);
-    let base = block.ring.len();
-    let mut used = 0usize;
+    // One pass over corner pairs finds each corner's successor in the fan (the corner whose `next`
+    // is this one's `prev`) and flags anything unusual; only then does the slower `check_edges`
+    // run, to name the fault precisely.
+    let n = cs.len();
+    let mut succ_stack = [u32::MAX; STACK_FAN];
+    let mut succ_heap = Vec::new();
+    let succ: &mut [u32] = if n <= STACK_FAN {
+        &mut succ_stack[..n]
+    } else {
+        succ_heap.resize(n, u32::MAX);
+        &mut succ_heap
+    };
+    let mut anomaly = false;
+    let mut opens = 0usize;
+    let mut start = 0;
+    for (k, c) in cs.iter().enumerate() {
+        let (mut as_next, mut as_prev, mut pred) = (0u32, 0u32, u32::MAX);
+        for (j, d) in cs.iter().enumerate() {
+            as_next += u32::from(d[0] == c[0]);
+            if d[1] == c[0] {
+                as_prev += 1;
+                pred = j as u32;
+                // (v, x, y) and (v, y, x): the same face twice, oppositely oriented.
+                anomaly |= d[0] == c[1];
+            }
+        }
+        anomaly |= as_next != 1 || as_prev > 1;
+        if pred == u32::MAX {
+            if opens == 0 {
+                start = k;
+            }
+            opens += 1;
+        } else {
+            succ[pred as usize] = k as u32;
+        }
+    }
+    if anomaly {
+        check_edges(v, cs)?;
+    }
+    let non_manifold = || Error::NonManifoldVertex {
+        vertex: v,
+        fans: opens.max(2),
+    };
+    if opens > 1 {
+        return Err(non_manifold());
+    }
+    let mut at = 0usize;
     let mut k = start;
     loop {
         let [next, prev, face] = cs[k];
-        block.ring.push(next);
-        block.fan_faces.push(face);
-        block.opposite.push(opposite_across(next, prev, corners_of));
-        used += 1;
-        match cs.iter().position(|c| c[0] == prev) {
-            Some(k2) if k2 != start => k = k2,
-            Some(_) => break, // closed the cycle
-            None => {
+        if at >= ring.len() {
+            return Err(non_manifold());
+        }
+        ring[at] = next;
+        fan_faces[at] = face;
+        opposite[at] = opposite_across(next, prev, corners_of);
+        at += 1;
+        match succ[k] {
+            u32::MAX => {
                 // Open fan: the last neighbour closes it, with no face after it.
-                block.ring.push(prev);
-                block.fan_faces.push(crate::mesh::NO_VERTEX);
-                block.opposite.push(crate::mesh::NO_VERTEX);
+                if at >= ring.len() {
+                    return Err(non_manifold());
+                }
+                ring[at] = prev;
+                fan_faces[at] = NO_VERTEX;
+                opposite[at] = NO_VERTEX;
+                at += 1;
                 break;
             }
+            k2 if k2 as usize == start => break, // closed the cycle
+            k2 => k = k2 as usize,
         }
-        if used > cs.len() {
+        if at > n {
             break;
         }
     }
-    if used != cs.len() || open_starts.len() > 1 {
-        let fans = open_starts.len().max(2);
-        return Err(Error::NonManifoldVertex { vertex: v, fans });
+    // Faces used: `at` for a closed fan, `at − 1` for an open one.
+    if at - usize::from(opens > 0) != cs.len() || at != ring.len() {
+        return Err(non_manifold());
     }
-    block.lens.push((block.ring.len() - base) as u32);
-    block.boundary.push(is_boundary);
-    Ok(())
+    Ok(opens > 0)
 }
 
 /// The vertex across edge `[a, b]` from the fan face `(i, a, b)`: the third vertex of the face
@@ -331,19 +375,20 @@ fn opposite_across<'a>(a: u32, b: u32, corners_of: &impl Fn(usize) -> &'a [[u32;
 }
 
 /// Checks the edges at `v` for duplicates, more than two faces, or faces that disagree in orientation.
-fn check_edges(v: usize, faces: &[[u32; 3]], cs: &[[u32; 3]]) -> Result<()> {
+fn check_edges(v: usize, cs: &[[u32; 3]]) -> Result<()> {
     // Duplicates first: a repeated face also puts three faces on its edges, and the duplicate is
-    // the more precise diagnosis. Reported once, at the face's smallest vertex.
+    // the more precise diagnosis. Two corners at `v` with the same other two vertices (in either
+    // order) are the same face; reported once, at the face's smallest vertex.
     for (k, c) in cs.iter().enumerate() {
-        let f = c[2] as usize;
-        if faces[f].iter().all(|&w| w as usize >= v) {
-            let key = sorted3(faces[f]);
-            if let Some(first) = cs[..k]
+        if c[0] as usize > v && c[1] as usize > v {
+            if let Some(d) = cs[..k]
                 .iter()
-                .map(|d| d[2] as usize)
-                .find(|&g| sorted3(faces[g]) == key)
+                .find(|d| (d[0] == c[0] && d[1] == c[1]) || (d[0] == c[1] && d[1] == c[0]))
             {
-                return Err(Error::DuplicateFace { face: f, first });
+                return Err(Error::DuplicateFace {
+                    face: c[2] as usize,
+                    first: d[2] as usize,
+                });
             }
         }
     }
@@ -378,9 +423,4 @@ fn check_edges(v: usize, faces: &[[u32; 3]], cs: &[[u32; 3]]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-fn sorted3(mut t: [u32; 3]) -> [u32; 3] {
-    t.sort_unstable();
-    t
 }
