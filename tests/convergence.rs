@@ -72,11 +72,10 @@ fn table_of(d: Domain) -> &'static str {
 // Measured laws, computed once per domain and scheme.
 
 type Laws = HashMap<TestFunction, Law>;
+type LawCache = std::sync::Mutex<HashMap<(Domain, &'static str), Result<Laws, String>>>;
 
 fn laws(d: Domain, scheme: Scheme) -> Result<Laws, String> {
-    static CACHE: OnceLock<
-        std::sync::Mutex<HashMap<(Domain, &'static str), Result<Laws, String>>>,
-    > = OnceLock::new();
+    static CACHE: OnceLock<LawCache> = OnceLock::new();
     static SETUPS: OnceLock<[DomainSetup; 3]> = OnceLock::new();
     let setups = SETUPS.get_or_init(|| {
         Domain::ALL.map(|d| DomainSetup::new(d).expect("the default setups build"))
@@ -533,11 +532,11 @@ fn unstructured_domain_is_valid_and_refines_by_halving() {
     // Midpoint subdivision: a coarse vertex's ring at level l + 1 is its level-l ring, halved.
     let steps: Vec<f64> = (0..4).map(|l| h0 / f64::powi(2.0, l)).collect();
     let setup = DomainSetup::with_steps(Domain::Unstructured, &steps).unwrap();
-    for k in 0..16 {
+    for (k, &valence) in valences.iter().enumerate() {
         let coarse = ring_offsets(&setup.levels()[1].samples[k].patch);
         for l in 2..4 {
             let sample = &setup.levels()[l].samples[k];
-            assert_eq!(sample.patch.centre_valence(), valences[k]);
+            assert_eq!(sample.patch.centre_valence(), valence);
             let scale = f64::powi(2.0, 1 - l as i32);
             let expect: Vec<[f64; 2]> = coarse
                 .iter()
