@@ -22,7 +22,7 @@ const FORMAT: &str = "OBJ";
 /// coordinates, groups and materials are ignored.
 ///
 /// # Errors
-/// [`Error::Parse`] naming the line, [`Error::Io`] when reading fails, the errors of [`TriMesh::new`].
+/// [`crate::Error::Parse`] naming the line, [`crate::Error::Io`] when reading fails, the errors of [`TriMesh::new`].
 pub fn read_obj(reader: impl Read) -> Result<TriMesh> {
     parse(&read_all(reader)?)
 }
@@ -48,36 +48,36 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
         let line = String::from_utf8_lossy(raw);
         let mut words = line.split_whitespace();
         let first = words.next();
-        let keep = match first {
+        // None: drop the line; Some(None): keep it as it is; Some(Some(text)): rewrite it.
+        let keep: Option<Option<String>> = match first {
             Some("v") => {
-                let coords: Vec<&str> = words.collect();
                 positions += 1;
                 // A colour after x y z is ignored; dropping it here also spares tobj's colour array
                 // from going out of step when only some vertices have one.
-                if coords.len() == 6 {
-                    Some(format!("v {} {} {}", coords[0], coords[1], coords[2]))
-                } else {
-                    Some(line.to_string())
-                }
+                let coords: Vec<&str> = words.collect();
+                Some(
+                    (coords.len() == 6)
+                        .then(|| format!("v {} {} {}", coords[0], coords[1], coords[2])),
+                )
             }
             Some("vt") => {
                 texcoords += 1;
-                Some(line.to_string())
+                Some(None)
             }
             Some("vn") => {
                 normals += 1;
-                Some(line.to_string())
+                Some(None)
             }
             Some("f") => {
                 let corners = check_face(n, words, positions, texcoords, normals)?;
                 statements.push(Statement::Polygon(corners));
-                Some(line.to_string())
+                Some(None)
             }
             Some("o" | "g" | "usemtl" | "mtllib" | "l") => None,
-            _ => Some(line.to_string()),
+            _ => Some(None),
         };
-        if let Some(kept) = keep {
-            filtered.extend_from_slice(kept.as_bytes());
+        if let Some(rewritten) = keep {
+            filtered.extend_from_slice(rewritten.as_deref().unwrap_or(&line).as_bytes());
             filtered.push(b'\n');
             origin.push(n);
             if first == Some("v") {
@@ -248,7 +248,7 @@ impl BufRead for Counting<'_> {
 /// `f a b c` lines.
 ///
 /// # Errors
-/// [`Error::Io`] when writing fails.
+/// [`crate::Error::Io`] when writing fails.
 pub fn write_obj(writer: impl Write, mesh: &TriMesh) -> Result<()> {
     buffered(writer, |w| {
         writeln!(w, "# written by beltrami")?;
