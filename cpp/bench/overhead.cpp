@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
 
     std::vector<double> h(n), hn(3 * n);
     std::vector<std::uint8_t> status(n);
-    const double direct = best_seconds(reps, [&] {
+    auto direct_call = [&] {
         beltrami_mesh* m = nullptr;
         beltrami_operator* op = nullptr;
         if (beltrami_mesh_new(s.coords.data(), s.coords.size(), s.tris.data(), s.tris.size(), &m) != BELTRAMI_OK ||
@@ -76,8 +76,14 @@ int main(int argc, char** argv) {
         }
         beltrami_operator_free(op);
         beltrami_mesh_free(m);
-    });
-    const double adapter = best_seconds(reps, [&] { beltrami::openmesh::curvature(mesh, beltrami::Scheme::meyer); });
+    };
+    auto adapter_call = [&] { beltrami::openmesh::curvature(mesh, beltrami::Scheme::meyer); };
+    // Interleaved, so that load from other processes hits both alike; the best run of each counts.
+    double direct = 1e300, adapter = 1e300;
+    for (int k = 0; k < reps; ++k) {
+        direct = std::min(direct, best_seconds(1, direct_call));
+        adapter = std::min(adapter, best_seconds(1, adapter_call));
+    }
 
     std::printf("mesh: %zu faces, %zu vertices; best of %d\n", s.nf(), n, reps);
     std::printf("direct (C ABI = Rust call): %.1f ms\n", 1e3 * direct);
