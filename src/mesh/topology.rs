@@ -46,26 +46,61 @@ impl Topology {
         let n = mesh.vertex_count();
         let faces = mesh.faces();
         // Counting sort of corners by vertex: corner (a; b, c, face) for face (a, b, c) and rotations.
-        let mut corner_offsets = vec![0u32; n + 1];
-        for tri in faces {
-            for &v in tri {
-                corner_offsets[v as usize + 1] += 1;
-            }
+        // Each of a few parts owns a range of vertices and scans all faces for its corners, so
+        // the scatter runs in parallel and keeps face order within each vertex.
+        let parts = rayon::current_num_threads().clamp(1, 8);
+        let bounds: Vec<usize> = (0..=parts).map(|p| p * n / parts).collect();
+        let counts: Vec<Vec<u32>> = (0..parts)
+            .into_par_iter()
+            .map(|p| {
+                let (lo, hi) = (bounds[p], bounds[p + 1]);
+                let mut c = vec![0u32; hi - lo];
+                for tri in faces {
+                    for &v in tri {
+                        let v = v as usize;
+                        if (lo..hi).contains(&v) {
+                            c[v - lo] += 1;
+                        }
+                    }
+                }
+                c
+            })
+            .collect();
+        let mut corner_offsets = Vec::with_capacity(n + 1);
+        corner_offsets.push(0u32);
+        let mut acc = 0u32;
+        for c in counts.iter().flatten() {
+            acc += c;
+            corner_offsets.push(acc);
         }
-        for i in 0..n {
-            corner_offsets[i + 1] += corner_offsets[i];
-        }
-        let mut fill = corner_offsets.clone();
+        drop(counts);
         let mut corners = vec![[0u32; 3]; faces.len() * 3];
-        for (f, &[a, b, c]) in faces.iter().enumerate() {
-            let f = f as u32;
-            for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
-                let slot = &mut fill[v as usize];
-                corners[*slot as usize] = [next, prev, f];
-                *slot += 1;
+        {
+            let mut pieces = Vec::with_capacity(parts);
+            let mut rest = &mut corners[..];
+            for p in 0..parts {
+                let len = (corner_offsets[bounds[p + 1]] - corner_offsets[bounds[p]]) as usize;
+                let (piece, r) = std::mem::take(&mut rest).split_at_mut(len);
+                rest = r;
+                pieces.push((p, piece));
             }
+            pieces.into_par_iter().for_each(|(p, piece)| {
+                let (lo, hi) = (bounds[p], bounds[p + 1]);
+                let base = corner_offsets[lo];
+                let mut fill: Vec<u32> = corner_offsets[lo..hi].iter().map(|&o| o - base).collect();
+                for (f, &[a, b, c]) in faces.iter().enumerate() {
+                    let f = f as u32;
+                    for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
+                        let v = v as usize;
+                        if (lo..hi).contains(&v) {
+                            let slot = &mut fill[v - lo];
+                            piece[*slot as usize] = [next, prev, f];
+                            *slot += 1;
+                        }
+                    }
+                }
+            });
         }
-        drop(fill);
         let corners_of =
             |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];
 
@@ -75,9 +110,14 @@ impl Topology {
         let mut lens = vec![0u32; n];
         lens.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
             for (k, len) in out.iter_mut().enumerate() {
+                // In a manifold fan the neighbours are distinct, so the `next`s and `prev`s sum
+                // alike exactly when the fan closes (open: they differ by j_1 − j_n ≠ 0). A
+                // non-manifold vertex may be misjudged here; the ordering pass rejects it.
                 let cs = corners_of(b * BLOCK + k);
-                let open = cs.iter().any(|c| !cs.iter().any(|d| d[1] == c[0]));
-                *len = cs.len() as u32 + u32::from(open);
+                let (nexts, prevs) = cs.iter().fold((0u64, 0u64), |(a, b), c| {
+                    (a + u64::from(c[0]), b + u64::from(c[1]))
+                });
+                *len = cs.len() as u32 + u32::from(nexts != prevs);
             }
         });
         let mut offsets = Vec::with_capacity(n + 1);
