@@ -36,7 +36,7 @@
 use crate::error::Result;
 use crate::geometry::{add, cross, dot, is_degenerate, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh, NO_VERTEX};
-use crate::operator::{assemble_rows, Operator, RowBuilder, Scheme, VertexStatus};
+use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// ∇ᴬ, the area-averaged face gradient (4.1)–(4.2), as a `3N × N` operator.
 ///
@@ -56,17 +56,13 @@ use crate::operator::{assemble_rows, Operator, RowBuilder, Scheme, VertexStatus}
 /// ```
 pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
-    let (matrix, status) = assemble_rows(n, n, 3, |i, row| averaged_row(mesh, topology, i, row));
+    let (matrix, status) =
+        assemble_gradient(topology, true, |i, w| averaged_row(mesh, topology, i, w));
     Ok(Operator::new(Scheme::AveragedGradient, matrix, status))
 }
 
-fn averaged_row(
-    mesh: &TriMesh,
-    topology: &Topology,
-    i: usize,
-    row: &mut RowBuilder,
-) -> VertexStatus {
+/// `w[k]` (neighbour `k`) and `w[n]` (the centre) arrive zeroed.
+fn averaged_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let faces = topology.fan_faces(i);
@@ -105,25 +101,126 @@ fn averaged_row(
         if k == 0 {
             first = wj;
         } else {
-            push3(row, ring[k], scale(wj, s));
+            w[k] = scale(wj, s);
         }
     }
     if nf == m {
         // Closed fan: the last face's j₊ is j_1.
-        push3(row, ring[0], scale(add(first, carry), s));
+        w[0] = scale(add(first, carry), s);
     } else {
-        push3(row, ring[0], scale(first, s));
-        push3(row, ring[m - 1], scale(carry, s));
+        w[0] = scale(first, s);
+        w[m - 1] = scale(carry, s);
     }
-    push3(row, i as u32, scale(centre, s));
+    w[m] = scale(centre, s);
     VertexStatus::Valid
 }
 
-#[inline]
-fn push3(row: &mut RowBuilder, col: u32, w: [f64; 3]) {
-    row.add(0, col, w[0]);
-    row.add(1, col, w[1]);
-    row.add(2, col, w[2]);
+/// Assembles a `3N × N` gradient whose three rows at vertex `i` share the pattern `one_ring(i)`
+/// (plus `i` itself when `centre`). `row(i, w)` fills `w[k]` with the (x, y, z) weight of neighbour
+/// `k` and, with `centre`, `w[n]` with the centre's; `w` arrives zeroed. The pattern is known from
+/// the topology, so rows are written in place into the final CSR arrays in parallel blocks; invalid
+/// or non-finite vertices (the latter reported [`VertexStatus::Degenerate`]) get empty rows.
+fn assemble_gradient<F>(
+    topology: &Topology,
+    centre: bool,
+    row: F,
+) -> (crate::SparseMatrix, Vec<VertexStatus>)
+where
+    F: Fn(usize, &mut [[f64; 3]]) -> VertexStatus + Sync,
+{
+    use rayon::prelude::*;
+    const BLOCK: usize = 2048;
+    let n = topology.vertex_count();
+    let (ro, ring) = topology.ring_arrays();
+    let c = usize::from(centre);
+    // Start of vertex i's 3 rows, each `len(i)` long.
+    let start = |i: usize| 3 * (ro[i] as usize + c * i);
+    let len = |i: usize| (ro[i + 1] - ro[i]) as usize + c;
+    let total = start(n);
+    let mut cols = vec![0u32; total];
+    let mut vals = vec![0.0f64; total];
+    let mut status = vec![VertexStatus::Valid; n];
+    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+    {
+        let (mut c_rest, mut v_rest, mut s_rest) = (&mut cols[..], &mut vals[..], &mut status[..]);
+        for lo in (0..n).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(n);
+            let size = start(hi) - start(lo);
+            let (cb, cr) = std::mem::take(&mut c_rest).split_at_mut(size);
+            let (vb, vr) = std::mem::take(&mut v_rest).split_at_mut(size);
+            let (sb, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
+            (c_rest, v_rest, s_rest) = (cr, vr, sr);
+            pieces.push((lo, hi, cb, vb, sb));
+        }
+    }
+    let all_valid = pieces
+        .into_par_iter()
+        .map(|(lo, hi, cb, vb, sb)| {
+            let mut w: Vec<[f64; 3]> = Vec::new();
+            let mut order: Vec<(u32, u32)> = Vec::new();
+            let mut all_valid = true;
+            let base = start(lo);
+            for i in lo..hi {
+                let nbrs = &ring[ro[i] as usize..ro[i + 1] as usize];
+                let l = len(i);
+                w.clear();
+                w.resize(l, [0.0; 3]);
+                let mut st = row(i, &mut w);
+                if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
+                    st = VertexStatus::Degenerate;
+                }
+                if !st.is_valid() {
+                    all_valid = false;
+                }
+                sb[i - lo] = st;
+                // The pattern sorted by column, with each entry's slot in `w`.
+                order.clear();
+                order.extend(nbrs.iter().enumerate().map(|(k, &j)| (j, k as u32)));
+                if centre {
+                    order.push((i as u32, nbrs.len() as u32));
+                }
+                order.sort_unstable();
+                let at = start(i) - base;
+                for r in 0..3 {
+                    for (t, &(col, k)) in order.iter().enumerate() {
+                        cb[at + r * l + t] = col;
+                        vb[at + r * l + t] = w[k as usize][r];
+                    }
+                }
+            }
+            all_valid
+        })
+        .reduce(|| true, |a, b| a && b);
+    let mut offsets = Vec::with_capacity(3 * n + 1);
+    offsets.push(0usize);
+    if all_valid {
+        for i in 0..n {
+            for r in 1..=3 {
+                offsets.push(start(i) + r * len(i));
+            }
+        }
+    } else {
+        // Drop the invalid vertices' entries, compacting in place (rows only move to the front).
+        let mut write = 0;
+        for i in 0..n {
+            let l = len(i);
+            for r in 0..3 {
+                if status[i].is_valid() {
+                    let from = start(i) + r * l;
+                    cols.copy_within(from..from + l, write);
+                    vals.copy_within(from..from + l, write);
+                    write += l;
+                }
+                offsets.push(write);
+            }
+        }
+        cols.truncate(write);
+        vals.truncate(write);
+    }
+    (
+        crate::SparseMatrix::from_parts_unchecked(3 * n, n, offsets, cols, vals),
+        status,
+    )
 }
 
 /// ∇ᴸ, the Loop limit gradient (Section 4.2), as a `3N × N` operator.
@@ -132,12 +229,12 @@ fn push3(row: &mut RowBuilder, col: u32, w: [f64; 3]) {
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
-    let (matrix, status) = assemble_rows(n, n, 3, |i, row| loop_row(mesh, topology, i, row));
+    let (matrix, status) =
+        assemble_gradient(topology, false, |i, w| loop_row(mesh, topology, i, w));
     Ok(Operator::new(Scheme::LoopGradient, matrix, status))
 }
 
-fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, row: &mut RowBuilder) -> VertexStatus {
+fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
     let (t1, t2) = match loop_frame(mesh, topology, i) {
         Ok(t) => t,
         Err(s) => return s,
@@ -151,9 +248,9 @@ fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, row: &mut RowBuilder)
     let b = scale(sub(scale(t2, g11), scale(t1, g12)), 1.0 / det);
     let step = std::f64::consts::TAU / n as f64;
     let c = 2.0 / n as f64;
-    for (k, &j) in ring.iter().enumerate() {
+    for (k, wk) in w.iter_mut().enumerate().take(n) {
         let (s, co) = (step * k as f64).sin_cos();
-        push3(row, j, add(scale(a, c * co), scale(b, c * s)));
+        *wk = add(scale(a, c * co), scale(b, c * s));
     }
     VertexStatus::Valid
 }

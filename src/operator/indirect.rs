@@ -22,6 +22,8 @@
 //! Cost: one gradient assembly plus O(Σ_j valence(j)) per vertex (two-ring support, about 19
 //! columns at valence 6).
 
+use std::cell::RefCell;
+
 use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
@@ -113,31 +115,68 @@ pub(crate) fn divergence_row(
     let area2: f64 = (0..m).map(|k| face(k).1).sum();
     // 1/(2𝒜) = 1/area2.
     let s = 1.0 / area2;
-    let mut prev = face(m - 1).0;
-    for k in 0..m {
-        let cur = face(k).0;
-        // j_k borders the edges k−1 and k.
-        add_gradient_rows(g, ring[k] as usize, scale(add(prev, cur), s), row);
-        prev = cur;
-    }
+    SCRATCH.with(|cell| {
+        let (slot, acc) = &mut *cell.borrow_mut();
+        if slot.len() < g.ncols() {
+            slot.resize(g.ncols(), u32::MAX);
+        }
+        acc.clear();
+        let mut prev = face(m - 1).0;
+        for k in 0..m {
+            let cur = face(k).0;
+            // j_k borders the edges k−1 and k.
+            add_gradient_rows(g, ring[k] as usize, scale(add(prev, cur), s), slot, acc);
+            prev = cur;
+        }
+        for &(c, _) in acc.iter() {
+            slot[c as usize] = u32::MAX;
+        }
+        // Sorted input is the assembler's cheap case.
+        acc.sort_unstable_by_key(|e| e.0);
+        for &(c, v) in acc.iter() {
+            row.push(c, v);
+        }
+    });
     VertexStatus::Valid
 }
 
-/// Adds `w · [row 3j; row 3j+1; row 3j+2]` of the gradient matrix to `row`.
+thread_local! {
+    /// Per thread: column → slot in the row being merged (`u32::MAX` when absent; reset after each
+    /// row), and the merged entries. Merging here leaves the assembler about 19 entries to sort at
+    /// valence 6 instead of about 42.
+    static SCRATCH: RefCell<(Vec<u32>, Vec<(u32, f64)>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+}
+
+/// Adds `w · [row 3j; row 3j+1; row 3j+2]` of the gradient matrix to the merged row `acc`.
 #[inline]
-fn add_gradient_rows(g: &crate::SparseMatrix, j: usize, w: [f64; 3], row: &mut RowBuilder) {
+fn add_gradient_rows(
+    g: &crate::SparseMatrix,
+    j: usize,
+    w: [f64; 3],
+    slot: &mut [u32],
+    acc: &mut Vec<(u32, f64)>,
+) {
+    let mut add = |c: u32, v: f64| {
+        let s = &mut slot[c as usize];
+        if *s == u32::MAX {
+            *s = acc.len() as u32;
+            acc.push((c, v));
+        } else {
+            acc[*s as usize].1 += v;
+        }
+    };
     let (c0, v0) = g.row(3 * j);
     let (c1, v1) = g.row(3 * j + 1);
     let (c2, v2) = g.row(3 * j + 2);
     if c0 == c1 && c1 == c2 {
-        // The gradient schemes store the same columns in all three rows: merge them here.
+        // The gradient schemes store the same columns in all three rows.
         for (idx, &c) in c0.iter().enumerate() {
-            row.push(c, w[0] * v0[idx] + w[1] * v1[idx] + w[2] * v2[idx]);
+            add(c, w[0] * v0[idx] + w[1] * v1[idx] + w[2] * v2[idx]);
         }
     } else {
         for (r, (cs, vs)) in [(c0, v0), (c1, v1), (c2, v2)].into_iter().enumerate() {
             for (&c, &v) in cs.iter().zip(vs) {
-                row.push(c, w[r] * v);
+                add(c, w[r] * v);
             }
         }
     }
