@@ -159,9 +159,10 @@ impl SparseMatrix {
             for (k, yr) in ys.iter_mut().enumerate() {
                 let r = r0 + k;
                 let (s, e) = (self.row_offsets[r], self.row_offsets[r + 1]);
+                let (cols, vals) = (&self.col_indices[s..e], &self.values[s..e]);
                 let mut acc = 0.0;
-                for idx in s..e {
-                    acc += self.values[idx] * x[self.col_indices[idx] as usize];
+                for (&c, &w) in cols.iter().zip(vals) {
+                    acc += w * x[c as usize];
                 }
                 *yr = acc;
             }
@@ -192,10 +193,11 @@ impl SparseMatrix {
             for (k, yr) in ys.iter_mut().enumerate() {
                 let r = r0 + k;
                 let (s, e) = (self.row_offsets[r], self.row_offsets[r + 1]);
+                // Slices first, so the loop carries one bounds check (the gather) per entry.
+                let (cols, vals) = (&self.col_indices[s..e], &self.values[s..e]);
                 let mut acc = [0.0; 3];
-                for idx in s..e {
-                    let w = self.values[idx];
-                    let p = x[self.col_indices[idx] as usize];
+                for (&c, &w) in cols.iter().zip(vals) {
+                    let p = x[c as usize];
                     acc[0] += w * p[0];
                     acc[1] += w * p[1];
                     acc[2] += w * p[2];
