@@ -145,10 +145,7 @@ fn committed_header_matches_cbindgen_output() {
             .lines()
             .zip(committed.lines())
             .position(|(a, b)| a != b)
-            .map_or_else(
-                || fresh.lines().count().min(committed.lines().count()),
-                |l| l,
-            );
+            .unwrap_or_else(|| fresh.lines().count().min(committed.lines().count()));
         panic!(
             "include/beltrami.h is stale (first difference at line {}): run scripts/gen-header",
             line + 1
