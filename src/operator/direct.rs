@@ -19,6 +19,9 @@
 //! or `n̄'_j ≈ n̄_j`, gives [`VertexStatus::Degenerate`]. Those rows are zero.
 //!
 //! Cost: O(valence) per vertex, `2n + 1` columns (the one-ring, the `p'_j`, and `p_i`).
+// Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
+// also rejects NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::Result;
 use crate::geometry::{dot, is_degenerate, norm, sub, triangle_area};

@@ -39,6 +39,9 @@
 //! `f` on planar fans of valence ≥ 5 (and on planar two-rings). Boundary vertices:
 //! [`VertexStatus::Boundary`], zero row. Cost: O(valence) plus one 6×6 Cholesky per vertex (one
 //! 6×6 eigen-decomposition on the fallback path), no per-vertex allocation.
+// Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
+// also rejects NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use std::cell::RefCell;
 

@@ -32,6 +32,9 @@
 //!
 //! # Cost
 //! O(valence) per vertex, no allocation per vertex; `3(n+1)` (∇ᴬ) or `3n` (∇ᴸ) entries per vertex.
+// Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
+// also rejects NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::Result;
 use crate::geometry::{add, cross, dot, is_degenerate, norm, scale, sub};

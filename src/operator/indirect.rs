@@ -21,6 +21,9 @@
 //!
 //! Cost: one gradient assembly plus O(Σ_j valence(j)) per vertex (two-ring support, about 19
 //! columns at valence 6).
+// Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
+// also rejects NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use std::cell::RefCell;
 
@@ -140,11 +143,14 @@ pub(crate) fn divergence_row(
     VertexStatus::Valid
 }
 
+/// Column → slot map and merged `(column, value)` entries.
+type Scratch = (Vec<u32>, Vec<(u32, f64)>);
+
 thread_local! {
     /// Per thread: column → slot in the row being merged (`u32::MAX` when absent; reset after each
     /// row), and the merged entries. Merging here leaves the assembler about 19 entries to sort at
     /// valence 6 instead of about 42.
-    static SCRATCH: RefCell<(Vec<u32>, Vec<(u32, f64)>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+    static SCRATCH: RefCell<Scratch> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
 /// Adds `w · [row 3j; row 3j+1; row 3j+2]` of the gradient matrix to the merged row `acc`.
