@@ -186,12 +186,14 @@ pub fn fair_region(
             d * d / 10.0
         }
     };
-    let mut flow_options = FlowOptions::default();
-    flow_options.flow = options.flow;
-    flow_options.scheme = options.scheme;
-    flow_options.steps = options.steps;
-    flow_options.dt = dt;
-    flow_options.stepping = Stepping::SemiImplicit;
+    let flow_options = FlowOptions {
+        flow: options.flow,
+        scheme: options.scheme,
+        steps: options.steps,
+        dt,
+        stepping: Stepping::SemiImplicit,
+        ..FlowOptions::default()
+    };
     let h_zero = (options.continuity == Continuity::G0).then_some(rim);
     flow::evolve_with(
         mesh,

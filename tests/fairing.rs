@@ -191,3 +191,28 @@ fn closed_mesh_unchanged() {
         sphere
     );
 }
+
+/// The base of an open cone (apex up, 45° slope): G⁰ surface diffusion (H = 0 on the rim) keeps
+/// the planar patch flat, as ΔH = 0 with H = 0 gives H ≡ 0; G¹ continues the cone's slope, so the
+/// patch first widens beyond the rim and closes below it.
+#[test]
+fn cone_base_filled() {
+    let cone = shapes::cone(16, 4, 1.0);
+    let n = cone.vertex_count();
+    let g0 = fill_holes(&cone, &options(Flow::SurfaceDiffusion, Continuity::G0)).unwrap();
+    assert!(Topology::new(&g0).unwrap().is_closed());
+    assert_originals_kept(&cone, &g0);
+    let flat = g0.positions()[n..]
+        .iter()
+        .map(|p| p[2].abs())
+        .fold(0.0, f64::max);
+    let g1 = fill_holes(&cone, &options(Flow::SurfaceDiffusion, Continuity::G1)).unwrap();
+    assert_originals_kept(&cone, &g1);
+    let patch = &g1.positions()[n..];
+    let zmin = patch.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+    let rmax = patch.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+    println!("cone: G0 max |z| {flat:.2e}; G1 lowest z {zmin:.3}, widest {rmax:.3}");
+    assert!(flat < 1e-9, "G0 patch not flat: {flat}");
+    assert!(rmax > 1.05 && rmax < 2.0, "G1 widest {rmax}");
+    assert!(zmin < -0.3 && zmin > -3.0, "G1 lowest z {zmin}");
+}

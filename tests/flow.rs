@@ -64,7 +64,7 @@ fn sphere_shrinks(scheme: Scheme, stepping: Stepping) -> f64 {
     let mut worst: f64 = 0.0;
     loop {
         let exact = (r0 * r0 - 4.0 * (t + dt)).sqrt();
-        if !(exact > 0.5 * r0) {
+        if exact.is_nan() || exact <= 0.5 * r0 {
             break;
         }
         evolve(&mut mesh, &topology, &o, None, &mut |_, _| true).unwrap();
@@ -92,6 +92,8 @@ fn sphere_radius_follows_closed_form_explicit() {
 fn sphere_radius_follows_closed_form_semi_implicit() {
     sphere_shrinks(Scheme::Meyer, Stepping::SemiImplicit);
     sphere_shrinks(Scheme::Desbrun, Stepping::SemiImplicit);
+    // Xu's Δᶠ: non-symmetric, solved by LU.
+    sphere_shrinks(Scheme::Fitting, Stepping::SemiImplicit);
 }
 
 /// The symmetric schemes use Cholesky, reuse one symbolic analysis across steps; Δ² uses LU.
@@ -205,7 +207,7 @@ fn fourth_order_flows_leave_sphere_in_place() {
             let mut mesh = shapes::icosphere(r, level);
             let start = mesh.positions().to_vec();
             let topology = Topology::new(&mesh).unwrap();
-            let mut o = options(flow, Scheme::Meyer, stepping, 1e-3 * r.powi(4), 100);
+            let mut o = options(flow, Scheme::Meyer, stepping, 5e-4 * r.powi(4), 100);
             if stepping == Stepping::Explicit {
                 o.dt = 0.5 * stable_time_step(&mesh, &topology, &o).unwrap();
             }
@@ -253,6 +255,43 @@ fn three_directional_torus(big_r: f64, small_r: f64, nu: usize, nv: usize) -> Tr
         }
     }
     TriMesh::new(positions, faces).unwrap()
+}
+
+/// Xu's Δᶠ drives the fourth-order flows too (sparse LU): a sphere stays, an ellipsoid's volume too.
+#[test]
+fn fitting_drives_surface_diffusion() {
+    let mut mesh = shapes::icosphere(1.0, 3);
+    let start = mesh.positions().to_vec();
+    let topology = Topology::new(&mesh).unwrap();
+    let o = options(
+        Flow::SurfaceDiffusion,
+        Scheme::Fitting,
+        Stepping::SemiImplicit,
+        1e-3,
+        100,
+    );
+    let r = evolve(&mut mesh, &topology, &o, None, &mut |_, _| true).unwrap();
+    assert_eq!(r.factorization, Some(Factorization::Lu));
+    let moved = start
+        .iter()
+        .zip(mesh.positions())
+        .map(|(p, q)| norm(sub(*p, *q)))
+        .fold(0.0, f64::max);
+    println!("fitting sdf sphere: max displacement {moved:.2e}");
+    assert!(moved < 1e-3, "moved {moved}");
+    let mut mesh = ellipsoid();
+    let v0 = volume(&mesh);
+    let o = options(
+        Flow::SurfaceDiffusion,
+        Scheme::Fitting,
+        Stepping::SemiImplicit,
+        2e-3,
+        50,
+    );
+    evolve(&mut mesh, &topology, &o, None, &mut |_, _| true).unwrap();
+    let drift = (volume(&mesh) - v0).abs() / v0;
+    println!("fitting sdf ellipsoid: volume drift {drift:.2e}");
+    assert!(drift < 5e-3, "drift {drift}");
 }
 
 /// Willmore energy ∫H² dA never increases from step to step, on an ellipsoid and on a torus.

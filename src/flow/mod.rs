@@ -50,7 +50,8 @@
 //! # Divergence guard
 //! An explicit step above the stability bound, a step producing a non-finite position, one moving a
 //! vertex by more than half the bounding-box diagonal, or one raising the energy (area; `∫H²dA` for
-//! Willmore) by more than 5 % stops with [`Error::Diverged`] naming the step and a suggested dt; the
+//! Willmore) by more than 5 % (100 % for surface diffusion with held vertices, whose area may
+//! legitimately grow to meet G¹ data) stops with [`Error::Diverged`] naming the step and a suggested dt; the
 //! mesh is left at the last good positions. A progress callback returning `false` stops with
 //! [`Error::Cancelled`], also at the last good positions.
 
@@ -296,6 +297,15 @@ pub(crate) fn evolve_with(
         symbolic_factorizations: 0,
         held_fixed: 0,
     };
+    // Surface diffusion decreases the area only without held vertices (with G¹ data on a rim the
+    // patch may have to grow): there the guard allows the area to double in one step.
+    let jump = if options.flow == Flow::SurfaceDiffusion
+        && (held.iter().any(|&h| h) || state.op.status().iter().any(|s| !s.is_valid()))
+    {
+        1.0
+    } else {
+        0.05
+    };
     for k in 0..options.steps {
         let last_good = mesh.positions().to_vec();
         let (mut next, moving) = engine.step(mesh, &state, options, &held, h_zero, k)?;
@@ -331,7 +341,7 @@ pub(crate) fn evolve_with(
             }
         };
         let scale = state.energy.abs().max(1e-300);
-        if !new_state.energy.is_finite() || new_state.energy > state.energy + 0.05 * scale {
+        if !new_state.energy.is_finite() || new_state.energy > state.energy + jump * scale {
             let reason = format!(
                 "the energy jumped from {:.6e} to {:.6e}",
                 state.energy, new_state.energy

@@ -39,6 +39,8 @@ enum Symbolic {
     Lu(SymbolicLu<usize>),
 }
 
+// Boxing would save stack space for an object that exists once per solver: not worth the indirection.
+#[allow(clippy::large_enum_variant)]
 enum Numeric {
     Llt(Llt<usize, f64>),
     Lu(Lu<usize, f64>),

@@ -234,8 +234,8 @@ impl Engine {
                 self.values.push(s);
             }
             self.row_offsets.push(self.cols.len());
-            for c in 0..3 {
-                self.rhs[c * nf + li] = s * b[c];
+            for (c, bc) in b.iter().enumerate() {
+                self.rhs[c * nf + li] = s * bc;
             }
         }
         self.solver.factorize(
@@ -442,7 +442,7 @@ pub(crate) fn restore_volume(
             .filter(|&i| moving[i])
             .map(|i| norm(grad[i]))
             .sum();
-        if !(denom > 0.0) {
+        if denom <= 0.0 || denom.is_nan() {
             return;
         }
         let c = (target - measure::volume(next, faces)) / denom;
