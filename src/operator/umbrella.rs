@@ -195,15 +195,24 @@ fn umbrella_row(fan: &[FanFace], scheme: Scheme, w: &mut [f64]) -> VertexStatus 
             _ => 1.0,
         }
     };
+    // Weights once into the row, then the scale (the sum, for the normalised ones) and diagonal.
+    for k in 0..n {
+        w[k] = weight(k);
+    }
     let scale = if matches!(scheme, Scheme::Polthier) {
         0.5
     } else {
-        let total: f64 = (0..n).map(weight).sum();
+        let total: f64 = w[..n].iter().sum();
         if !(total > 0.0) {
             return VertexStatus::Degenerate;
         }
         1.0 / total
     };
-    write_row(w, scale, weight);
+    let mut diagonal = 0.0;
+    for wk in &mut w[..n] {
+        *wk *= scale;
+        diagonal -= *wk;
+    }
+    w[n] = diagonal;
     VertexStatus::Valid
 }
