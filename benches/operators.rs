@@ -39,9 +39,8 @@ fn operators(c: &mut Criterion) {
 
     let op = assemble(&mesh, &topology, Scheme::Meyer).unwrap();
     let m = op.matrix();
-    let bytes = m.row_offsets().len() * std::mem::size_of::<usize>()
-        + m.nnz() * 12
-        + 2 * mesh.vertex_count() * 24;
+    let bytes =
+        std::mem::size_of_val(m.row_offsets()) + m.nnz() * 12 + 2 * mesh.vertex_count() * 24;
     let mut out = vec![[0.0; 3]; mesh.vertex_count()];
     let mut f_out = vec![0.0; mesh.vertex_count()];
     let f: Vec<f64> = mesh.positions().iter().map(|p| p[0]).collect();

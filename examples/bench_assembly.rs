@@ -76,9 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     // Bytes the product must move at least once: the CSR arrays, X read, Y written.
     let m = op.matrix();
-    let apply_bytes = m.row_offsets().len() * std::mem::size_of::<usize>()
-        + m.nnz() * (4 + 8)
-        + 2 * mesh.vertex_count() * 24;
+    let apply_bytes =
+        std::mem::size_of_val(m.row_offsets()) + m.nnz() * (4 + 8) + 2 * mesh.vertex_count() * 24;
 
     // Bandwidth: copy 256 MiB, single-threaded and split over the thread pool; count read + write.
     let words = 32 << 20;

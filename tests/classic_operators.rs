@@ -3,6 +3,8 @@
 //! and Δ⁴ against an independent per-face assembly written here from the formula (libigl's
 //! `cotmatrix` and `massmatrix(VORONOI)`).
 
+#![allow(clippy::type_complexity)]
+
 mod common;
 
 use beltrami::geometry::{dot, sub};

@@ -71,7 +71,7 @@ fn icosphere_mean_curvature_converges_to_one_over_r() {
 /// How the torus's quads are cut into triangles.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Cut {
-    /// `shapes::torus`: alternating diagonals, valences 4 and 8.
+    /// Alternating diagonals (a checkerboard of cuts): valences 4 and 8.
     Alternating,
     /// Every quad along the same diagonal: a three-directional grid, valence 6 everywhere
     /// (Theorem 2.1's condition).
@@ -80,17 +80,11 @@ enum Cut {
     Jittered,
 }
 
-/// The torus (R, r) = (1, 0.4) with `nu × nv` cells cut as `cut`, with each vertex's tube angle.
+/// The torus (R, r) = (1, 0.4) with `nu × nv` cells cut as `cut` (the cut is built here, so the test
+/// does not depend on how `shapes::torus` cuts), with each vertex's tube angle.
 fn torus(nu: usize, nv: usize, cut: Cut) -> (beltrami::TriMesh, Vec<f64>) {
     let (big, small) = (1.0, 0.4);
     match cut {
-        Cut::Alternating => (
-            shapes::torus(big, small, nu, nv),
-            shapes::torus_parameters(nu, nv, 0.0, None)
-                .iter()
-                .map(|p| p.1)
-                .collect(),
-        ),
         Cut::Jittered => (
             shapes::jittered_torus(big, small, nu, nv, 0.3, 3),
             shapes::torus_parameters(nu, nv, 0.3, Some(3))
@@ -98,14 +92,18 @@ fn torus(nu: usize, nv: usize, cut: Cut) -> (beltrami::TriMesh, Vec<f64>) {
                 .map(|p| p.1)
                 .collect(),
         ),
-        Cut::ThreeDirectional => {
+        Cut::ThreeDirectional | Cut::Alternating => {
             let base = shapes::torus(big, small, nu, nv);
             let idx = |i: usize, j: usize| ((i % nu) * nv + j % nv) as u32;
             let mut faces = Vec::with_capacity(2 * nu * nv);
             for i in 0..nu {
                 for j in 0..nv {
                     let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
-                    faces.extend_from_slice(&[[a, b, c], [a, c, d]]);
+                    if cut == Cut::Alternating && (i + j) % 2 == 1 {
+                        faces.extend_from_slice(&[[a, b, d], [b, c, d]]);
+                    } else {
+                        faces.extend_from_slice(&[[a, b, c], [a, c, d]]);
+                    }
                 }
             }
             let mesh = beltrami::TriMesh::new(base.positions().to_vec(), faces).unwrap();

@@ -2,6 +2,8 @@
 //! vertices and boundary flags against a brute-force edge map, boundary loops, and every typed
 //! validation error triggered by a mesh made to have exactly that fault.
 
+#![allow(clippy::needless_range_loop)] // vertex indices are the point here
+
 mod common;
 
 use std::collections::HashMap;

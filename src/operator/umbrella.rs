@@ -77,6 +77,7 @@ pub(crate) struct FanFace {
 /// corner, in the face's cyclic order. So a symmetric scheme (Polthier) assembles an exactly
 /// symmetric matrix, and all three corners agree on whether the face is degenerate.
 #[inline]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as degenerate
 pub(crate) fn fan_face(
     p: [f64; 3],
     pa: [f64; 3],
@@ -167,14 +168,14 @@ pub(crate) fn cot_sum(fan: &[FanFace], k: usize) -> f64 {
 pub(crate) fn write_row(w: &mut [f64], scale: f64, weight: impl Fn(usize) -> f64) {
     let n = w.len() - 1;
     let mut diagonal = 0.0;
-    for k in 0..n {
-        let wk = weight(k) * scale;
-        w[k] = wk;
-        diagonal -= wk;
+    for (k, slot) in w[..n].iter_mut().enumerate() {
+        *slot = weight(k) * scale;
+        diagonal -= *slot;
     }
     w[n] = diagonal;
 }
 
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN sum is degenerate too
 fn umbrella_row(fan: &[FanFace], scheme: Scheme, w: &mut [f64]) -> VertexStatus {
     let n = fan.len();
     let prev = |k: usize| if k == 0 { n - 1 } else { k - 1 };
@@ -196,8 +197,8 @@ fn umbrella_row(fan: &[FanFace], scheme: Scheme, w: &mut [f64]) -> VertexStatus 
         }
     };
     // Weights once into the row, then the scale (the sum, for the normalised ones) and diagonal.
-    for k in 0..n {
-        w[k] = weight(k);
+    for (k, slot) in w[..n].iter_mut().enumerate() {
+        *slot = weight(k);
     }
     let scale = if matches!(scheme, Scheme::Polthier) {
         0.5
