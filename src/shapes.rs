@@ -130,7 +130,8 @@ pub fn uv_sphere(r: f64, segments: usize, rings: usize) -> TriMesh {
 }
 
 /// A torus with tube centre radius `big_r` and tube radius `small_r`, `nu` segments around the
-/// axis and `nv` around the tube; quads split along alternating diagonals.
+/// axis and `nv` around the tube; every quad split along the same diagonal, so the parameter domain
+/// is three-directional and every vertex has valence 6 (Theorem 2.1's setting).
 pub fn torus(big_r: f64, small_r: f64, nu: usize, nv: usize) -> TriMesh {
     torus_with(big_r, small_r, nu, nv, 0.0, None)
 }
@@ -196,7 +197,7 @@ fn torus_with(
             let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
             let flip = match seed {
                 Some(_) => rng.gen_bool(0.5),
-                None => (i + j) % 2 == 0,
+                None => true,
             };
             if flip {
                 faces.push([a, b, c]);
@@ -325,6 +326,14 @@ pub fn scaled(m: &TriMesh, s: [f64; 3]) -> TriMesh {
 /// curvature changes sign and is known in closed form.
 pub fn default_mesh() -> TriMesh {
     torus(1.0, 0.6, 96, 48)
+}
+
+/// The exact mean curvature `H = (κ₁+κ₂)/2` at each vertex of [`default_mesh`].
+pub fn default_mesh_mean_curvature() -> Vec<f64> {
+    torus_parameters(96, 48, 0.0, None)
+        .iter()
+        .map(|&(_, v)| torus_mean_curvature(1.0, 0.6, v))
+        .collect()
 }
 
 /// An irregular closed mesh of about `faces` triangles for benchmarks: a jittered torus with random

@@ -96,6 +96,24 @@ pub fn run(args: Args) -> Result<()> {
     if valid_count > 0 {
         println!("mean curvature H = (k1+k2)/2: min {lo:.6}, mean {mean:.6}, max {hi:.6}");
     }
+    if args.mesh.is_none() {
+        // The built-in torus has a closed form: show how close the scheme comes.
+        let exact = beltrami::shapes::default_mesh_mean_curvature();
+        let mut errors: Vec<f64> = h
+            .iter()
+            .zip(&exact)
+            .zip(&valid)
+            .filter(|(_, &v)| v)
+            .map(|((a, b), _)| (a - b).abs())
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        if let (Some(max), false) = (errors.last(), errors.is_empty()) {
+            println!(
+                "error against the exact H of the torus: max {max:.3e}, median {:.3e}",
+                errors[errors.len() / 2]
+            );
+        }
+    }
     let mut status_counts = std::collections::BTreeMap::new();
     for s in op.status() {
         *status_counts.entry(s.name()).or_insert(0usize) += 1;

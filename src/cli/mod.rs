@@ -13,7 +13,7 @@ use beltrami::{Error, Result, Scheme, TriMesh};
 use clap::{Parser, Subcommand};
 
 /// The scheme used when `--scheme` is not given.
-pub const DEFAULT_SCHEME: &str = "meyer";
+pub const DEFAULT_SCHEME: &str = "fitting";
 
 /// Discrete Laplace–Beltrami operators on triangle meshes.
 ///

@@ -69,7 +69,7 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
                 return Choice::None(s);
             }
             let ring = topology.one_ring(i);
-            if ring.len() == 6 && meets_theorem_2_1(mesh, topology, i) {
+            if meets_theorem_2_1(mesh, topology, i) {
                 Choice::Meyer
             } else if symmetric[i] && ring.iter().all(|&j| symmetric[j as usize]) {
                 Choice::Averaged
@@ -160,12 +160,31 @@ fn meets_theorem_2_1(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let m = ring.len();
+    if m != 6 {
+        return false;
+    }
     let (normal, h) = frame(mesh, topology, i);
     let at = |k: usize| pos[ring[k % m] as usize];
-    (0..m).all(|k| {
-        let d = sub(add(at(k), pos[i]), add(at(k + m - 1), at(k + 1)));
-        passes(d, normal, h)
+    let defect = |k: usize| sub(add(at(k), pos[i]), add(at(k + m - 1), at(k + 1)));
+    // On a smooth three-directional parameterisation the defects of opposite neighbours share their
+    // O(h²) part (it is even in the stencil) and differ at O(h³); a first-order violation makes them
+    // differ at O(h). Comparing the pair is therefore sharp at any mesh size, where the size of a
+    // single defect relative to the edge is O(h) on a curved, stretched parameterisation and would make
+    // the choice flip with refinement.
+    (0..3).all(|k| {
+        let (a, b) = (defect(k), defect(k + 3));
+        norm(sub(a, b)) <= AUTO_TOLERANCE * h
+            && loosely_second_order(a, normal, h)
+            && loosely_second_order(b, normal, h)
     })
+}
+
+/// A defect too large to be a second-order term on any reasonably resolved surface: a crease or a
+/// first-order violation of the stencil.
+#[inline]
+fn loosely_second_order(d: [f64; 3], normal: [f64; 3], h: f64) -> bool {
+    let tangential = sub(d, scale(normal, dot(d, normal)));
+    norm(tangential) <= 5.0 * AUTO_TOLERANCE * h && norm(d) <= 0.5 * h
 }
 
 /// Even valence with the symmetry (4.4) at interior vertex `i`.
