@@ -188,20 +188,63 @@ fn loosely_second_order(d: [f64; 3], normal: [f64; 3], h: f64) -> bool {
 }
 
 /// Even valence with the symmetry (4.4) at interior vertex `i`.
+///
+/// Under (4.4) on a smooth parameterisation, `d_k = p_{k+m} + p_k − 2p_i = Q(a_k, a_k) + O(h⁴)` for
+/// one vector-valued quadratic form `Q` and the half-chords `a_k ≈ (p_k − p_{k+m})/2`; a violated
+/// symmetry adds a first-order term that no such `Q` explains. With `m ≥ 4` chords `Q` is
+/// over-determined, so the least-squares residual is sharp at every mesh size. With `m = 3`
+/// (valence 6) it is not, and the defects themselves are tested.
 fn is_symmetric(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let m = ring.len();
-    if m % 2 != 0 {
+    if m % 2 != 0 || m < 4 {
         return false;
     }
     let (normal, h) = frame(mesh, topology, i);
     let half = m / 2;
-    (0..half).all(|k| {
-        let d = sub(
+    let defect = |k: usize| {
+        sub(
             add(pos[ring[k] as usize], pos[ring[k + half] as usize]),
             scale(pos[i], 2.0),
+        )
+    };
+    if half < 4 {
+        return (0..half).all(|k| passes(defect(k), normal, h));
+    }
+    if !(0..half).all(|k| loosely_second_order(defect(k), normal, h)) {
+        return false;
+    }
+    // Tangent frame for the chords' coordinates.
+    let seed = if normal[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let t1 = {
+        let t = sub(seed, scale(normal, dot(seed, normal)));
+        scale(t, 1.0 / norm(t))
+    };
+    let t2 = cross(normal, t1);
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atd = nalgebra::Matrix3::<f64>::zeros();
+    let mut rows = Vec::with_capacity(half);
+    for k in 0..half {
+        let chord = scale(
+            sub(pos[ring[k] as usize], pos[ring[k + half] as usize]),
+            0.5 / h,
         );
-        passes(d, normal, h)
-    })
+        let (u, v) = (dot(chord, t1), dot(chord, t2));
+        let basis = nalgebra::Vector3::new(u * u, 2.0 * u * v, v * v);
+        let d = nalgebra::Vector3::from(scale(defect(k), 1.0 / h));
+        ata += basis * basis.transpose();
+        atd += basis * d.transpose();
+        rows.push((basis, d));
+    }
+    let Some(inverse) = ata.try_inverse() else {
+        return false;
+    };
+    let q = inverse * atd;
+    rows.iter()
+        .all(|(basis, d)| (q.transpose() * basis - d).norm() <= AUTO_TOLERANCE)
 }
