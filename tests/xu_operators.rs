@@ -288,11 +288,14 @@ fn laplacians_annihilate_constants_and_linear_functions_on_planes() {
     }
 }
 
+/// A scalar function of the plane's coordinates.
+type PlaneFunction<'a> = &'a dyn Fn(f64, f64) -> f64;
+
 #[test]
 fn fitting_reproduces_quadratics_on_planar_patches() {
     let plane = Plane::generic();
     // (f, Δf) in the plane's coordinates.
-    let cases: [(&dyn Fn(f64, f64) -> f64, f64); 4] = [
+    let cases: [(PlaneFunction, f64); 4] = [
         (&|u, v| u * u + v * v, 4.0),
         (&|u, _| u * u, 2.0),
         (&|u, v| u * v + 3.0 * u - v, 0.0),
