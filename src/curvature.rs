@@ -74,23 +74,7 @@ pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
 /// [`crate::Error::LengthMismatch`].
 pub fn curvature_sum(mesh: &TriMesh, op: &Operator) -> Result<Vec<f64>> {
     let dx = op.apply_vec3(mesh.positions())?;
-    let normals = vertex_normals(mesh);
-    Ok(dx
-        .iter()
-        .zip(&normals)
-        .zip(op.status())
-        .map(|((d, n), s)| {
-            if !s.is_valid() {
-                return 0.0;
-            }
-            let len = norm(*d);
-            if dot(*d, *n) > 0.0 {
-                -len
-            } else {
-                len
-            }
-        })
-        .collect())
+    signed_lengths(mesh, op, &dx)
 }
 
 /// Signed mean curvature `H = (κ₁ + κ₂)/2`.
@@ -99,9 +83,45 @@ pub fn curvature_sum(mesh: &TriMesh, op: &Operator) -> Result<Vec<f64>> {
 /// [`crate::Error::LengthMismatch`].
 pub fn mean_curvature(mesh: &TriMesh, topology: &Topology, op: &Operator) -> Result<Vec<f64>> {
     crate::operator::check_topology(mesh, topology)?;
-    Ok(curvature_sum(mesh, op)?
-        .into_iter()
-        .map(|k| 0.5 * k)
+    signed_mean_curvature(mesh, op, &mean_curvature_normal(mesh, op)?)
+}
+
+/// Signed `H` from an already computed mean curvature normal `½Δx` (saves a second product when
+/// both are wanted).
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `mean_curvature_normal` has the wrong length.
+pub fn signed_mean_curvature(
+    mesh: &TriMesh,
+    op: &Operator,
+    mean_curvature_normal: &[[f64; 3]],
+) -> Result<Vec<f64>> {
+    signed_lengths(mesh, op, mean_curvature_normal)
+}
+
+/// `±‖v_i‖`, negative where `v_i` points along the outward vertex normal (`Δx` points inward on convex
+/// parts); zero at invalid rows.
+fn signed_lengths(mesh: &TriMesh, op: &Operator, v: &[[f64; 3]]) -> Result<Vec<f64>> {
+    if v.len() != mesh.vertex_count() || op.status().len() != mesh.vertex_count() {
+        return Err(crate::Error::LengthMismatch {
+            what: "per-vertex vectors",
+            expected: mesh.vertex_count(),
+            found: v.len().min(op.status().len()),
+        });
+    }
+    let normals = vertex_normals(mesh);
+    Ok(v.iter()
+        .zip(&normals)
+        .zip(op.status())
+        .map(|((d, n), s)| {
+            if !s.is_valid() {
+                0.0
+            } else if dot(*d, *n) > 0.0 {
+                -norm(*d)
+            } else {
+                norm(*d)
+            }
+        })
         .collect())
 }
 

@@ -49,21 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     let t3 = Instant::now();
     let hn = curvature::mean_curvature_normal(&mesh, &op)?;
     let t_apply = t3.elapsed().as_secs_f64();
-    let normals = curvature::vertex_normals(&mesh);
-    let h: Vec<f64> = hn
-        .iter()
-        .zip(&normals)
-        .zip(op.status())
-        .map(|((v, n), s)| {
-            if !s.is_valid() {
-                0.0
-            } else if beltrami::geometry::dot(*v, *n) > 0.0 {
-                -beltrami::geometry::norm(*v)
-            } else {
-                beltrami::geometry::norm(*v)
-            }
-        })
-        .collect();
+    let h = curvature::signed_mean_curvature(&mesh, &op, &hn)?;
     let (k, k_valid) = curvature::gaussian_curvature(&mesh, &topology);
     let valid: Vec<bool> = op.status().iter().map(|s| s.is_valid()).collect();
 

@@ -422,17 +422,14 @@ pub unsafe extern "C" fn beltrami_curvature(
         let gaussian = unsafe { optional_output(gaussian, n, "gaussian") }?;
         let status = unsafe { optional_output(status, n, "status") }?;
         // Compute everything before writing anything.
-        let h = match mean {
-            Some(_) => Some(curvature::mean_curvature(
-                &mesh.mesh,
-                &mesh.topology,
-                &op.op,
-            )?),
-            None => None,
+        // One product Δx serves both the normal and the signed value.
+        let hn = match (&mean, &mean_normal) {
+            (None, None) => None,
+            _ => Some(curvature::mean_curvature_normal(&mesh.mesh, &op.op)?),
         };
-        let hn = match mean_normal {
-            Some(_) => Some(curvature::mean_curvature_normal(&mesh.mesh, &op.op)?),
-            None => None,
+        let h = match (&mean, &hn) {
+            (Some(_), Some(hn)) => Some(curvature::signed_mean_curvature(&mesh.mesh, &op.op, hn)?),
+            _ => None,
         };
         let k = gaussian
             .as_ref()
