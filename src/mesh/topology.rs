@@ -11,6 +11,8 @@
 //! Built once in O(F) by a counting sort of face corners per vertex (no hashing); each vertex's fan is
 //! then ordered and checked independently, in parallel.
 
+use std::sync::atomic::{AtomicU32, Ordering};
+
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -45,36 +47,52 @@ impl Topology {
     pub fn new(mesh: &TriMesh) -> Result<Self> {
         let n = mesh.vertex_count();
         let faces = mesh.faces();
-        // Counting sort of corners by vertex: corner (a; b, c, face) for face (a, b, c) and rotations.
-        // Each of a few parts owns a range of vertices and scans all faces for its corners, so
-        // the scatter runs in parallel and keeps face order within each vertex.
+        // Corners are named by id `3f + l` (corner `l` of face `f`), so a vertex's corners cost
+        // four bytes each and their two other vertices are read from the face itself.
+        //
+        // Counting sort of corners by vertex. Each of a few parts owns a range of vertices and scans
+        // all faces for its corners, so the scatter runs in parallel and keeps face order within each
+        // vertex. The counting pass also sums `next − prev` over each vertex's corners: in a manifold
+        // fan the neighbours are distinct, so the sum is zero exactly when the fan closes (open: it is
+        // j_1 − j_n ≠ 0, also modulo 2³²), which gives the ring length (one more than the corners
+        // when open) before any fan is ordered. A non-manifold vertex may be misjudged here; the
+        // ordering pass rejects it.
         let parts = rayon::current_num_threads().clamp(1, 8);
         let bounds: Vec<usize> = (0..=parts).map(|p| p * n / parts).collect();
-        let counts: Vec<Vec<u32>> = (0..parts)
+        let counts: Vec<(Vec<u32>, Vec<u32>)> = (0..parts)
             .into_par_iter()
             .map(|p| {
                 let (lo, hi) = (bounds[p], bounds[p + 1]);
-                let mut c = vec![0u32; hi - lo];
-                for tri in faces {
-                    for &v in tri {
+                let mut count = vec![0u32; hi - lo];
+                let mut turn = vec![0u32; hi - lo];
+                for &[a, b, c] in faces {
+                    for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
                         let v = v as usize;
                         if (lo..hi).contains(&v) {
-                            c[v - lo] += 1;
+                            count[v - lo] += 1;
+                            let t = &mut turn[v - lo];
+                            *t = t.wrapping_add(next).wrapping_sub(prev);
                         }
                     }
                 }
-                c
+                (count, turn)
             })
             .collect();
         let mut corner_offsets = Vec::with_capacity(n + 1);
+        let mut offsets = Vec::with_capacity(n + 1);
         corner_offsets.push(0u32);
-        let mut acc = 0u32;
-        for c in counts.iter().flatten() {
-            acc += c;
-            corner_offsets.push(acc);
+        offsets.push(0u32);
+        let (mut corner_acc, mut acc) = (0u32, 0u32);
+        for (count, turn) in &counts {
+            for (&c, &t) in count.iter().zip(turn) {
+                corner_acc += c;
+                acc += c + u32::from(t != 0);
+                corner_offsets.push(corner_acc);
+                offsets.push(acc);
+            }
         }
         drop(counts);
-        let mut corners = vec![[0u32; 3]; faces.len() * 3];
+        let mut corners = vec![0u32; faces.len() * 3];
         {
             let mut pieces = Vec::with_capacity(parts);
             let mut rest = &mut corners[..];
@@ -88,13 +106,12 @@ impl Topology {
                 let (lo, hi) = (bounds[p], bounds[p + 1]);
                 let base = corner_offsets[lo];
                 let mut fill: Vec<u32> = corner_offsets[lo..hi].iter().map(|&o| o - base).collect();
-                for (f, &[a, b, c]) in faces.iter().enumerate() {
-                    let f = f as u32;
-                    for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
+                for (f, tri) in faces.iter().enumerate() {
+                    for (l, &v) in tri.iter().enumerate() {
                         let v = v as usize;
                         if (lo..hi).contains(&v) {
                             let slot = &mut fill[v - lo];
-                            piece[*slot as usize] = [next, prev, f];
+                            piece[*slot as usize] = (3 * f + l) as u32;
                             *slot += 1;
                         }
                     }
@@ -104,30 +121,16 @@ impl Topology {
         let corners_of =
             |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];
 
+        // The vertex across each face edge, indexed by the corner facing that edge: the fan of `a`
+        // pairs its faces `(a, p', b)` and `(a, b, v)`, which tells `v`'s corner in the second face
+        // that `p'` lies across `[a, b]`. Each corner is written once, by the fan of one vertex.
+        let mut across = vec![0u32; faces.len() * 3];
+        // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and `across` is
+        // borrowed uniquely for the lifetime of the view.
+        let across_view: &[AtomicU32] =
+            unsafe { &*(across.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
+
         const BLOCK: usize = 4096;
-        // Ring lengths first (a fan has one more neighbour than faces when it is open), so the
-        // ordered fans can be written in place into the final arrays, block by block in parallel.
-        let mut lens = vec![0u32; n];
-        lens.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
-            for (k, len) in out.iter_mut().enumerate() {
-                // In a manifold fan the neighbours are distinct, so the `next`s and `prev`s sum
-                // alike exactly when the fan closes (open: they differ by j_1 − j_n ≠ 0). A
-                // non-manifold vertex may be misjudged here; the ordering pass rejects it.
-                let cs = corners_of(b * BLOCK + k);
-                let (nexts, prevs) = cs.iter().fold((0u64, 0u64), |(a, b), c| {
-                    (a + u64::from(c[0]), b + u64::from(c[1]))
-                });
-                *len = cs.len() as u32 + u32::from(nexts != prevs);
-            }
-        });
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0u32);
-        let mut acc = 0u32;
-        for &len in &lens {
-            acc += len;
-            offsets.push(acc);
-        }
-        drop(lens);
         let total = acc as usize;
         let mut ring = vec![0u32; total];
         let mut opposite = vec![0u32; total];
@@ -135,31 +138,26 @@ impl Topology {
         let mut boundary = vec![false; n];
         let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
         {
-            let (mut r_rest, mut o_rest, mut f_rest, mut b_rest) = (
-                &mut ring[..],
-                &mut opposite[..],
-                &mut fan_faces[..],
-                &mut boundary[..],
-            );
+            let (mut r_rest, mut f_rest, mut b_rest) =
+                (&mut ring[..], &mut fan_faces[..], &mut boundary[..]);
             for lo in (0..n).step_by(BLOCK) {
                 let hi = (lo + BLOCK).min(n);
                 let len = (offsets[hi] - offsets[lo]) as usize;
                 let (r, rr) = std::mem::take(&mut r_rest).split_at_mut(len);
-                let (o, or) = std::mem::take(&mut o_rest).split_at_mut(len);
                 let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(len);
                 let (bd, br) = std::mem::take(&mut b_rest).split_at_mut(hi - lo);
-                (r_rest, o_rest, f_rest, b_rest) = (rr, or, fr, br);
-                pieces.push((lo, hi, r, o, f, bd));
+                (r_rest, f_rest, b_rest) = (rr, fr, br);
+                pieces.push((lo, hi, r, f, bd));
             }
         }
         let first_error = pieces
             .into_par_iter()
-            .filter_map(|(lo, hi, r, o, f, bd)| {
+            .filter_map(|(lo, hi, r, f, bd)| {
                 let base = offsets[lo] as usize;
                 for v in lo..hi {
                     let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
-                    let out = (&mut r[span.clone()], &mut o[span.clone()], &mut f[span]);
-                    match order_fan(v, &corners_of, out) {
+                    let out = (&mut r[span.clone()], &mut f[span]);
+                    match order_fan(v, corners_of(v), faces, across_view, out) {
                         Ok(is_boundary) => bd[v - lo] = is_boundary,
                         Err(e) => return Some((v, e)),
                     }
@@ -170,6 +168,22 @@ impl Topology {
         if let Some((_, e)) = first_error {
             return Err(e);
         }
+        drop(corners);
+        // The fans hold corner ids so far: turn them into faces and read the vertex across.
+        opposite
+            .par_chunks_mut(1 << 16)
+            .zip(fan_faces.par_chunks_mut(1 << 16))
+            .for_each(|(o, f)| {
+                for (o, f) in o.iter_mut().zip(f.iter_mut()) {
+                    if *f == NO_VERTEX {
+                        *o = NO_VERTEX;
+                    } else {
+                        *o = across[*f as usize];
+                        *f /= 3;
+                    }
+                }
+            });
+        drop(across);
         let isolated = (0..n)
             .filter(|&v| offsets[v] == offsets[v + 1])
             .map(|v| v as u32)
@@ -311,21 +325,39 @@ impl Topology {
     }
 }
 
-/// Orders the corners around `v` into a fan written to `(ring, opposite, fan_faces)` (exactly the
-/// ring's length), checking manifoldness; returns whether the fan is open (a boundary vertex).
-fn order_fan<'a>(
+/// Orders the corners `cids` (ids `3f + l`) around `v` into a fan written to `(ring, fan_corners)`
+/// (exactly the ring's length; `fan_corners` gets `v`'s corner id in each fan face, [`NO_VERTEX`]
+/// after an open fan's last neighbour), checking manifoldness, and records in `across` the vertex
+/// across each edge `[v, next]` at the corner facing it; returns whether the fan is open.
+fn order_fan(
     v: usize,
-    corners_of: &impl Fn(usize) -> &'a [[u32; 3]],
-    (ring, opposite, fan_faces): (&mut [u32], &mut [u32], &mut [u32]),
+    cids: &[u32],
+    faces: &[[u32; 3]],
+    across: &[AtomicU32],
+    (ring, fan_corners): (&mut [u32], &mut [u32]),
 ) -> Result<bool> {
-    let cs = corners_of(v);
-    if cs.is_empty() {
+    if cids.is_empty() {
         return Ok(true);
     }
+    // `(next, prev, face)` of each corner, read once from the faces.
+    let n = cids.len();
+    let mut cs_stack = [[0u32; 3]; STACK_FAN];
+    let mut cs_heap = Vec::new();
+    let cs: &mut [[u32; 3]] = if n <= STACK_FAN {
+        &mut cs_stack[..n]
+    } else {
+        cs_heap.resize(n, [0u32; 3]);
+        &mut cs_heap
+    };
+    for (c, &id) in cs.iter_mut().zip(cids) {
+        let (f, l) = (id as usize / 3, id as usize % 3);
+        let tri = faces[f];
+        *c = [tri[(l + 1) % 3], tri[(l + 2) % 3], f as u32];
+    }
+    let cs = &*cs;
     // One pass over corner pairs finds each corner's successor in the fan (the corner whose `next`
     // is this one's `prev`) and flags anything unusual; only then does the slower `check_edges`
     // run, to name the fault precisely.
-    let n = cs.len();
     let mut succ_stack = [u32::MAX; STACK_FAN];
     let mut succ_heap = Vec::new();
     let succ: &mut [u32] = if n <= STACK_FAN {
@@ -349,13 +381,19 @@ fn order_fan<'a>(
             }
         }
         anomaly |= as_next != 1 || as_prev > 1;
+        // Corner `c` is `(v; b, w)` in face `f`; its predecessor `(v; p', b)` puts `p'` across
+        // `[v, b]` from `w`, whose corner in `f` follows `c`'s twice.
+        let id = cids[k];
+        let facing = id - id % 3 + (id % 3 + 2) % 3;
         if pred == u32::MAX {
             if opens == 0 {
                 start = k;
             }
             opens += 1;
+            across[facing as usize].store(NO_VERTEX, Ordering::Relaxed);
         } else {
             succ[pred as usize] = k as u32;
+            across[facing as usize].store(cs[pred as usize][0], Ordering::Relaxed);
         }
     }
     if anomaly {
@@ -371,13 +409,12 @@ fn order_fan<'a>(
     let mut at = 0usize;
     let mut k = start;
     loop {
-        let [next, prev, face] = cs[k];
+        let [next, prev, _] = cs[k];
         if at >= ring.len() {
             return Err(non_manifold());
         }
         ring[at] = next;
-        fan_faces[at] = face;
-        opposite[at] = opposite_across(next, prev, corners_of);
+        fan_corners[at] = cids[k];
         at += 1;
         match succ[k] {
             u32::MAX => {
@@ -386,8 +423,7 @@ fn order_fan<'a>(
                     return Err(non_manifold());
                 }
                 ring[at] = prev;
-                fan_faces[at] = NO_VERTEX;
-                opposite[at] = NO_VERTEX;
+                fan_corners[at] = NO_VERTEX;
                 at += 1;
                 break;
             }
@@ -403,15 +439,6 @@ fn order_fan<'a>(
         return Err(non_manifold());
     }
     Ok(opens > 0)
-}
-
-/// The vertex across edge `[a, b]` from the fan face `(i, a, b)`: the third vertex of the face
-/// that traverses `b → a`, found among `a`'s corners as the one whose `prev` is `b`.
-fn opposite_across<'a>(a: u32, b: u32, corners_of: &impl Fn(usize) -> &'a [[u32; 3]]) -> u32 {
-    corners_of(a as usize)
-        .iter()
-        .find(|c| c[1] == b)
-        .map_or(crate::mesh::NO_VERTEX, |c| c[0])
 }
 
 /// Checks the edges at `v` for duplicates, more than two faces, or faces that disagree in orientation.
