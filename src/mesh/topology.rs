@@ -92,7 +92,12 @@ impl Topology {
             }
         }
         drop(counts);
-        let mut corners = vec![0u32; faces.len() * 3];
+        // The corners live in the first `3F` slots of `opposite` (at least that long: every corner
+        // is a ring entry), which is only written once the fans are ordered: one buffer less to
+        // allocate and fault in.
+        let total = acc as usize;
+        let mut opposite = vec![0u32; total];
+        let corners = &mut opposite[..faces.len() * 3];
         {
             let mut pieces = Vec::with_capacity(parts);
             let mut rest = &mut corners[..];
@@ -118,6 +123,7 @@ impl Topology {
                 }
             });
         }
+        let corners = &*corners;
         let corners_of =
             |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];
 
@@ -131,9 +137,7 @@ impl Topology {
             unsafe { &*(across.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
 
         const BLOCK: usize = 4096;
-        let total = acc as usize;
         let mut ring = vec![0u32; total];
-        let mut opposite = vec![0u32; total];
         let mut fan_faces = vec![0u32; total];
         let mut boundary = vec![false; n];
         let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
@@ -168,7 +172,6 @@ impl Topology {
         if let Some((_, e)) = first_error {
             return Err(e);
         }
-        drop(corners);
         // The fans hold corner ids so far: turn them into faces and read the vertex across.
         opposite
             .par_chunks_mut(1 << 16)
