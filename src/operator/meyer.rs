@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::geometry::mixed_area_at;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::sparse::assemble_one_ring;
-use crate::operator::umbrella::fan_face;
+use crate::operator::umbrella::{cot_sum, interior_fan, write_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ⁴.
@@ -24,7 +24,14 @@ use crate::operator::{Operator, Scheme, VertexStatus};
 pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let pos = mesh.positions();
-    let (matrix, status) = assemble_one_ring(topology, |i, w| meyer_row(pos, topology, i, w));
+    let (matrix, status) = assemble_one_ring(topology, |i, w| {
+        interior_fan(pos, topology, i, |fan| {
+            let area: f64 = fan.iter().map(|f| f.mixed).sum();
+            write_row(w, 0.5 / area, |k| cot_sum(fan, k));
+            VertexStatus::Valid
+        })
+        .unwrap_or_else(|s| s)
+    });
     Ok(Operator::new(Scheme::Meyer, matrix, status))
 }
 
@@ -41,46 +48,4 @@ pub fn mixed_area(positions: &[[f64; 3]], i: usize, ring: &[u32]) -> f64 {
             )
         })
         .sum()
-}
-
-/// Row `i` of Δ⁴ into `w` (neighbours, then the diagonal), streamed over the fan faces: each face's
-/// cotangents go straight into the two weights they belong to, in the order and with the roundings
-/// of [`crate::operator::umbrella::cot_sum`], so no per-face buffer is filled.
-#[inline]
-fn meyer_row(pos: &[[f64; 3]], topology: &Topology, i: usize, w: &mut [f64]) -> VertexStatus {
-    let ring = topology.one_ring(i);
-    if ring.is_empty() {
-        return VertexStatus::Isolated;
-    }
-    if topology.is_boundary(i) {
-        return VertexStatus::Boundary;
-    }
-    let n = ring.len();
-    let p = pos[i];
-    let (mut ja, mut a) = (ring[0], pos[ring[0] as usize]);
-    let (mut area, mut first_cot_b, mut prev_cot_a) = (0.0, 0.0, 0.0);
-    for k in 0..n {
-        let jb = ring[if k + 1 == n { 0 } else { k + 1 }];
-        let b = pos[jb as usize];
-        let Some(face) = fan_face(p, a, b, [i as u32, ja, jb]) else {
-            return VertexStatus::Degenerate;
-        };
-        area += face.mixed;
-        if k == 0 {
-            first_cot_b = face.cot_b;
-        } else {
-            w[k] = face.cot_b + prev_cot_a;
-        }
-        prev_cot_a = face.cot_a;
-        (ja, a) = (jb, b);
-    }
-    w[0] = first_cot_b + prev_cot_a;
-    let scale = 0.5 / area;
-    let mut diagonal = 0.0;
-    for slot in &mut w[..n] {
-        *slot *= scale;
-        diagonal -= *slot;
-    }
-    w[n] = diagonal;
-    VertexStatus::Valid
 }
