@@ -1,6 +1,8 @@
 //! Assembly times of Xu's operators on `shapes::benchmark_mesh`: Δ⁴ (`meyer`), the gradients ∇ᴬ and
 //! ∇ᴸ, the indirect Δᴬ and Δᴸ (which include their gradient's assembly), the direct Δᴰ and the
-//! fitting Δᶠ; best of `--repeat` runs, with each time's ratio to Δ⁴'s.
+//! fitting Δᶠ; best of `--repeat` runs, with each time's ratio to Δ⁴'s. "via ∇ matrix" times the
+//! general composition `indirect::divergence_of` on an assembled gradient, for comparison with the
+//! fused assembly `assemble` uses.
 //!
 //! ```text
 //! cargo run --release --example bench_xu -- [--faces N] [--repeat K]
@@ -8,7 +10,7 @@
 
 use std::time::Instant;
 
-use beltrami::operator::gradient;
+use beltrami::operator::{gradient, indirect};
 use beltrami::{assemble, shapes, Scheme, Topology};
 
 fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> f64 {
@@ -53,6 +55,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         ("Δᴬ", best(repeat, scheme(Scheme::AveragedGradient))),
         ("Δᴸ", best(repeat, scheme(Scheme::LoopGradient))),
+        (
+            "Δᴬ via ∇ᴬ matrix",
+            best(repeat, || {
+                let g = gradient::averaged_gradient(mesh, topology).expect("assembles");
+                indirect::divergence_of(mesh, topology, &g, Scheme::AveragedGradient)
+                    .expect("assembles")
+            }),
+        ),
+        (
+            "Δᴸ via ∇ᴸ matrix",
+            best(repeat, || {
+                let g = gradient::loop_gradient(mesh, topology).expect("assembles");
+                indirect::divergence_of(mesh, topology, &g, Scheme::LoopGradient)
+                    .expect("assembles")
+            }),
+        ),
         ("Δᴰ", best(repeat, scheme(Scheme::Direct))),
         ("Δᶠ", best(repeat, scheme(Scheme::Fitting))),
     ];
@@ -64,7 +82,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let base = rows[0].1;
     for (name, t) in &rows {
-        println!("{name}  {t:8.4} s  {:5.2}× Δ⁴", t / base);
+        println!("{name:18} {t:8.4} s  {:5.2}× Δ⁴", t / base);
     }
     Ok(())
 }

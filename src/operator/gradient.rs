@@ -64,8 +64,20 @@ pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator
     Ok(Operator::new(Scheme::AveragedGradient, matrix, status))
 }
 
-/// `w[k]` (neighbour `k`) and `w[n]` (the centre) arrive zeroed.
+/// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre), arriving zeroed.
 fn averaged_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
+    averaged_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+}
+
+/// [`averaged_row`] with face degeneracy from `degenerate(f)` (the fused Δᴬ assembly evaluates it
+/// once per face instead of once per fan holding the face).
+pub(crate) fn averaged_row_with(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    w: &mut [[f64; 3]],
+    degenerate: impl Fn(usize) -> bool,
+) -> VertexStatus {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let faces = topology.fan_faces(i);
@@ -75,37 +87,40 @@ fn averaged_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]
     }
     if faces
         .iter()
-        .any(|&f| f != NO_VERTEX && mesh.is_degenerate(f as usize))
+        .any(|&f| f != NO_VERTEX && degenerate(f as usize))
     {
         return VertexStatus::Degenerate;
     }
     let nf = topology.face_valence(i);
     let p = pos[i];
     let at = |k: usize| pos[ring[k % m] as usize];
-    // Doubled area of face k and its unit normal.
-    let face = |k: usize| {
-        let nn = cross(sub(at(k), p), sub(at(k + 1), p));
-        let l = norm(nn);
-        (l, scale(nn, 1.0 / l))
-    };
-    let area: f64 = (0..nf).map(|k| 0.5 * face(k).0).sum();
-    let s = 0.5 / area;
+    // One pass over the faces: the weights are summed unscaled and divided by the total area at the
+    // end (the same products in the same order as dividing face by face).
+    let mut area = 0.0;
     let mut centre = [0.0; 3];
     // Contribution of the previous face to its j₊ (the current j_k); none before the first face of
     // an open fan.
     let mut carry = [0.0; 3];
     let mut first = [0.0; 3];
     for k in 0..nf {
-        let (_, nt) = face(k);
         let (pj, pn) = (at(k), at(k + 1));
+        // Doubled area of face k and its unit normal.
+        let nn = cross(sub(pj, p), sub(pn, p));
+        let l = norm(nn);
+        let nt = scale(nn, 1.0 / l);
+        area += 0.5 * l;
         centre = add(centre, cross(nt, sub(pn, pj)));
         let wj = add(carry, cross(nt, sub(p, pn)));
         carry = cross(nt, sub(pj, p));
         if k == 0 {
             first = wj;
         } else {
-            w[k] = scale(wj, s);
+            w[k] = wj;
         }
+    }
+    let s = 0.5 / area;
+    for wk in &mut w[1..nf] {
+        *wk = scale(*wk, s);
     }
     if nf == m {
         // Closed fan: the last face's j₊ is j_1.
@@ -238,24 +253,84 @@ pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
 }
 
 fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
-    let (t1, t2) = match loop_frame(mesh, topology, i) {
-        Ok(t) => t,
-        Err(s) => return s,
-    };
+    loop_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+}
+
+/// ∇ᴸ's weights at vertex `i`: `w[k]` for neighbour `k` (no centre entry), arriving zeroed; face
+/// degeneracy from `degenerate(f)` (see [`averaged_row_with`]).
+pub(crate) fn loop_row_with(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    w: &mut [[f64; 3]],
+    degenerate: impl Fn(usize) -> bool,
+) -> VertexStatus {
+    if let Some(s) = ring_status_with(topology, i, degenerate) {
+        return s;
+    }
     let ring = topology.one_ring(i);
     let n = ring.len();
-    // [t̃₁ t̃₂] G⁻¹ precomputed as two vectors a, b: weight of f_{j_k} is a·V1_k + b·V2_k.
-    let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
-    let det = g11 * g22 - g12 * g12;
-    let a = scale(sub(scale(t1, g22), scale(t2, g12)), 1.0 / det);
-    let b = scale(sub(scale(t2, g11), scale(t1, g12)), 1.0 / det);
-    let step = std::f64::consts::TAU / n as f64;
-    let c = 2.0 / n as f64;
-    for (k, wk) in w.iter_mut().enumerate().take(n) {
-        let (s, co) = (step * k as f64).sin_cos();
-        *wk = add(scale(a, c * co), scale(b, c * s));
+    with_trig(n, |trig| {
+        let (t1, t2) = match loop_frame_trig(mesh, topology, i, trig) {
+            Ok(t) => t,
+            Err(s) => return s,
+        };
+        // [t̃₁ t̃₂] G⁻¹ precomputed as two vectors a, b: weight of f_{j_k} is a·V1_k + b·V2_k.
+        let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
+        let det = g11 * g22 - g12 * g12;
+        let a = scale(sub(scale(t1, g22), scale(t2, g12)), 1.0 / det);
+        let b = scale(sub(scale(t2, g11), scale(t1, g12)), 1.0 / det);
+        let c = 2.0 / n as f64;
+        for (wk, &(s, co)) in w.iter_mut().zip(trig) {
+            *wk = add(scale(a, c * co), scale(b, c * s));
+        }
+        VertexStatus::Valid
+    })
+}
+
+/// [`crate::operator::one_ring_status`] with face degeneracy from `degenerate(f)`.
+#[inline]
+pub(crate) fn ring_status_with(
+    topology: &Topology,
+    i: usize,
+    degenerate: impl Fn(usize) -> bool,
+) -> Option<VertexStatus> {
+    if topology.valence(i) == 0 {
+        return Some(VertexStatus::Isolated);
     }
-    VertexStatus::Valid
+    if topology.is_boundary(i) {
+        return Some(VertexStatus::Boundary);
+    }
+    if topology
+        .fan_faces(i)
+        .iter()
+        .any(|&f| degenerate(f as usize))
+    {
+        return Some(VertexStatus::Degenerate);
+    }
+    None
+}
+
+thread_local! {
+    /// Per thread, by valence `n`: `(sin, cos)` of `2πk/n`, `k < n`, shared by every ring of that
+    /// valence (evaluating them per vertex was a tenth of ∇ᴸ's time).
+    static TRIG: std::cell::RefCell<Vec<Vec<(f64, f64)>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Calls `f` with the `(sin, cos)` table of valence `n ≥ 1` (not re-entrant).
+fn with_trig<R>(n: usize, f: impl FnOnce(&[(f64, f64)]) -> R) -> R {
+    TRIG.with(|cell| {
+        let mut tables = cell.borrow_mut();
+        if tables.len() <= n {
+            tables.resize(n + 1, Vec::new());
+        }
+        if tables[n].is_empty() {
+            let step = std::f64::consts::TAU / n as f64;
+            tables[n] = (0..n).map(|k| (step * k as f64).sin_cos()).collect();
+        }
+        f(&tables[n])
+    })
 }
 
 /// The Loop limit tangents `(t̃₁, t̃₂)` at interior vertex `i`, from the cos and sin masks
@@ -284,16 +359,26 @@ fn loop_frame(
     if let Some(s) = crate::operator::one_ring_status(mesh, topology, i) {
         return Err(s);
     }
+    with_trig(topology.valence(i), |trig| {
+        loop_frame_trig(mesh, topology, i, trig)
+    })
+}
+
+/// The tangents at a vertex that passed the one-ring checks, with `trig` its valence's table.
+fn loop_frame_trig(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    trig: &[(f64, f64)],
+) -> std::result::Result<([f64; 3], [f64; 3]), VertexStatus> {
     let pos = mesh.positions();
     let p = pos[i];
     let ring = topology.one_ring(i);
     let n = ring.len();
-    let step = std::f64::consts::TAU / n as f64;
     let (mut t1, mut t2) = ([0.0; 3], [0.0; 3]);
     // Differences p_j − p_i: the masks sum to zero (4.6), and differences keep far-from-origin
     // meshes accurate.
-    for (k, &j) in ring.iter().enumerate() {
-        let (s, c) = (step * k as f64).sin_cos();
+    for (&j, &(s, c)) in ring.iter().zip(trig) {
         let d = sub(pos[j as usize], p);
         t1 = add(t1, scale(d, c));
         t2 = add(t2, scale(d, s));

@@ -19,8 +19,9 @@
 //! [`VertexStatus::NearBoundary`] for both Δᴬ and Δᴸ; a neighbour with a degenerate gradient makes
 //! the vertex [`VertexStatus::Degenerate`].
 //!
-//! Cost: one gradient assembly plus O(Σ_j valence(j)) per vertex (two-ring support, about 19
-//! columns at valence 6).
+//! Cost: O(Σ_j valence(j)) per vertex (two-ring support, about 19 columns at valence 6). Δᴬ and
+//! Δᴸ never build the gradient matrix: each block of rows computes the gradients it needs once and
+//! merges its rows straight from them ([`divergence_of`] composes with an assembled one).
 // Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
 // also rejects NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
@@ -30,7 +31,7 @@ use std::cell::RefCell;
 use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::gradient::{averaged_gradient, loop_gradient};
+use crate::operator::gradient::{averaged_row_with, loop_row_with, ring_status_with};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
@@ -38,8 +39,13 @@ use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Sche
 /// # Errors
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    let grad = averaged_gradient(mesh, topology)?;
-    Ok(compose(mesh, topology, &grad, Scheme::AveragedGradient))
+    crate::operator::check_topology(mesh, topology)?;
+    Ok(compose_fused(
+        mesh,
+        topology,
+        true,
+        Scheme::AveragedGradient,
+    ))
 }
 
 /// Δᴸ: (3.3) on the Loop limit gradient ∇ᴸ.
@@ -47,8 +53,8 @@ pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Resul
 /// # Errors
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn loop_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    let grad = loop_gradient(mesh, topology)?;
-    Ok(compose(mesh, topology, &grad, Scheme::LoopGradient))
+    crate::operator::check_topology(mesh, topology)?;
+    Ok(compose_fused(mesh, topology, false, Scheme::LoopGradient))
 }
 
 /// (3.3) on an arbitrary `3N × N` gradient operator `grad` (rows `3j..3j+2` = x, y, z at `p_j`):
@@ -186,4 +192,251 @@ fn add_gradient_rows(
             }
         }
     }
+}
+
+/// Per-block gradient cache and row merge state of [`compose_fused`].
+#[derive(Default)]
+struct Fused {
+    /// Vertex → index into `start`/`status` (`u32::MAX` when not cached; reset after each block).
+    gslot: Vec<u32>,
+    /// Column → slot in `acc` (`u32::MAX` when absent; reset after each row).
+    cslot: Vec<u32>,
+    /// Cached vertices, their first weight in `weights`, and their gradient status.
+    cached: Vec<u32>,
+    start: Vec<u32>,
+    status: Vec<VertexStatus>,
+    /// Gradient weights of the cached vertices in one-ring order (then the centre for ∇ᴬ).
+    weights: Vec<[f64; 3]>,
+    /// The row being merged.
+    acc: Vec<(u32, f64)>,
+    /// The edge normals `n̄_k` of the row's fan.
+    normals: Vec<[f64; 3]>,
+    /// Sort keys of the row: column in the high half, slot in `acc` in the low half.
+    keys: Vec<u64>,
+}
+
+thread_local! {
+    static FUSED: RefCell<Fused> = RefCell::new(Fused::default());
+}
+
+/// One block's rows of the fused assembly.
+struct Block {
+    lens: Vec<usize>,
+    cols: Vec<u32>,
+    vals: Vec<f64>,
+    status: Vec<VertexStatus>,
+}
+
+/// Δᴬ (`averaged`) or Δᴸ without the gradient matrix: each block of rows computes the gradient
+/// weights of the vertices it touches once (a halo of neighbours is recomputed by adjacent blocks),
+/// keeps them in a small cache, and writes its two-ring rows merged and sorted. The arithmetic is the
+/// same as composing with the assembled gradient, entry for entry and in the same order, so the
+/// result equals `divergence_of(gradient)`, which would write and re-read a `3N × N` matrix larger
+/// than the result.
+fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
+    use rayon::prelude::*;
+    const BLOCK: usize = 2048;
+    let n = mesh.vertex_count();
+    // Each face is in three fans, and each fan is checked as a row's and as a gradient's.
+    let degenerate: Vec<bool> = (0..mesh.face_count())
+        .into_par_iter()
+        .map(|t| mesh.is_degenerate(t))
+        .collect();
+    let blocks: Vec<Block> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            FUSED.with(|cell| {
+                let f = &mut *cell.borrow_mut();
+                if f.gslot.len() < n {
+                    f.gslot.resize(n, u32::MAX);
+                    f.cslot.resize(n, u32::MAX);
+                }
+                let mut out = Block {
+                    lens: Vec::with_capacity(hi - lo),
+                    cols: Vec::with_capacity((hi - lo) * 20),
+                    vals: Vec::with_capacity((hi - lo) * 20),
+                    status: Vec::with_capacity(hi - lo),
+                };
+                for i in lo..hi {
+                    let mut st = fused_row(mesh, topology, averaged, &degenerate, i, f);
+                    if st.is_valid() && !f.acc.iter().all(|e| e.1.is_finite()) {
+                        st = VertexStatus::Degenerate;
+                    }
+                    if st.is_valid() {
+                        // Sort (column, slot) keys packed in one integer: cheaper to sort than the
+                        // pairs.
+                        f.keys.clear();
+                        f.keys.extend(
+                            f.acc
+                                .iter()
+                                .enumerate()
+                                .map(|(k, e)| (u64::from(e.0) << 32) | k as u64),
+                        );
+                        f.keys.sort_unstable();
+                        out.cols.extend(f.keys.iter().map(|&k| (k >> 32) as u32));
+                        out.vals
+                            .extend(f.keys.iter().map(|&k| f.acc[k as u32 as usize].1));
+                        out.lens.push(f.acc.len());
+                    } else {
+                        out.lens.push(0);
+                    }
+                    out.status.push(st);
+                }
+                for &j in &f.cached {
+                    f.gslot[j as usize] = u32::MAX;
+                }
+                f.cached.clear();
+                f.start.clear();
+                f.status.clear();
+                f.weights.clear();
+                out
+            })
+        })
+        .collect();
+    // Concatenate the blocks in parallel into the final arrays.
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0usize);
+    let mut acc = 0;
+    for blk in &blocks {
+        for &l in &blk.lens {
+            acc += l;
+            offsets.push(acc);
+        }
+    }
+    let mut cols = vec![0u32; acc];
+    let mut vals = vec![0.0f64; acc];
+    let mut status = vec![VertexStatus::Valid; n];
+    {
+        let mut pieces = Vec::with_capacity(blocks.len());
+        let (mut c_rest, mut v_rest, mut s_rest) = (&mut cols[..], &mut vals[..], &mut status[..]);
+        for blk in &blocks {
+            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(blk.cols.len());
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(blk.vals.len());
+            let (s, sr) = std::mem::take(&mut s_rest).split_at_mut(blk.status.len());
+            (c_rest, v_rest, s_rest) = (cr, vr, sr);
+            pieces.push((blk, c, v, s));
+        }
+        pieces.into_par_iter().for_each(|(blk, c, v, s)| {
+            c.copy_from_slice(&blk.cols);
+            v.copy_from_slice(&blk.vals);
+            s.copy_from_slice(&blk.status);
+        });
+    }
+    let matrix = crate::SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals);
+    Operator::new(scheme, matrix, status)
+}
+
+/// The cache index of vertex `j`'s gradient, computing it on first use.
+#[inline]
+fn cached_gradient(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    degenerate: &[bool],
+    j: usize,
+    f: &mut Fused,
+) -> usize {
+    let slot = f.gslot[j];
+    if slot != u32::MAX {
+        return slot as usize;
+    }
+    let start = f.weights.len();
+    let len = topology.valence(j) + usize::from(averaged);
+    f.weights.resize(start + len, [0.0; 3]);
+    let w = &mut f.weights[start..];
+    let mut st = if averaged {
+        averaged_row_with(mesh, topology, j, w, |f| degenerate[f])
+    } else {
+        loop_row_with(mesh, topology, j, w, |f| degenerate[f])
+    };
+    // As the gradient assembly does: a non-finite gradient is degenerate.
+    if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
+        st = VertexStatus::Degenerate;
+    }
+    let idx = f.cached.len();
+    f.gslot[j] = idx as u32;
+    f.cached.push(j as u32);
+    f.start.push(start as u32);
+    f.status.push(st);
+    idx
+}
+
+/// [`divergence_row`] on the cached gradient weights; leaves the merged row, unsorted, in `f.acc`.
+fn fused_row(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    degenerate: &[bool],
+    i: usize,
+    f: &mut Fused,
+) -> VertexStatus {
+    f.acc.clear();
+    if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
+        return s;
+    }
+    let pos = mesh.positions();
+    let ring = topology.one_ring(i);
+    let m = ring.len();
+    for &j in ring {
+        let j = j as usize;
+        if topology.is_boundary(j) {
+            return VertexStatus::NearBoundary;
+        }
+        let c = cached_gradient(mesh, topology, averaged, degenerate, j, f);
+        if !f.status[c].is_valid() {
+            return VertexStatus::Degenerate;
+        }
+    }
+    let p = pos[i];
+    // n̄_k of every face, and the doubled fan area, in one pass.
+    f.normals.clear();
+    let mut area2 = 0.0;
+    for k in 0..m {
+        let (a, b) = (pos[ring[k] as usize], pos[ring[(k + 1) % m] as usize]);
+        let nn = cross(sub(a, p), sub(b, p));
+        let l = norm(nn);
+        f.normals.push(scale(cross(sub(b, a), nn), 1.0 / l));
+        area2 += l;
+    }
+    let s = 1.0 / area2;
+    let Fused {
+        gslot,
+        cslot,
+        start,
+        weights,
+        acc,
+        normals,
+        ..
+    } = f;
+    let mut prev = normals[m - 1];
+    for k in 0..m {
+        let cur = normals[k];
+        let w = scale(add(prev, cur), s);
+        prev = cur;
+        let j = ring[k] as usize;
+        let at = start[gslot[j] as usize] as usize;
+        let nbrs = topology.one_ring(j);
+        let gw = &weights[at..at + nbrs.len() + usize::from(averaged)];
+        let mut put = |c: u32, g: [f64; 3]| {
+            let v = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
+            let sl = &mut cslot[c as usize];
+            if *sl == u32::MAX {
+                *sl = acc.len() as u32;
+                acc.push((c, v));
+            } else {
+                acc[*sl as usize].1 += v;
+            }
+        };
+        for (&c, &g) in nbrs.iter().zip(gw) {
+            put(c, g);
+        }
+        if averaged {
+            put(j as u32, gw[nbrs.len()]);
+        }
+    }
+    for &(c, _) in acc.iter() {
+        cslot[c as usize] = u32::MAX;
+    }
+    VertexStatus::Valid
 }
