@@ -56,6 +56,7 @@
 //! [`Error::Cancelled`], also at the last good positions.
 
 mod measure;
+mod ordering;
 mod solver;
 mod step;
 
@@ -333,18 +334,29 @@ pub(crate) fn evolve_with(
             });
         }
         mesh.set_positions(next)?;
-        let new_state = match step::State::new(mesh, topology, options, h_zero) {
-            Ok(s) => s,
-            Err(e) => {
-                mesh.set_positions(last_good)?;
-                return Err(e);
+        // The next step's operator is assembled once, here, and also gives Willmore's energy; after
+        // the last step of an area-decreasing flow only the area is needed.
+        let last = k + 1 == options.steps;
+        let (new_state, new_energy, new_area) = if last && options.flow != Flow::Willmore {
+            let a = area(mesh.positions(), mesh.faces());
+            (None, a, a)
+        } else {
+            match step::State::new(mesh, topology, options, h_zero) {
+                Ok(s) => {
+                    let e = s.energy;
+                    (Some(s), e, area(mesh.positions(), mesh.faces()))
+                }
+                Err(e) => {
+                    mesh.set_positions(last_good)?;
+                    return Err(e);
+                }
             }
         };
         let scale = state.energy.abs().max(1e-300);
-        if !new_state.energy.is_finite() || new_state.energy > state.energy + jump * scale {
+        if !new_energy.is_finite() || new_energy > state.energy + jump * scale {
             let reason = format!(
                 "the energy jumped from {:.6e} to {:.6e}",
-                state.energy, new_state.energy
+                state.energy, new_energy
             );
             mesh.set_positions(last_good)?;
             return Err(Error::Diverged {
@@ -353,11 +365,14 @@ pub(crate) fn evolve_with(
                 suggested_dt: suggested,
             });
         }
-        state = new_state;
+        match new_state {
+            Some(s) => state = s,
+            None => state.energy = new_energy,
+        }
         report.steps_taken = k + 1;
         report.energy.push(state.energy);
         report.volume.push(volume(mesh.positions(), mesh.faces()));
-        report.area.push(area(mesh.positions(), mesh.faces()));
+        report.area.push(new_area);
         report.factorization = engine.solver.factorization();
         report.symbolic_factorizations = engine.solver.symbolic_count();
         if !progress(k + 1, options.steps) {

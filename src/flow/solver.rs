@@ -8,10 +8,16 @@
 //! ordering, elimination tree, supernodes) is kept as long as the pattern stays the same; a new
 //! pattern, or a Cholesky that finds the matrix not positive definite, triggers a new analysis.
 
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymmetricOrdering,
+};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Side};
 
 use crate::error::{Error, Result};
 
@@ -34,15 +40,21 @@ impl Factorization {
     }
 }
 
+/// Below this size minimum degree (faer's AMD) orders the Cholesky systems; above it nested
+/// dissection, whose fill is similar on surface meshes at a fraction of the ordering time and
+/// whose large separator blocks suit the parallel dense kernels.
+const NESTED_DISSECTION_MIN: usize = 20_000;
+
 enum Symbolic {
-    Llt(SymbolicLlt<usize>),
+    Llt(SymbolicCholesky<usize>),
     Lu(SymbolicLu<usize>),
 }
 
 // Boxing would save stack space for an object that exists once per solver: not worth the indirection.
 #[allow(clippy::large_enum_variant)]
 enum Numeric {
-    Llt(Llt<usize, f64>),
+    /// The values of `L`, laid out by the symbolic factorisation.
+    Llt,
     Lu(Lu<usize, f64>),
 }
 
@@ -55,6 +67,10 @@ pub struct SparseSolver {
     symbolic: Option<(Factorization, Symbolic)>,
     numeric: Option<Numeric>,
     symbolic_count: usize,
+    /// The Cholesky factor's values, reused across numeric factorisations.
+    l_values: Vec<f64>,
+    /// Scratch of the numeric factorisation, reused across calls, and its size.
+    scratch: (MemBuffer, usize),
 }
 
 impl std::fmt::Debug for SparseSolver {
@@ -84,6 +100,8 @@ impl SparseSolver {
             symbolic: None,
             numeric: None,
             symbolic_count: 0,
+            l_values: Vec::new(),
+            scratch: (MemBuffer::new(StackReq::EMPTY), 0),
         }
     }
 
@@ -153,9 +171,28 @@ impl SparseSolver {
     fn analyse(&mut self, kind: Factorization) -> Result<()> {
         let pattern = self.pattern();
         let symbolic = match kind {
-            Factorization::Cholesky => {
-                SymbolicLlt::try_new(pattern, Side::Lower).map(Symbolic::Llt)
+            Factorization::Cholesky if self.n >= NESTED_DISSECTION_MIN => {
+                let order =
+                    super::ordering::nested_dissection(self.n, &self.row_offsets, &self.cols);
+                let mut inverse = vec![0usize; self.n];
+                for (k, &v) in order.iter().enumerate() {
+                    inverse[v] = k;
+                }
+                factorize_symbolic_cholesky(
+                    pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Custom(PermRef::new_checked(&order, &inverse, self.n)),
+                    CholeskySymbolicParams::default(),
+                )
+                .map(Symbolic::Llt)
             }
+            Factorization::Cholesky => factorize_symbolic_cholesky(
+                pattern,
+                Side::Lower,
+                SymmetricOrdering::Amd,
+                CholeskySymbolicParams::default(),
+            )
+            .map(Symbolic::Llt),
             Factorization::Lu => SymbolicLu::try_new(pattern).map(Symbolic::Lu),
         }
         .map_err(|e| Error::FactorizationFailed {
@@ -167,12 +204,33 @@ impl SparseSolver {
     }
 
     fn numeric_factorize(&mut self, values: &[f64]) -> Result<()> {
-        let pattern = self.pattern();
+        let pattern = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.row_offsets,
+            None,
+            &self.cols,
+        );
         let mat = SparseColMatRef::new(pattern, values);
+        let par = faer::get_global_parallelism();
         let numeric = match &self.symbolic {
-            Some((_, Symbolic::Llt(s))) => Llt::try_new_with_symbolic(s.clone(), mat, Side::Lower)
-                .map(Numeric::Llt)
-                .map_err(|e| format!("{e:?}")),
+            Some((_, Symbolic::Llt(s))) => {
+                self.l_values.clear();
+                self.l_values.resize(s.len_val(), 0.0);
+                let req = s.factorize_numeric_llt_scratch::<f64>(par, Default::default());
+                grow(&mut self.scratch, req);
+                s.factorize_numeric_llt::<f64>(
+                    &mut self.l_values,
+                    mat,
+                    Side::Lower,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut self.scratch.0),
+                    Default::default(),
+                )
+                .map(|_| Numeric::Llt)
+                .map_err(|e| format!("{e:?}"))
+            }
             Some((_, Symbolic::Lu(s))) => Lu::try_new_with_symbolic(s.clone(), mat)
                 .map(Numeric::Lu)
                 .map_err(|e| format!("{e:?}")),
@@ -198,7 +256,19 @@ impl SparseSolver {
         }
         let b = MatMut::from_column_major_slice_mut(rhs, self.n, ncols);
         match &self.numeric {
-            Some(Numeric::Llt(f)) => f.solve_in_place(b),
+            Some(Numeric::Llt) => {
+                let Some((_, Symbolic::Llt(s))) = &self.symbolic else {
+                    unreachable!("a Cholesky factor has a Cholesky analysis")
+                };
+                let par = faer::get_global_parallelism();
+                let mut scratch = MemBuffer::new(s.solve_in_place_scratch::<f64>(ncols, par));
+                LltRef::new(s, &self.l_values).solve_in_place_with_conj(
+                    Conj::No,
+                    b,
+                    par,
+                    MemStack::new(&mut scratch),
+                );
+            }
             // The stored pattern is CSC of Aᵀ, so A x = b is the transposed solve.
             Some(Numeric::Lu(f)) => f.solve_transpose_in_place(b),
             None => {
@@ -214,6 +284,14 @@ impl SparseSolver {
                 message: "the solution is not finite (singular system)".into(),
             })
         }
+    }
+}
+
+/// Makes `buffer` hold at least `req`.
+fn grow(buffer: &mut (MemBuffer, usize), req: StackReq) {
+    let bytes = req.unaligned_bytes_required();
+    if buffer.1 < bytes {
+        *buffer = (MemBuffer::new(req), bytes);
     }
 }
 
@@ -252,5 +330,46 @@ mod tests {
         let mut b = [3.0, 4.0, 5.0]; // x = (1, 1, 1)
         lu.solve_in_place(&mut b, 1).unwrap();
         assert!(b.iter().all(|v| (v - 1.0).abs() < 1e-12), "{b:?}");
+    }
+
+    /// A system large enough for the nested dissection ordering (`4I − grid Laplacian` on a
+    /// 150 × 150 grid), checked by its residual.
+    #[test]
+    fn solves_a_large_system_ordered_by_nested_dissection() {
+        let w = 150usize;
+        let n = w * w;
+        assert!(n >= NESTED_DISSECTION_MIN);
+        let (mut ro, mut cols, mut vals) = (vec![0], Vec::new(), Vec::new());
+        for i in 0..n {
+            let (x, y) = (i % w, i / w);
+            let mut row = vec![(i, 8.0)];
+            for (ok, j) in [
+                (y > 0, i.wrapping_sub(w)),
+                (x > 0, i.wrapping_sub(1)),
+                (x + 1 < w, i + 1),
+                (y + 1 < w, i + w),
+            ] {
+                if ok {
+                    row.push((j, -1.0));
+                }
+            }
+            row.sort_by_key(|e| e.0);
+            cols.extend(row.iter().map(|e| e.0));
+            vals.extend(row.iter().map(|e| e.1));
+            ro.push(cols.len());
+        }
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+        let mut s = SparseSolver::new();
+        s.factorize(n, &ro, &cols, &vals, true).unwrap();
+        assert_eq!(s.factorization(), Some(Factorization::Cholesky));
+        let mut x = b.clone();
+        s.solve_in_place(&mut x, 1).unwrap();
+        let worst = (0..n)
+            .map(|i| {
+                let ax: f64 = (ro[i]..ro[i + 1]).map(|k| vals[k] * x[cols[k]]).sum();
+                (ax - b[i]).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-10, "residual {worst}");
     }
 }

@@ -85,10 +85,7 @@ impl State {
     fn lower_order(&self, flow: Flow, i: usize) -> f64 {
         if flow == Flow::Willmore {
             let h = self.h[i];
-            std::env::var("WSIGN").map_or(1.0, |v| v.parse().unwrap())
-                * 2.0
-                * h
-                * (h * h - self.gauss[i])
+            2.0 * h * (h * h - self.gauss[i])
         } else {
             0.0
         }
