@@ -37,61 +37,72 @@ pub(crate) fn nested_dissection(n: usize, row_offsets: &[usize], cols: &[usize])
         0,
     );
     while let Some((id, verts, start)) = stack.pop() {
+        let (far, _) = levels(verts[0], id, row_offsets, cols, &part, &mut level, &mut bfs);
+        reset(&bfs, &mut level);
+        if bfs.len() < verts.len() {
+            // A side of a separator may be disconnected: its components become parts.
+            split_components(
+                &verts,
+                id,
+                row_offsets,
+                cols,
+                &mut part,
+                &mut next_id,
+                &mut stack,
+                start,
+            );
+            continue;
+        }
         // Levels rooted at a pseudo-peripheral vertex: the last one reached from any start (one
         // sweep; more sweeps lengthen the structure little on meshes and cost a search each).
+        // `level` keeps the distances until the part is split.
         let separator = (verts.len() > LEAF)
             .then(|| {
-                let (far, _) = levels(verts[0], id, row_offsets, cols, &part, &mut level, &mut bfs);
-                reset(&bfs, &mut level);
                 let (_, depth) = levels(far, id, row_offsets, cols, &part, &mut level, &mut bfs);
-                let result = (depth >= 2).then(|| {
-                    // The level holding the median vertex in breadth-first order.
-                    let mid = level[bfs[bfs.len() / 2]].clamp(1, depth - 1);
-                    bfs.iter()
-                        .copied()
-                        .filter(|&v| level[v] == mid)
-                        .collect::<Vec<_>>()
-                });
-                reset(&bfs, &mut level);
-                result
+                if depth < 2 {
+                    reset(&bfs, &mut level);
+                    return None;
+                }
+                // The level holding the median vertex in breadth-first order.
+                Some(level[bfs[bfs.len() / 2]].clamp(1, depth - 1))
             })
             .flatten();
         match separator {
             None => {
-                // A leaf: breadth-first order (a banded profile) fills its range.
-                let (_, _) = levels(verts[0], id, row_offsets, cols, &part, &mut level, &mut bfs);
-                reset(&bfs, &mut level);
-                // The part may be disconnected only when it came whole from above; append misses.
-                let mut k = start;
-                for &v in &bfs {
-                    order[k] = v;
+                // A leaf (connected): breadth-first order, a banded profile, fills its range.
+                for (k, &v) in bfs.iter().enumerate() {
+                    order[start + k] = v;
                     part[v] = SEPARATED;
-                    k += 1;
-                }
-                for &v in &verts {
-                    if part[v] != SEPARATED {
-                        order[k] = v;
-                        part[v] = SEPARATED;
-                        k += 1;
-                    }
                 }
             }
-            Some(sep) => {
-                let end = start + verts.len();
-                for (k, &v) in sep.iter().enumerate() {
-                    order[end - sep.len() + k] = v;
-                    part[v] = SEPARATED;
+            Some(mid) => {
+                // Separator last; the nearer side, then the farther one.
+                let (mut near, mut far) = (Vec::new(), Vec::new());
+                let mut end = start + verts.len();
+                for &v in &verts {
+                    let l = level[v];
+                    if l == mid {
+                        end -= 1;
+                        order[end] = v;
+                        part[v] = SEPARATED;
+                    } else if l < mid {
+                        near.push(v);
+                    } else {
+                        far.push(v);
+                    }
                 }
-                split_components(
-                    &verts,
-                    id,
-                    row_offsets,
-                    cols,
-                    &mut part,
-                    &mut next_id,
-                    &mut stack,
-                    start,
-                );
+                reset(&bfs, &mut level);
+                let near_len = near.len();
+                for (side, first) in [(near, start), (far, start + near_len)] {
+                    if side.is_empty() {
+                        continue;
+                    }
+                    for &v in &side {
+                        part[v] = next_id;
+                    }
+                    stack.push((next_id, side, first));
+                    next_id += 1;
+                }
             }
         }
     }

@@ -46,7 +46,7 @@ impl Factorization {
 const NESTED_DISSECTION_MIN: usize = 20_000;
 
 enum Symbolic {
-    Llt(SymbolicCholesky<usize>),
+    Llt(Box<SymbolicCholesky<usize>>),
     Lu(SymbolicLu<usize>),
 }
 
@@ -184,7 +184,7 @@ impl SparseSolver {
                     SymmetricOrdering::Custom(PermRef::new_checked(&order, &inverse, self.n)),
                     CholeskySymbolicParams::default(),
                 )
-                .map(Symbolic::Llt)
+                .map(|s| Symbolic::Llt(Box::new(s)))
             }
             Factorization::Cholesky => factorize_symbolic_cholesky(
                 pattern,
@@ -192,7 +192,7 @@ impl SparseSolver {
                 SymmetricOrdering::Amd,
                 CholeskySymbolicParams::default(),
             )
-            .map(Symbolic::Llt),
+            .map(|s| Symbolic::Llt(Box::new(s))),
             Factorization::Lu => SymbolicLu::try_new(pattern).map(Symbolic::Lu),
         }
         .map_err(|e| Error::FactorizationFailed {
