@@ -1,6 +1,6 @@
 //! Flow benchmarks on a ~1M-face mesh (`shapes::benchmark_mesh`; `BELTRAMI_BENCH_FACES` overrides):
 //! one explicit step (the fused update on an assembled operator, next to one plain sparse mat-vec
-//! over the positions, and a whole `evolve` step with its two assemblies), and one semi-implicit
+//! over the positions, and a whole `evolve` step with its assembly), and one semi-implicit
 //! step (assembly + factorisation + solve).
 //!
 //! `cargo bench --bench flow -- --compare DIR` instead writes the mesh to `DIR` (raw

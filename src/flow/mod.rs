@@ -31,12 +31,14 @@
 //!   `(I − dt·A·L) x⁺ = x`. When `L = D⁻¹C` with `C` symmetric (Δ³, Δ⁴, the umbrellas: found by
 //!   propagating `dᵢ/dⱼ = Lⱼᵢ/Lᵢⱼ` over the mesh and checking every edge) the rows are multiplied
 //!   by `dᵢ/aᵢ`, giving the symmetric positive definite `(D A⁻¹ − dt C) x⁺ = D A⁻¹ x`, solved by
-//!   sparse Cholesky; otherwise (Δ², Xu's operators) by sparse LU. Fourth order: the splitting
+//!   sparse Cholesky (ordered by nested dissection above 20 000 unknowns, by minimum degree
+//!   below; supernodal on large systems); otherwise (Δ², Xu's operators) by sparse LU. Fourth order: the splitting
 //!   into two second-order systems `H⁺ = −½ n·L x⁺`, `Y⁺ = L H⁺`, `x⁺ = x + dt·a·(Y⁺ + g) n`
 //!   (normals frozen; `g = 2H(H²−K)` for Willmore, explicit; 0 for surface diffusion), with `x⁺`
 //!   eliminated: one sparse LU of size `|H unknowns| + |free vertices|`.
 //!   The pattern is analysed symbolically once ([`SparseSolver`]) and refactored numerically each
-//!   step while it does not change.
+//!   step while it does not change. Each step assembles the operator once: the one assembled on
+//!   the new surface serves the energy guard and the next step.
 //!
 //! # Constraints and invalid rows
 //! A vertex moves only when it is not fixed by the caller, not fixed by the [`Constraint`]
