@@ -395,16 +395,7 @@ pub(crate) fn fitting_row(
     i: usize,
     row: &mut RowBuilder,
 ) -> VertexStatus {
-    SAMPLES.with(|cell| {
-        let samples = &mut cell.borrow_mut();
-        match one_ring_fit(mesh, topology, i, samples) {
-            Ok(fit) => {
-                push_weights(&fit, samples, row);
-                fit.status()
-            }
-            Err(s) => s,
-        }
-    })
+    row_from_fit(one_ring_fit, mesh, topology, i, row)
 }
 
 /// Writes vertex `i`'s two-ring Δᶠ row and returns its status.
@@ -414,9 +405,20 @@ pub(crate) fn fitting_two_ring_row(
     i: usize,
     row: &mut RowBuilder,
 ) -> VertexStatus {
+    row_from_fit(two_ring_fit, mesh, topology, i, row)
+}
+
+/// Fits with `fit` on the thread's sample buffer and writes the resulting weights into `row`.
+fn row_from_fit(
+    fit: fn(&TriMesh, &Topology, usize, &mut Vec<Sample>) -> std::result::Result<Fit, VertexStatus>,
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    row: &mut RowBuilder,
+) -> VertexStatus {
     SAMPLES.with(|cell| {
         let samples = &mut cell.borrow_mut();
-        match two_ring_fit(mesh, topology, i, samples) {
+        match fit(mesh, topology, i, samples) {
             Ok(fit) => {
                 push_weights(&fit, samples, row);
                 fit.status()
