@@ -32,6 +32,7 @@ pub mod flow;
 pub mod geometry;
 #[cfg(feature = "io")]
 pub mod io;
+mod memory;
 pub mod mesh;
 pub mod operator;
 pub mod shapes;

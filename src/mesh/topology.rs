@@ -9,17 +9,19 @@
 //!
 //! # Cost
 //! Built once in O(F) by a counting sort of face corners per vertex (no hashing); each vertex's fan is
-//! then ordered and checked independently, in parallel.
+//! then ordered and checked independently, in parallel. The vertices across the ring edges are
+//! read off the ordered rings on first use (only Δᴰ asks for them).
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::OnceLock;
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 
-/// Fans with at most this many corners are ordered in stack buffers.
-const STACK_FAN: usize = 16;
+/// Fans with at most this many corners are ordered in stack buffers, with their corners compared
+/// as whole arrays.
+const LANES: usize = 16;
 
 /// Marks "no vertex" (or "no face") in the `u32` arrays: the vertex across a boundary edge, the
 /// closing face of an open fan.
@@ -30,7 +32,9 @@ pub const NO_VERTEX: u32 = u32::MAX;
 pub struct Topology {
     offsets: Vec<u32>,
     ring: Vec<u32>,
-    opposite: Vec<u32>,
+    /// Built on first use by [`Topology::opposite`]: of all the operators only Δᴰ needs it, and
+    /// building it with the rest would cost a fifth more.
+    opposite: OnceLock<Vec<u32>>,
     fan_faces: Vec<u32>,
     boundary: Vec<bool>,
     boundary_loops: Vec<Vec<u32>>,
@@ -92,12 +96,9 @@ impl Topology {
             }
         }
         drop(counts);
-        // The corners live in the first `3F` slots of `opposite` (at least that long: every corner
-        // is a ring entry), which is only written once the fans are ordered: one buffer less to
-        // allocate and fault in.
         let total = acc as usize;
-        let mut opposite = vec![0u32; total];
-        let corners = &mut opposite[..faces.len() * 3];
+        let mut corners = vec![0u32; faces.len() * 3];
+        crate::memory::advise_huge_pages(&corners);
         {
             let mut pieces = Vec::with_capacity(parts);
             let mut rest = &mut corners[..];
@@ -127,18 +128,11 @@ impl Topology {
         let corners_of =
             |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];
 
-        // The vertex across each face edge, indexed by the corner facing that edge: the fan of `a`
-        // pairs its faces `(a, p', b)` and `(a, b, v)`, which tells `v`'s corner in the second face
-        // that `p'` lies across `[a, b]`. Each corner is written once, by the fan of one vertex.
-        let mut across = vec![0u32; faces.len() * 3];
-        // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and `across` is
-        // borrowed uniquely for the lifetime of the view.
-        let across_view: &[AtomicU32] =
-            unsafe { &*(across.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
-
         const BLOCK: usize = 4096;
         let mut ring = vec![0u32; total];
+        crate::memory::advise_huge_pages(&ring);
         let mut fan_faces = vec![0u32; total];
+        crate::memory::advise_huge_pages(&fan_faces);
         let mut boundary = vec![false; n];
         let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
         {
@@ -161,7 +155,7 @@ impl Topology {
                 for v in lo..hi {
                     let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
                     let out = (&mut r[span.clone()], &mut f[span]);
-                    match order_fan(v, corners_of(v), faces, across_view, out) {
+                    match order_fan(v, corners_of(v), faces, out) {
                         Ok(is_boundary) => bd[v - lo] = is_boundary,
                         Err(e) => return Some((v, e)),
                     }
@@ -172,21 +166,6 @@ impl Topology {
         if let Some((_, e)) = first_error {
             return Err(e);
         }
-        // The fans hold corner ids so far: turn them into faces and read the vertex across.
-        opposite
-            .par_chunks_mut(1 << 16)
-            .zip(fan_faces.par_chunks_mut(1 << 16))
-            .for_each(|(o, f)| {
-                for (o, f) in o.iter_mut().zip(f.iter_mut()) {
-                    if *f == NO_VERTEX {
-                        *o = NO_VERTEX;
-                    } else {
-                        *o = across[*f as usize];
-                        *f /= 3;
-                    }
-                }
-            });
-        drop(across);
         let isolated = (0..n)
             .filter(|&v| offsets[v] == offsets[v + 1])
             .map(|v| v as u32)
@@ -194,7 +173,7 @@ impl Topology {
         let mut topology = Self {
             offsets,
             ring,
-            opposite,
+            opposite: OnceLock::new(),
             fan_faces,
             boundary,
             boundary_loops: Vec::new(),
@@ -220,8 +199,50 @@ impl Topology {
 
     /// For each `k`, the vertex `p'_j` across the edge `[j_k, j_{k+1}]` from `i` (the paper's (3.7)),
     /// or [`NO_VERTEX`] when that edge is on the boundary or, for a boundary vertex, `k = n`.
+    ///
+    /// The first call builds these for every vertex, in parallel.
     pub fn opposite(&self, i: usize) -> &[u32] {
-        &self.opposite[self.span(i)]
+        &self.opposite.get_or_init(|| self.opposite_vertices())[self.span(i)]
+    }
+
+    /// The vertex across each ring edge, for all vertices. Face `(i, a, b)` is `(a, b, i)` in
+    /// `a`'s fan, so `b` is followed by `i` in `a`'s ring; the face on the other side of `[a, b]`
+    /// is `(a, p', b)`, so `p'` is the neighbour before `b` there (none when `b` opens `a`'s fan).
+    fn opposite_vertices(&self) -> Vec<u32> {
+        let mut opposite = vec![0u32; self.ring.len()];
+        crate::memory::advise_huge_pages(&opposite);
+        let mut rest = &mut opposite[..];
+        let mut pieces = Vec::new();
+        const BLOCK: usize = 4096;
+        for lo in (0..self.vertex_count()).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(self.vertex_count());
+            let len = (self.offsets[hi] - self.offsets[lo]) as usize;
+            let (piece, r) = std::mem::take(&mut rest).split_at_mut(len);
+            rest = r;
+            pieces.push((lo, hi, piece));
+        }
+        pieces.into_par_iter().for_each(|(lo, hi, piece)| {
+            let base = self.offsets[lo] as usize;
+            for i in lo..hi {
+                let (ring, faces) = (self.one_ring(i), self.fan_faces(i));
+                let out = &mut piece[self.offsets[i] as usize - base..][..ring.len()];
+                for k in 0..ring.len() {
+                    out[k] = if faces[k] == NO_VERTEX {
+                        NO_VERTEX
+                    } else {
+                        let (a, b) = (ring[k] as usize, ring[(k + 1) % ring.len()]);
+                        let ring_a = self.one_ring(a);
+                        match ring_a.iter().position(|&x| x == b) {
+                            Some(0) if self.boundary[a] => NO_VERTEX,
+                            Some(0) => ring_a[ring_a.len() - 1],
+                            Some(m) => ring_a[m - 1],
+                            None => unreachable!("a manifold fan holds its faces' vertices"),
+                        }
+                    };
+                }
+            }
+        });
+        opposite
     }
 
     /// For each `k`, the face `(i, j_k, j_{k+1})`, or [`NO_VERTEX`] for `k = n` at a boundary vertex.
@@ -328,79 +349,90 @@ impl Topology {
     }
 }
 
-/// Orders the corners `cids` (ids `3f + l`) around `v` into a fan written to `(ring, fan_corners)`
-/// (exactly the ring's length; `fan_corners` gets `v`'s corner id in each fan face, [`NO_VERTEX`]
-/// after an open fan's last neighbour), checking manifoldness, and records in `across` the vertex
-/// across each edge `[v, next]` at the corner facing it; returns whether the fan is open.
+/// Orders the corners `cids` (ids `3f + l`) around `v` into a fan written to `(ring, fan_faces)`
+/// (exactly the ring's length; [`NO_VERTEX`] as the face after an open fan's last neighbour),
+/// checking manifoldness; returns whether the fan is open.
 fn order_fan(
     v: usize,
     cids: &[u32],
     faces: &[[u32; 3]],
-    across: &[AtomicU32],
-    (ring, fan_corners): (&mut [u32], &mut [u32]),
+    (ring, fan_faces): (&mut [u32], &mut [u32]),
 ) -> Result<bool> {
     if cids.is_empty() {
         return Ok(true);
     }
-    // `(next, prev, face)` of each corner, read once from the faces.
+    // The two other vertices of each corner, `(v; next, prev)`, read once from the faces.
     let n = cids.len();
-    let mut cs_stack = [[0u32; 3]; STACK_FAN];
-    let mut cs_heap = Vec::new();
-    let cs: &mut [[u32; 3]] = if n <= STACK_FAN {
-        &mut cs_stack[..n]
-    } else {
-        cs_heap.resize(n, [0u32; 3]);
-        &mut cs_heap
-    };
-    for (c, &id) in cs.iter_mut().zip(cids) {
-        let (f, l) = (id as usize / 3, id as usize % 3);
-        let tri = faces[f];
-        *c = [tri[(l + 1) % 3], tri[(l + 2) % 3], f as u32];
+    let lanes = n <= LANES;
+    let (mut next_lanes, mut prev_lanes) = ([0u32; LANES], [0u32; LANES]);
+    let (mut next_heap, mut prev_heap) = (Vec::new(), Vec::new());
+    if !lanes {
+        next_heap.resize(n, 0);
+        prev_heap.resize(n, 0);
     }
-    let cs = &*cs;
-    // One pass over corner pairs finds each corner's successor in the fan (the corner whose `next`
-    // is this one's `prev`) and flags anything unusual; only then does the slower `check_edges`
-    // run, to name the fault precisely.
-    let mut succ_stack = [u32::MAX; STACK_FAN];
+    {
+        let (next, prev) = if lanes {
+            (&mut next_lanes[..n], &mut prev_lanes[..n])
+        } else {
+            (&mut next_heap[..], &mut prev_heap[..])
+        };
+        for ((nx, pv), &id) in next.iter_mut().zip(prev.iter_mut()).zip(cids) {
+            let (f, l) = (id as usize / 3, id as usize % 3);
+            let tri = faces[f];
+            (*nx, *pv) = (tri[(l + 1) % 3], tri[(l + 2) % 3]);
+        }
+    }
+    let (next, prev): (&[u32], &[u32]) = if lanes {
+        (&next_lanes[..n], &prev_lanes[..n])
+    } else {
+        (&next_heap, &prev_heap)
+    };
+    let mut succ_lanes = [u32::MAX; LANES];
     let mut succ_heap = Vec::new();
-    let succ: &mut [u32] = if n <= STACK_FAN {
-        &mut succ_stack[..n]
+    let succ: &mut [u32] = if lanes {
+        &mut succ_lanes[..n]
     } else {
         succ_heap.resize(n, u32::MAX);
         &mut succ_heap
     };
+    // A corner's predecessor in the fan is the corner whose `prev` is its `next`. One pass finds
+    // them and flags anything unusual; only then does the slower `check_edges` run, to name the
+    // fault precisely. Fans that fit the lanes compare all of them at once, as bit masks.
     let mut anomaly = false;
     let mut opens = 0usize;
     let mut start = 0;
-    for (k, c) in cs.iter().enumerate() {
-        let (mut as_next, mut as_prev, mut pred) = (0u32, 0u32, u32::MAX);
-        for (j, d) in cs.iter().enumerate() {
-            as_next += u32::from(d[0] == c[0]);
-            if d[1] == c[0] {
-                as_prev += 1;
-                pred = j as u32;
-                // (v, x, y) and (v, y, x): the same face twice, oppositely oriented.
-                anomaly |= d[0] == c[1];
-            }
-        }
-        anomaly |= as_next != 1 || as_prev > 1;
-        // Corner `c` is `(v; b, w)` in face `f`; its predecessor `(v; p', b)` puts `p'` across
-        // `[v, b]` from `w`, whose corner in `f` follows `c`'s twice.
-        let id = cids[k];
-        let facing = id - id % 3 + (id % 3 + 2) % 3;
-        if pred == u32::MAX {
-            if opens == 0 {
-                start = k;
-            }
-            opens += 1;
-            across[facing as usize].store(NO_VERTEX, Ordering::Relaxed);
+    for k in 0..n {
+        let b = next[k];
+        let (unique, pred) = if lanes {
+            let live = (1u32 << n) - 1;
+            let same = lanes_equal(&next_lanes, b) & live;
+            let preds = lanes_equal(&prev_lanes, b) & live;
+            let pred = (preds != 0).then(|| preds.trailing_zeros() as usize);
+            (same == 1 << k && preds & preds.wrapping_sub(1) == 0, pred)
         } else {
-            succ[pred as usize] = k as u32;
-            across[facing as usize].store(cs[pred as usize][0], Ordering::Relaxed);
+            let same = next.iter().filter(|&&x| x == b).count();
+            let mut preds = (0..n).filter(|&j| prev[j] == b);
+            let pred = preds.next();
+            (same == 1 && preds.next().is_none(), pred)
+        };
+        anomaly |= !unique;
+        match pred {
+            None => {
+                if opens == 0 {
+                    start = k;
+                }
+                opens += 1;
+            }
+            Some(p) => {
+                // (v, x, y) and (v, y, x): the same face twice, oppositely oriented.
+                anomaly |= next[p] == prev[k];
+                succ[p] = k as u32;
+            }
         }
     }
     if anomaly {
-        check_edges(v, cs)?;
+        let corners: Vec<[u32; 3]> = (0..n).map(|k| [next[k], prev[k], cids[k] / 3]).collect();
+        check_edges(v, &corners)?;
     }
     let non_manifold = || Error::NonManifoldVertex {
         vertex: v,
@@ -412,12 +444,11 @@ fn order_fan(
     let mut at = 0usize;
     let mut k = start;
     loop {
-        let [next, prev, _] = cs[k];
         if at >= ring.len() {
             return Err(non_manifold());
         }
-        ring[at] = next;
-        fan_corners[at] = cids[k];
+        ring[at] = next[k];
+        fan_faces[at] = cids[k] / 3;
         at += 1;
         match succ[k] {
             u32::MAX => {
@@ -425,8 +456,8 @@ fn order_fan(
                 if at >= ring.len() {
                     return Err(non_manifold());
                 }
-                ring[at] = prev;
-                fan_corners[at] = NO_VERTEX;
+                ring[at] = prev[k];
+                fan_faces[at] = NO_VERTEX;
                 at += 1;
                 break;
             }
@@ -438,10 +469,19 @@ fn order_fan(
         }
     }
     // Faces used: `at` for a closed fan, `at − 1` for an open one.
-    if at - usize::from(opens > 0) != cs.len() || at != ring.len() {
+    if at - usize::from(opens > 0) != n || at != ring.len() {
         return Err(non_manifold());
     }
     Ok(opens > 0)
+}
+
+/// Bit `j` set where `lanes[j] == x`: a comparison the compiler does a vector at a time.
+#[inline]
+fn lanes_equal(lanes: &[u32; LANES], x: u32) -> u32 {
+    lanes
+        .iter()
+        .enumerate()
+        .fold(0, |mask, (j, &y)| mask | (u32::from(y == x) << j))
 }
 
 /// Checks the edges at `v` for duplicates, more than two faces, or faces that disagree in orientation.

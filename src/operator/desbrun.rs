@@ -12,7 +12,7 @@
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::sparse::assemble_one_ring;
-use crate::operator::umbrella::{cot_sum, interior_fan, write_row};
+use crate::operator::umbrella::{cot_weights, scale_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ³.
@@ -22,14 +22,14 @@ use crate::operator::{Operator, Scheme, VertexStatus};
 pub fn desbrun(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let pos = mesh.positions();
-    let (matrix, status) = assemble_one_ring(topology, |i, w| {
-        interior_fan(pos, topology, i, |fan| {
-            let area: f64 = 0.5 * fan.iter().map(|f| f.twice_area).sum::<f64>();
-            // 3/𝒜 · ½(cot α + cot β).
-            write_row(w, 1.5 / area, |k| cot_sum(fan, k));
-            VertexStatus::Valid
-        })
-        .unwrap_or_else(|s| s)
-    });
+    let (matrix, status) =
+        assemble_one_ring(topology, |i, w| match cot_weights(pos, topology, i, w) {
+            Ok((_, twice_area)) => {
+                // 3/𝒜 · ½(cot α + cot β).
+                scale_row(w, 1.5 / (0.5 * twice_area));
+                VertexStatus::Valid
+            }
+            Err(status) => status,
+        });
     Ok(Operator::new(Scheme::Desbrun, matrix, status))
 }

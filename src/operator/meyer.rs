@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::geometry::mixed_area_at;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::sparse::assemble_one_ring;
-use crate::operator::umbrella::{cot_sum, interior_fan, write_row};
+use crate::operator::umbrella::{cot_weights, scale_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ⁴.
@@ -24,14 +24,14 @@ use crate::operator::{Operator, Scheme, VertexStatus};
 pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let pos = mesh.positions();
-    let (matrix, status) = assemble_one_ring(topology, |i, w| {
-        interior_fan(pos, topology, i, |fan| {
-            let area: f64 = fan.iter().map(|f| f.mixed).sum();
-            write_row(w, 0.5 / area, |k| cot_sum(fan, k));
-            VertexStatus::Valid
-        })
-        .unwrap_or_else(|s| s)
-    });
+    let (matrix, status) =
+        assemble_one_ring(topology, |i, w| match cot_weights(pos, topology, i, w) {
+            Ok((mixed_area, _)) => {
+                scale_row(w, 0.5 / mixed_area);
+                VertexStatus::Valid
+            }
+            Err(status) => status,
+        });
     Ok(Operator::new(Scheme::Meyer, matrix, status))
 }
 

@@ -288,7 +288,9 @@ where
     let (ring_offsets, ring) = topology.ring_arrays();
     let full = ring.len() + n;
     let mut cols = vec![0u32; full];
+    crate::memory::advise_huge_pages(&cols);
     let mut vals = vec![0.0f64; full];
+    crate::memory::advise_huge_pages(&vals);
     let mut status = vec![VertexStatus::Valid; n];
 
     // Cut the output arrays at block boundaries so each block owns its rows.
@@ -361,7 +363,8 @@ where
     )
 }
 
-/// Sorts a short row by column, moving values along (insertion sort: rows hold a one-ring).
+/// Sorts a short row by column, moving values along (insertion sort: rows hold a one-ring, and on
+/// them it beat a branch-free rank placement).
 #[inline]
 fn sort_row(cols: &mut [u32], vals: &mut [f64]) {
     for k in 1..cols.len() {

@@ -102,12 +102,14 @@ pub(crate) fn fan_face(
     // At a the sides are −e1 and e3; at b they are −e2 and −e3.
     let (cot_a, cot_b) = (-d13 * inv, d23 * inv);
     let area = 0.5 * twice_area;
-    let mixed = if d12 < 0.0 {
-        0.5 * area
-    } else if d13 > 0.0 || d23 < 0.0 {
-        0.25 * area
+    // Selects rather than branches, for the same reason: obtuse faces come unpredictably.
+    let (obtuse_here, obtuse_elsewhere) = (d12 < 0.0, d13 > 0.0 || d23 < 0.0);
+    let voronoi = (l2 * cot_a + l1 * cot_b) * 0.125;
+    let share = if obtuse_here { 0.5 } else { 0.25 };
+    let mixed = if obtuse_here || obtuse_elsewhere {
+        share * area
     } else {
-        (l2 * cot_a + l1 * cot_b) * 0.125
+        voronoi
     };
     Some(FanFace {
         twice_area,
@@ -154,6 +156,57 @@ pub(crate) fn interior_fan<R>(
         (ja, a) = (jb, b);
     }
     Ok(f(faces))
+}
+
+/// Writes `cot α_ij + cot β_ij` of each neighbour `j_k` of vertex `i` into `w[k]`, streaming the fan
+/// without a buffer (the cotangent schemes need nothing else of it), and returns the sums over the
+/// fan of Meyer's mixed area and of the doubled face area. Bit-identical to
+/// [`interior_fan`] with [`cot_sum`]; `Err` with the row's status as there.
+#[inline]
+pub(crate) fn cot_weights(
+    positions: &[[f64; 3]],
+    topology: &Topology,
+    i: usize,
+    w: &mut [f64],
+) -> std::result::Result<(f64, f64), VertexStatus> {
+    let ring = topology.one_ring(i);
+    if ring.is_empty() {
+        return Err(VertexStatus::Isolated);
+    }
+    if topology.is_boundary(i) {
+        return Err(VertexStatus::Boundary);
+    }
+    let n = ring.len();
+    let p = positions[i];
+    let (mut mixed, mut twice_area) = (0.0, 0.0);
+    // The angle at j_{k+1} in face k goes to neighbour k, the one at j_k to neighbour k+1 (held
+    // until that face's other angle comes; neighbour 0 gets face n−1's at the end).
+    let mut held = 0.0;
+    let (mut ja, mut a) = (ring[0], positions[ring[0] as usize]);
+    for k in 0..n {
+        let jb = ring[if k + 1 == n { 0 } else { k + 1 }];
+        let b = positions[jb as usize];
+        let face = fan_face(p, a, b, [i as u32, ja, jb]).ok_or(VertexStatus::Degenerate)?;
+        w[k] = face.cot_b + held;
+        held = face.cot_a;
+        mixed += face.mixed;
+        twice_area += face.twice_area;
+        (ja, a) = (jb, b);
+    }
+    w[0] += held;
+    Ok((mixed, twice_area))
+}
+
+/// Scales the neighbour weights `w[..n]` by `scale` and writes minus their sum as the diagonal `w[n]`.
+#[inline]
+pub(crate) fn scale_row(w: &mut [f64], scale: f64) {
+    let n = w.len() - 1;
+    let mut diagonal = 0.0;
+    for slot in &mut w[..n] {
+        *slot *= scale;
+        diagonal -= *slot;
+    }
+    w[n] = diagonal;
 }
 
 /// `cot α + cot β` of neighbour `k`: the angle at `j_{k+1}` in face `k` and at `j_{k−1}` in face `k−1`.
