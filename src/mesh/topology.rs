@@ -12,6 +12,7 @@
 //! then ordered and checked independently, in parallel. The vertices across the ring edges are
 //! read off the ordered rings on first use (only Δᴰ asks for them).
 
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
@@ -54,76 +55,74 @@ impl Topology {
         // Corners are named by id `3f + l` (corner `l` of face `f`), so a vertex's corners cost
         // four bytes each and their two other vertices are read from the face itself.
         //
-        // Counting sort of corners by vertex. Each of a few parts owns a range of vertices and scans
-        // all faces for its corners, so the scatter runs in parallel and keeps face order within each
-        // vertex. The counting pass also sums `next − prev` over each vertex's corners: in a manifold
+        // Counting sort of corners by vertex. Each of a few parts takes a run of faces, counts its
+        // corners per vertex, and later scatters them to its own slots of each vertex (after the
+        // earlier parts'), so every face is read once per pass and face order within a vertex is
+        // kept. The counting pass also sums `next − prev` over each vertex's corners: in a manifold
         // fan the neighbours are distinct, so the sum is zero exactly when the fan closes (open: it is
         // j_1 − j_n ≠ 0, also modulo 2³²), which gives the ring length (one more than the corners
         // when open) before any fan is ordered. A non-manifold vertex may be misjudged here; the
         // ordering pass rejects it.
         let parts = rayon::current_num_threads().clamp(1, 8);
-        let bounds: Vec<usize> = (0..=parts).map(|p| p * n / parts).collect();
-        let counts: Vec<(Vec<u32>, Vec<u32>)> = (0..parts)
-            .into_par_iter()
-            .map(|p| {
-                let (lo, hi) = (bounds[p], bounds[p + 1]);
-                let mut count = vec![0u32; hi - lo];
-                let mut turn = vec![0u32; hi - lo];
-                for &[a, b, c] in faces {
+        let run = faces.len().div_ceil(parts).max(1);
+        let mut counts: Vec<(Vec<u32>, Vec<u32>)> = faces
+            .par_chunks(run)
+            .map(|run| {
+                let mut count = vec![0u32; n];
+                let mut turn = vec![0u32; n];
+                for &[a, b, c] in run {
                     for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
                         let v = v as usize;
-                        if (lo..hi).contains(&v) {
-                            count[v - lo] += 1;
-                            let t = &mut turn[v - lo];
-                            *t = t.wrapping_add(next).wrapping_sub(prev);
-                        }
+                        count[v] += 1;
+                        turn[v] = turn[v].wrapping_add(next).wrapping_sub(prev);
                     }
                 }
                 (count, turn)
             })
             .collect();
+        // Offsets, and each part's first slot per vertex in place of its count.
         let mut corner_offsets = Vec::with_capacity(n + 1);
         let mut offsets = Vec::with_capacity(n + 1);
         corner_offsets.push(0u32);
         offsets.push(0u32);
         let (mut corner_acc, mut acc) = (0u32, 0u32);
-        for (count, turn) in &counts {
-            for (&c, &t) in count.iter().zip(turn) {
+        for v in 0..n {
+            let mut turn = 0u32;
+            let first = corner_acc;
+            for (count, t) in &mut counts {
+                let c = std::mem::replace(&mut count[v], corner_acc);
                 corner_acc += c;
-                acc += c + u32::from(t != 0);
-                corner_offsets.push(corner_acc);
-                offsets.push(acc);
+                turn = turn.wrapping_add(t[v]);
             }
+            acc += corner_acc - first + u32::from(turn != 0);
+            corner_offsets.push(corner_acc);
+            offsets.push(acc);
         }
-        drop(counts);
         let total = acc as usize;
         let mut corners = vec![0u32; faces.len() * 3];
         crate::memory::advise_huge_pages(&corners);
         {
-            let mut pieces = Vec::with_capacity(parts);
-            let mut rest = &mut corners[..];
-            for p in 0..parts {
-                let len = (corner_offsets[bounds[p + 1]] - corner_offsets[bounds[p]]) as usize;
-                let (piece, r) = std::mem::take(&mut rest).split_at_mut(len);
-                rest = r;
-                pieces.push((p, piece));
-            }
-            pieces.into_par_iter().for_each(|(p, piece)| {
-                let (lo, hi) = (bounds[p], bounds[p + 1]);
-                let base = corner_offsets[lo];
-                let mut fill: Vec<u32> = corner_offsets[lo..hi].iter().map(|&o| o - base).collect();
-                for (f, tri) in faces.iter().enumerate() {
-                    for (l, &v) in tri.iter().enumerate() {
-                        let v = v as usize;
-                        if (lo..hi).contains(&v) {
-                            let slot = &mut fill[v - lo];
-                            piece[*slot as usize] = (3 * f + l) as u32;
+            // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and `corners`
+            // is borrowed uniquely for the lifetime of the view. The parts write disjoint slots.
+            let slots: &[AtomicU32] =
+                unsafe { &*(corners.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
+            faces
+                .par_chunks(run)
+                .zip(counts.par_iter_mut())
+                .enumerate()
+                .for_each(|(p, (run_faces, (fill, _)))| {
+                    let first_face = p * run;
+                    for (f, tri) in run_faces.iter().enumerate() {
+                        for (l, &v) in tri.iter().enumerate() {
+                            let slot = &mut fill[v as usize];
+                            slots[*slot as usize]
+                                .store((3 * (first_face + f) + l) as u32, Ordering::Relaxed);
                             *slot += 1;
                         }
                     }
-                }
-            });
+                });
         }
+        drop(counts);
         let corners = &*corners;
         let corners_of =
             |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];

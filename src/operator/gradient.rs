@@ -156,7 +156,9 @@ where
     let len = |i: usize| (ro[i + 1] - ro[i]) as usize + c;
     let total = start(n);
     let mut cols = vec![0u32; total];
+    crate::memory::advise_huge_pages(&cols);
     let mut vals = vec![0.0f64; total];
+    crate::memory::advise_huge_pages(&vals);
     let mut status = vec![VertexStatus::Valid; n];
     let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
     {

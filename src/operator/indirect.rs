@@ -305,7 +305,9 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
         }
     }
     let mut cols = vec![0u32; acc];
+    crate::memory::advise_huge_pages(&cols);
     let mut vals = vec![0.0f64; acc];
+    crate::memory::advise_huge_pages(&vals);
     let mut status = vec![VertexStatus::Valid; n];
     {
         let mut pieces = Vec::with_capacity(blocks.len());
