@@ -402,17 +402,16 @@ fn order_fan(
     let mut start = 0;
     for k in 0..n {
         let b = next[k];
+        // Two corners with the same `next` (an edge used twice one way) either claim the same
+        // predecessor, caught below, or both lack one, which makes more than one open fan.
         let (unique, pred) = if lanes {
-            let live = (1u32 << n) - 1;
-            let same = lanes_equal(&next_lanes, b) & live;
-            let preds = lanes_equal(&prev_lanes, b) & live;
+            let preds = lanes_equal(&prev_lanes, b) & ((1u32 << n) - 1);
             let pred = (preds != 0).then(|| preds.trailing_zeros() as usize);
-            (same == 1 << k && preds & preds.wrapping_sub(1) == 0, pred)
+            (preds & preds.wrapping_sub(1) == 0, pred)
         } else {
-            let same = next.iter().filter(|&&x| x == b).count();
             let mut preds = (0..n).filter(|&j| prev[j] == b);
             let pred = preds.next();
-            (same == 1 && preds.next().is_none(), pred)
+            (preds.next().is_none(), pred)
         };
         anomaly |= !unique;
         match pred {
@@ -424,12 +423,12 @@ fn order_fan(
             }
             Some(p) => {
                 // (v, x, y) and (v, y, x): the same face twice, oppositely oriented.
-                anomaly |= next[p] == prev[k];
+                anomaly |= next[p] == prev[k] || succ[p] != u32::MAX;
                 succ[p] = k as u32;
             }
         }
     }
-    if anomaly {
+    if anomaly || opens > 1 {
         let corners: Vec<[u32; 3]> = (0..n).map(|k| [next[k], prev[k], cids[k] / 3]).collect();
         check_edges(v, &corners)?;
     }
