@@ -81,31 +81,37 @@ impl Topology {
             })
             .collect();
         // Offsets, and each part's first slot per vertex in place of its count.
-        let mut corner_offsets = Vec::with_capacity(n + 1);
+        // The ring offsets, whether each fan looks open, and each part's first slot per vertex in
+        // place of its count. A vertex's corners are scattered into the first slots of its own span
+        // of `fan_faces` (the ring is at least as long), and ordering a fan reads them out before
+        // writing the span: no separate corner array to allocate and fault in.
         let mut offsets = Vec::with_capacity(n + 1);
-        corner_offsets.push(0u32);
         offsets.push(0u32);
-        let (mut corner_acc, mut acc) = (0u32, 0u32);
-        for v in 0..n {
+        let mut boundary = vec![false; n];
+        let mut acc = 0u32;
+        for (v, open) in boundary.iter_mut().enumerate() {
             let mut turn = 0u32;
-            let first = corner_acc;
+            let mut slot = acc;
             for (count, t) in &mut counts {
-                let c = std::mem::replace(&mut count[v], corner_acc);
-                corner_acc += c;
+                let c = std::mem::replace(&mut count[v], slot);
+                slot += c;
                 turn = turn.wrapping_add(t[v]);
             }
-            acc += corner_acc - first + u32::from(turn != 0);
-            corner_offsets.push(corner_acc);
+            *open = turn != 0;
+            acc = slot + u32::from(*open);
             offsets.push(acc);
         }
         let total = acc as usize;
-        let mut corners = vec![0u32; faces.len() * 3];
-        crate::memory::advise_huge_pages(&corners);
+        let mut ring = vec![0u32; total];
+        crate::memory::advise_huge_pages(&ring);
+        let mut fan_faces = vec![0u32; total];
+        crate::memory::advise_huge_pages(&fan_faces);
         {
-            // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and `corners`
-            // is borrowed uniquely for the lifetime of the view. The parts write disjoint slots.
+            // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and
+            // `fan_faces` is borrowed uniquely for the lifetime of the view. The parts write
+            // disjoint slots.
             let slots: &[AtomicU32] =
-                unsafe { &*(corners.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
+                unsafe { &*(fan_faces.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
             faces
                 .par_chunks(run)
                 .zip(counts.par_iter_mut())
@@ -123,16 +129,8 @@ impl Topology {
                 });
         }
         drop(counts);
-        let corners = &*corners;
-        let corners_of =
-            |v: usize| &corners[corner_offsets[v] as usize..corner_offsets[v + 1] as usize];
 
         const BLOCK: usize = 4096;
-        let mut ring = vec![0u32; total];
-        crate::memory::advise_huge_pages(&ring);
-        let mut fan_faces = vec![0u32; total];
-        crate::memory::advise_huge_pages(&fan_faces);
-        let mut boundary = vec![false; n];
         let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
         {
             let (mut r_rest, mut f_rest, mut b_rest) =
@@ -151,10 +149,21 @@ impl Topology {
             .into_par_iter()
             .filter_map(|(lo, hi, r, f, bd)| {
                 let base = offsets[lo] as usize;
+                let mut heap = Vec::new();
                 for v in lo..hi {
                     let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
+                    let corners = span.len() - usize::from(bd[v - lo]);
+                    let mut stack = [0u32; LANES];
+                    let cids: &[u32] = if corners <= LANES {
+                        stack[..corners].copy_from_slice(&f[span.start..][..corners]);
+                        &stack[..corners]
+                    } else {
+                        heap.clear();
+                        heap.extend_from_slice(&f[span.start..][..corners]);
+                        &heap
+                    };
                     let out = (&mut r[span.clone()], &mut f[span]);
-                    match order_fan(v, corners_of(v), faces, out) {
+                    match order_fan(v, cids, faces, out) {
                         Ok(is_boundary) => bd[v - lo] = is_boundary,
                         Err(e) => return Some((v, e)),
                     }
