@@ -24,20 +24,27 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::Result;
-use crate::geometry::{dot, is_degenerate, norm, sub, triangle_area};
+use crate::geometry::{cross, dot, norm, sub};
 use crate::mesh::{Topology, TriMesh, NO_VERTEX};
-use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+use crate::operator::gradient::ring_status_with;
+use crate::operator::{assemble_rows, Operator, Scheme, VertexStatus};
 
 /// Δᴰ.
 ///
 /// # Errors
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    use rayon::prelude::*;
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
     let pos = mesh.positions();
+    // Each face is in three fans: judge it once.
+    let degenerate: Vec<bool> = (0..mesh.face_count())
+        .into_par_iter()
+        .map(|t| mesh.is_degenerate(t))
+        .collect();
     let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        if let Some(s) = one_ring_status(mesh, topology, i) {
+        if let Some(s) = ring_status_with(topology, i, |f| degenerate[f]) {
             return s;
         }
         let ring = topology.one_ring(i);
@@ -47,24 +54,28 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         }
         let m = ring.len();
         let pi = pos[i];
-        let area: f64 = (0..m)
-            .map(|k| triangle_area(pi, pos[ring[k] as usize], pos[ring[(k + 1) % m] as usize]))
-            .sum();
+        // Entries are pushed without the 1/𝒜 factor, known only once the whole fan is seen.
+        let first = row.len();
+        let mut twice_area = 0.0;
         let mut centre = 0.0;
         for k in 0..m {
             let (j, jn, jo) = (ring[k], ring[(k + 1) % m], opp[k]);
             let (pj, pn, po) = (pos[j as usize], pos[jn as usize], pos[jo as usize]);
-            if is_degenerate(po, pj, pn) {
+            let (u, uo) = (edge_terms(pi, pj, pn), edge_terms(po, pj, pn));
+            let longest = dot(sub(pj, po), sub(pj, po))
+                .max(dot(sub(pn, po), sub(pn, po)))
+                .max(dot(sub(pn, pj), sub(pn, pj)));
+            if !(uo.twice_area > 1e-14 * longest) {
                 return VertexStatus::Degenerate;
             }
-            let (u, uo) = (edge_terms(pi, pj, pn), edge_terms(po, pj, pn));
+            twice_area += u.twice_area;
             let dn = sub(u.normal, uo.normal);
             let len = norm(dn);
             let edge = norm(sub(pj, pn));
             if !(len > 1e-8 * edge) {
                 return VertexStatus::Degenerate;
             }
-            let rho = edge / (len * area);
+            let rho = edge / len;
             // ρ (f̄_j − f̄'_j), f̄ = a' f_{j₊} + b' f_j − (a' + b') f_apex in the scaled coefficients.
             row.push(jn, rho * (u.a - uo.a));
             row.push(j, rho * (u.b - uo.b));
@@ -72,22 +83,26 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             centre -= rho * (u.a + u.b);
         }
         row.push(i as u32, centre);
+        row.scale_from(first, 2.0 / twice_area);
         VertexStatus::Valid
     });
     Ok(Operator::new(Scheme::Direct, matrix, status))
 }
 
 /// (3.6)/(3.8) for the face `(apex, j, j₊)`: `f̄ = a·f_{j₊} + b·f_j − (a + b)·f_apex` and the edge
-/// normal `n̄ = a·p_{j₊} + b·p_j − (a + b)·p_apex`, with the paper's `−1/(2A)` folded into `a`, `b`.
+/// normal `n̄ = a·p_{j₊} + b·p_j − (a + b)·p_apex`, with the paper's `−1/(2A)` folded into `a`, `b`;
+/// and the face's doubled area `2A`.
 struct EdgeTerms {
     a: f64,
     b: f64,
     normal: [f64; 3],
+    twice_area: f64,
 }
 
 #[inline]
 fn edge_terms(apex: [f64; 3], pj: [f64; 3], pn: [f64; 3]) -> EdgeTerms {
-    let s = -1.0 / (2.0 * triangle_area(apex, pj, pn));
+    let twice_area = norm(cross(sub(pj, apex), sub(pn, apex)));
+    let s = -1.0 / twice_area;
     let a = s * dot(sub(apex, pj), sub(pj, pn));
     let b = s * dot(sub(apex, pn), sub(pn, pj));
     let normal = [
@@ -95,5 +110,10 @@ fn edge_terms(apex: [f64; 3], pj: [f64; 3], pn: [f64; 3]) -> EdgeTerms {
         a * (pn[1] - apex[1]) + b * (pj[1] - apex[1]),
         a * (pn[2] - apex[2]) + b * (pj[2] - apex[2]),
     ];
-    EdgeTerms { a, b, normal }
+    EdgeTerms {
+        a,
+        b,
+        normal,
+        twice_area,
+    }
 }

@@ -32,6 +32,7 @@ use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{averaged_row_with, loop_row_with, ring_status_with};
+use crate::operator::sparse::{join_blocks, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
@@ -219,14 +220,6 @@ thread_local! {
     static FUSED: RefCell<Fused> = RefCell::new(Fused::default());
 }
 
-/// One block's rows of the fused assembly.
-struct Block {
-    lens: Vec<usize>,
-    cols: Vec<u32>,
-    vals: Vec<f64>,
-    status: Vec<VertexStatus>,
-}
-
 /// Δᴬ (`averaged`) or Δᴸ without the gradient matrix: each block of rows computes the gradient
 /// weights of the vertices it touches once (a halo of neighbours is recomputed by adjacent blocks),
 /// keeps them in a small cache, and writes its two-ring rows merged and sorted. The arithmetic is the
@@ -242,7 +235,7 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
         .into_par_iter()
         .map(|t| mesh.is_degenerate(t))
         .collect();
-    let blocks: Vec<Block> = (0..n.div_ceil(BLOCK))
+    let blocks: Vec<RowBlock> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
             let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
@@ -252,7 +245,7 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
                     f.gslot.resize(n, u32::MAX);
                     f.cslot.resize(n, u32::MAX);
                 }
-                let mut out = Block {
+                let mut out = RowBlock {
                     lens: Vec::with_capacity(hi - lo),
                     cols: Vec::with_capacity((hi - lo) * 20),
                     vals: Vec::with_capacity((hi - lo) * 20),
@@ -294,38 +287,7 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
             })
         })
         .collect();
-    // Concatenate the blocks in parallel into the final arrays.
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0usize);
-    let mut acc = 0;
-    for blk in &blocks {
-        for &l in &blk.lens {
-            acc += l;
-            offsets.push(acc);
-        }
-    }
-    let mut cols = vec![0u32; acc];
-    crate::memory::advise_huge_pages(&cols);
-    let mut vals = vec![0.0f64; acc];
-    crate::memory::advise_huge_pages(&vals);
-    let mut status = vec![VertexStatus::Valid; n];
-    {
-        let mut pieces = Vec::with_capacity(blocks.len());
-        let (mut c_rest, mut v_rest, mut s_rest) = (&mut cols[..], &mut vals[..], &mut status[..]);
-        for blk in &blocks {
-            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(blk.cols.len());
-            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(blk.vals.len());
-            let (s, sr) = std::mem::take(&mut s_rest).split_at_mut(blk.status.len());
-            (c_rest, v_rest, s_rest) = (cr, vr, sr);
-            pieces.push((blk, c, v, s));
-        }
-        pieces.into_par_iter().for_each(|(blk, c, v, s)| {
-            c.copy_from_slice(&blk.cols);
-            v.copy_from_slice(&blk.vals);
-            s.copy_from_slice(&blk.status);
-        });
-    }
-    let matrix = crate::SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals);
+    let (matrix, status) = join_blocks(blocks, n, n);
     Operator::new(scheme, matrix, status)
 }
 

@@ -388,6 +388,24 @@ impl RowBuilder {
         self.entries.clear();
     }
 
+    /// Number of entries added so far.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether nothing has been added.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Multiplies the entries added since the first `first` by `factor` (for a factor known only
+    /// once the row is complete).
+    pub fn scale_from(&mut self, first: usize, factor: f64) {
+        for e in &mut self.entries[first..] {
+            e.2 *= factor;
+        }
+    }
+
     /// Whether any entry is non-finite.
     pub fn has_non_finite(&self) -> bool {
         self.entries.iter().any(|e| !e.2.is_finite())
@@ -407,23 +425,20 @@ where
     F: Fn(usize, &mut RowBuilder) -> VertexStatus + Sync,
 {
     const BLOCK: usize = 2048;
-    struct Part {
-        lens: Vec<usize>,
-        cols: Vec<u32>,
-        vals: Vec<f64>,
-        status: Vec<VertexStatus>,
-    }
-    let parts: Vec<Part> = (0..n.div_ceil(BLOCK))
+    let blocks: Vec<sparse::RowBlock> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
             let range = b * BLOCK..((b + 1) * BLOCK).min(n);
-            let mut part = Part {
+            let mut part = sparse::RowBlock {
                 lens: Vec::with_capacity(range.len() * rows_per_vertex),
-                cols: Vec::with_capacity(range.len() * 8 * rows_per_vertex),
-                vals: Vec::with_capacity(range.len() * 8 * rows_per_vertex),
+                cols: Vec::with_capacity(range.len() * 16 * rows_per_vertex),
+                vals: Vec::with_capacity(range.len() * 16 * rows_per_vertex),
                 status: Vec::with_capacity(range.len()),
             };
             let mut builder = RowBuilder::default();
+            // Sort keys: row, column and entry index packed in one integer, which sorts several
+            // times faster than the tuples (the standard sort has branch-free networks for them).
+            let mut keys: Vec<u64> = Vec::new();
             for i in range {
                 builder.entries.clear();
                 let mut status = row(i, &mut builder);
@@ -433,12 +448,30 @@ where
                 if !status.is_valid() {
                     builder.entries.clear();
                 }
-                builder.entries.sort_unstable_by_key(|e| (e.0, e.1));
+                if builder.entries.len() < 1 << 24 {
+                    keys.clear();
+                    keys.extend(builder.entries.iter().enumerate().map(|(k, &(r, c, _))| {
+                        (u64::from(r) << 56) | (u64::from(c) << 24) | k as u64
+                    }));
+                    keys.sort_unstable();
+                } else {
+                    builder.entries.sort_unstable_by_key(|e| (e.0, e.1));
+                    keys.clear();
+                    keys.extend(0..builder.entries.len() as u64);
+                }
                 let mut e = 0;
                 for r in 0..rows_per_vertex as u8 {
                     let start = part.cols.len();
-                    while e < builder.entries.len() && builder.entries[e].0 == r {
-                        let (_, c, v) = builder.entries[e];
+                    while e < keys.len() {
+                        let k = if builder.entries.len() < 1 << 24 {
+                            (keys[e] & 0xFF_FFFF) as usize
+                        } else {
+                            keys[e] as usize
+                        };
+                        let (er, c, v) = builder.entries[k];
+                        if er != r {
+                            break;
+                        }
                         if part.cols.len() > start && *part.cols.last().unwrap_or(&u32::MAX) == c {
                             *part.vals.last_mut().expect("non-empty") += v;
                         } else {
@@ -454,26 +487,7 @@ where
             part
         })
         .collect();
-    let nnz: usize = parts.iter().map(|p| p.cols.len()).sum();
-    let mut offsets = Vec::with_capacity(n * rows_per_vertex + 1);
-    offsets.push(0usize);
-    let mut cols = Vec::with_capacity(nnz);
-    let mut vals = Vec::with_capacity(nnz);
-    let mut status = Vec::with_capacity(n);
-    let mut acc = 0;
-    for p in parts {
-        for len in p.lens {
-            acc += len;
-            offsets.push(acc);
-        }
-        cols.extend_from_slice(&p.cols);
-        vals.extend_from_slice(&p.vals);
-        status.extend_from_slice(&p.status);
-    }
-    (
-        SparseMatrix::from_parts_unchecked(n * rows_per_vertex, ncols, offsets, cols, vals),
-        status,
-    )
+    sparse::join_blocks(blocks, n * rows_per_vertex, ncols)
 }
 
 /// The status every scheme gives a vertex before its formula is tried: isolated, boundary, or a

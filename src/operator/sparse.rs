@@ -363,6 +363,60 @@ where
     )
 }
 
+/// Rows assembled by one parallel block, before they are joined: each row's length, the rows'
+/// columns and values back to back, and the block's vertex statuses.
+#[derive(Debug, Default)]
+pub(crate) struct RowBlock {
+    pub lens: Vec<usize>,
+    pub cols: Vec<u32>,
+    pub vals: Vec<f64>,
+    pub status: Vec<VertexStatus>,
+}
+
+/// Joins blocks (in row order) into one `nrows × ncols` matrix and the vertex statuses; the copy runs
+/// in parallel into arrays on huge pages, since at a million faces it moves over 100 MB.
+pub(crate) fn join_blocks(
+    blocks: Vec<RowBlock>,
+    nrows: usize,
+    ncols: usize,
+) -> (SparseMatrix, Vec<VertexStatus>) {
+    let mut offsets = Vec::with_capacity(nrows + 1);
+    offsets.push(0usize);
+    let mut acc = 0;
+    for blk in &blocks {
+        for &l in &blk.lens {
+            acc += l;
+            offsets.push(acc);
+        }
+    }
+    let statuses: usize = blocks.iter().map(|b| b.status.len()).sum();
+    let mut cols = vec![0u32; acc];
+    crate::memory::advise_huge_pages(&cols);
+    let mut vals = vec![0.0f64; acc];
+    crate::memory::advise_huge_pages(&vals);
+    let mut status = vec![VertexStatus::Valid; statuses];
+    {
+        let mut pieces = Vec::with_capacity(blocks.len());
+        let (mut c_rest, mut v_rest, mut s_rest) = (&mut cols[..], &mut vals[..], &mut status[..]);
+        for blk in &blocks {
+            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(blk.cols.len());
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(blk.vals.len());
+            let (s, sr) = std::mem::take(&mut s_rest).split_at_mut(blk.status.len());
+            (c_rest, v_rest, s_rest) = (cr, vr, sr);
+            pieces.push((blk, c, v, s));
+        }
+        pieces.into_par_iter().for_each(|(blk, c, v, s)| {
+            c.copy_from_slice(&blk.cols);
+            v.copy_from_slice(&blk.vals);
+            s.copy_from_slice(&blk.status);
+        });
+    }
+    (
+        SparseMatrix::from_parts_unchecked(nrows, ncols, offsets, cols, vals),
+        status,
+    )
+}
+
 /// Sorts a short row by column, moving values along (insertion sort: rows hold a one-ring, and on
 /// them it beat a branch-free rank placement).
 #[inline]
