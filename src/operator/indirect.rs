@@ -228,7 +228,7 @@ thread_local! {
 /// than the result.
 fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
     use rayon::prelude::*;
-    const BLOCK: usize = 2048;
+    const BLOCK: usize = 16384;
     let n = mesh.vertex_count();
     // Each face is in three fans, and each fan is checked as a row's and as a gradient's.
     let degenerate: Vec<bool> = (0..mesh.face_count())
