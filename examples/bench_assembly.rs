@@ -1,4 +1,4 @@
-//! Timings of topology construction, Δ⁴ assembly and operator application on
+//! Timings of topology construction, Δ⁴ and Δᶠ assembly and operator application on
 //! `shapes::benchmark_mesh`, plus the machine's memory bandwidth measured by a large copy in the same
 //! process, printed as one JSON object. `scripts/bench-vs-libigl` runs it next to libigl.
 //!
@@ -67,6 +67,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = Topology::new(&mesh).expect("valid mesh");
         assemble(&mesh, &t, Scheme::Meyer).expect("assembles")
     });
+    // Δᶠ takes about ten times Δ⁴: a few repeats are enough.
+    let (fitting_min, _) = seconds(repeat.min(3), || {
+        assemble(&mesh, &topology, Scheme::Fitting).expect("assembles")
+    });
     let op = assemble(&mesh, &topology, Scheme::Meyer)?;
     let mut out = vec![[0.0; 3]; mesh.vertex_count()];
     let apply_repeat = repeat * 10;
@@ -99,6 +103,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          \"topology_s\": {topo_min:.6}, \"topology_median_s\": {topo_med:.6}, \
          \"meyer_assembly_s\": {meyer_min:.6}, \"meyer_assembly_median_s\": {meyer_med:.6}, \
          \"topology_plus_meyer_s\": {both_min:.6}, \"topology_plus_meyer_median_s\": {both_med:.6}, \
+         \"fitting_assembly_s\": {fitting_min:.6}, \
          \"apply_vec3_s\": {apply_min:.6}, \"apply_vec3_median_s\": {apply_med:.6}, \
          \"apply_bytes\": {apply_bytes}, \"apply_bandwidth_gbs\": {:.3}, \
          \"copy_single_gbs\": {:.3}, \"copy_parallel_gbs\": {:.3}, \"bandwidth_gbs\": {:.3}, \

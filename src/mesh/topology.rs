@@ -65,22 +65,22 @@ impl Topology {
         // ordering pass rejects it.
         let parts = rayon::current_num_threads().clamp(1, 8);
         let run = faces.len().div_ceil(parts).max(1);
-        let mut counts: Vec<(Vec<u32>, Vec<u32>)> = faces
+        // Per part and vertex: `[count, turn]`, side by side so one cache line serves both.
+        let mut counts: Vec<Vec<[u32; 2]>> = faces
             .par_chunks(run)
             .map(|run| {
-                let mut count = vec![0u32; n];
-                let mut turn = vec![0u32; n];
+                let mut count = vec![[0u32; 2]; n];
+                crate::memory::advise_huge_pages(&count);
                 for &[a, b, c] in run {
                     for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
-                        let v = v as usize;
-                        count[v] += 1;
-                        turn[v] = turn[v].wrapping_add(next).wrapping_sub(prev);
+                        let [c, t] = &mut count[v as usize];
+                        *c += 1;
+                        *t = t.wrapping_add(next).wrapping_sub(prev);
                     }
                 }
-                (count, turn)
+                count
             })
             .collect();
-        // Offsets, and each part's first slot per vertex in place of its count.
         // The ring offsets, whether each fan looks open, and each part's first slot per vertex in
         // place of its count. A vertex's corners are scattered into the first slots of its own span
         // of `fan_faces` (the ring is at least as long), and ordering a fan reads them out before
@@ -92,10 +92,10 @@ impl Topology {
         for (v, open) in boundary.iter_mut().enumerate() {
             let mut turn = 0u32;
             let mut slot = acc;
-            for (count, t) in &mut counts {
-                let c = std::mem::replace(&mut count[v], slot);
-                slot += c;
-                turn = turn.wrapping_add(t[v]);
+            for count in &mut counts {
+                let [c, t] = &mut count[v];
+                slot += std::mem::replace(c, slot);
+                turn = turn.wrapping_add(*t);
             }
             *open = turn != 0;
             acc = slot + u32::from(*open);
@@ -116,11 +116,11 @@ impl Topology {
                 .par_chunks(run)
                 .zip(counts.par_iter_mut())
                 .enumerate()
-                .for_each(|(p, (run_faces, (fill, _)))| {
+                .for_each(|(p, (run_faces, fill))| {
                     let first_face = p * run;
                     for (f, tri) in run_faces.iter().enumerate() {
                         for (l, &v) in tri.iter().enumerate() {
-                            let slot = &mut fill[v as usize];
+                            let slot = &mut fill[v as usize][0];
                             slots[*slot as usize]
                                 .store((3 * (first_face + f) + l) as u32, Ordering::Relaxed);
                             *slot += 1;
@@ -175,6 +175,7 @@ impl Topology {
             return Err(e);
         }
         let isolated = (0..n)
+            .into_par_iter()
             .filter(|&v| offsets[v] == offsets[v + 1])
             .map(|v| v as u32)
             .collect();
@@ -187,7 +188,9 @@ impl Topology {
             boundary_loops: Vec::new(),
             isolated,
         };
-        topology.boundary_loops = topology.trace_boundary_loops();
+        if topology.boundary.par_iter().any(|&b| b) {
+            topology.boundary_loops = topology.trace_boundary_loops();
+        }
         Ok(topology)
     }
 
