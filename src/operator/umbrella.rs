@@ -65,8 +65,6 @@ pub(crate) struct FanFace {
     pub len2_ia: f64,
     /// `‖p_b − p_a‖²`.
     pub len2_ab: f64,
-    /// The face's share of Meyer's mixed area at `i` (as [`crate::geometry::mixed_area_at`]).
-    pub mixed: f64,
 }
 
 /// The [`FanFace`] of `(p, pa, pb)` (vertex indices `(i, a, b)`), or `None` when it is degenerate in
@@ -98,26 +96,15 @@ pub(crate) fn fan_face(
         return None;
     }
     let inv = 1.0 / twice_area;
-    let (d12, d13, d23) = (dot(e1, e2), dot(e1, e3), dot(e2, e3));
+    let (d13, d23) = (dot(e1, e3), dot(e2, e3));
     // At a the sides are −e1 and e3; at b they are −e2 and −e3.
     let (cot_a, cot_b) = (-d13 * inv, d23 * inv);
-    let area = 0.5 * twice_area;
-    // Selects rather than branches, for the same reason: obtuse faces come unpredictably.
-    let (obtuse_here, obtuse_elsewhere) = (d12 < 0.0, d13 > 0.0 || d23 < 0.0);
-    let voronoi = (l2 * cot_a + l1 * cot_b) * 0.125;
-    let share = if obtuse_here { 0.5 } else { 0.25 };
-    let mixed = if obtuse_here || obtuse_elsewhere {
-        share * area
-    } else {
-        voronoi
-    };
     Some(FanFace {
         twice_area,
         cot_a,
         cot_b,
         len2_ia: l1,
         len2_ab: l3,
-        mixed,
     })
 }
 
@@ -160,8 +147,12 @@ pub(crate) fn interior_fan<R>(
 
 /// Writes `cot α_ij + cot β_ij` of each neighbour `j_k` of vertex `i` into `w[k]`, streaming the fan
 /// without a buffer (the cotangent schemes need nothing else of it), and returns the sums over the
-/// fan of Meyer's mixed area and of the doubled face area. Bit-identical to
-/// [`interior_fan`] with [`cot_sum`]; `Err` with the row's status as there.
+/// fan of Meyer's mixed area and of the doubled face area. `Err` with the row's status as in
+/// [`interior_fan`].
+///
+/// Faces go two at a time through [`fan_face_pair`], one per SIMD lane; an odd last face shares the
+/// pair with itself. (So unlike [`fan_face`], the doubled area is taken at `i`, not at the face's
+/// lowest corner: these rows are not symmetric anyway.)
 #[inline]
 pub(crate) fn cot_weights(
     positions: &[[f64; 3]],
@@ -178,23 +169,85 @@ pub(crate) fn cot_weights(
     }
     let n = ring.len();
     let p = positions[i];
+    let at = |k: usize| positions[ring[if k >= n { k - n } else { k }] as usize];
     let (mut mixed, mut twice_area) = (0.0, 0.0);
     // The angle at j_{k+1} in face k goes to neighbour k, the one at j_k to neighbour k+1 (held
     // until that face's other angle comes; neighbour 0 gets face n−1's at the end).
     let mut held = 0.0;
-    let (mut ja, mut a) = (ring[0], positions[ring[0] as usize]);
-    for k in 0..n {
-        let jb = ring[if k + 1 == n { 0 } else { k + 1 }];
-        let b = positions[jb as usize];
-        let face = fan_face(p, a, b, [i as u32, ja, jb]).ok_or(VertexStatus::Degenerate)?;
-        w[k] = face.cot_b + held;
-        held = face.cot_a;
-        mixed += face.mixed;
-        twice_area += face.twice_area;
-        (ja, a) = (jb, b);
+    let mut k = 0;
+    while k < n {
+        let second = if k + 1 < n { k + 1 } else { k };
+        let pair = fan_face_pair(p, [at(k), at(second)], [at(k + 1), at(second + 1)])
+            .ok_or(VertexStatus::Degenerate)?;
+        for (lane, face) in [k, second].into_iter().enumerate().take(1 + second - k) {
+            w[face] = pair.cot_b[lane] + held;
+            held = pair.cot_a[lane];
+            mixed += pair.mixed[lane];
+            twice_area += pair.twice_area[lane];
+        }
+        k += 2;
     }
     w[0] += held;
     Ok((mixed, twice_area))
+}
+
+/// The cotangent-scheme quantities of two fan faces `(p, a[l], b[l])`, lane `l` each.
+pub(crate) struct FanFacePair {
+    twice_area: [f64; 2],
+    cot_a: [f64; 2],
+    cot_b: [f64; 2],
+    mixed: [f64; 2],
+}
+
+/// [`fan_face`]'s arithmetic on two faces at once (with the doubled area taken at `p`): about 60
+/// floating-point operations, a square root and a division per face, which bound the Δ⁴ assembly,
+/// done two to an instruction. `None` if either face is degenerate.
+#[inline]
+pub(crate) fn fan_face_pair(
+    p: [f64; 3],
+    a: [[f64; 3]; 2],
+    b: [[f64; 3]; 2],
+) -> Option<FanFacePair> {
+    use wide::{f64x2, CmpGt, CmpLt};
+    let lanes = |q: [[f64; 3]; 2], c: usize| f64x2::new([q[0][c], q[1][c]]);
+    let dot = |u: [f64x2; 3], v: [f64x2; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let (a, b) = (
+        [0, 1, 2].map(|c| lanes(a, c)),
+        [0, 1, 2].map(|c| lanes(b, c)),
+    );
+    let p = p.map(f64x2::splat);
+    let e1 = [0, 1, 2].map(|c| a[c] - p[c]);
+    let e2 = [0, 1, 2].map(|c| b[c] - p[c]);
+    let e3 = [0, 1, 2].map(|c| b[c] - a[c]);
+    let (l1, l2, l3) = (dot(e1, e1), dot(e2, e2), dot(e3, e3));
+    let normal = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    let twice_area = dot(normal, normal).sqrt();
+    // NaN compares false, so it is degenerate too.
+    let sound = twice_area.cmp_gt(f64x2::splat(1e-14) * l1.max(l2).max(l3));
+    if sound.move_mask() != 0b11 {
+        return None;
+    }
+    let inv = f64x2::ONE / twice_area;
+    let (d12, d13, d23) = (dot(e1, e2), dot(e1, e3), dot(e2, e3));
+    // At a the sides are −e1 and e3; at b they are −e2 and −e3.
+    let (cot_a, cot_b) = (-d13 * inv, d23 * inv);
+    let area = f64x2::splat(0.5) * twice_area;
+    let zero = f64x2::ZERO;
+    let obtuse_here = d12.cmp_lt(zero);
+    let obtuse_elsewhere = d13.cmp_gt(zero) | d23.cmp_lt(zero);
+    let voronoi = (l2 * cot_a + l1 * cot_b) * f64x2::splat(0.125);
+    let share = obtuse_here.blend(f64x2::splat(0.5), f64x2::splat(0.25));
+    let mixed = (obtuse_here | obtuse_elsewhere).blend(share * area, voronoi);
+    Some(FanFacePair {
+        twice_area: twice_area.to_array(),
+        cot_a: cot_a.to_array(),
+        cot_b: cot_b.to_array(),
+        mixed: mixed.to_array(),
+    })
 }
 
 /// Scales the neighbour weights `w[..n]` by `scale` and writes minus their sum as the diagonal `w[n]`.
