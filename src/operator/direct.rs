@@ -24,10 +24,10 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::Result;
-use crate::geometry::{cross, dot, norm, sub};
 use crate::mesh::{Topology, TriMesh, NO_VERTEX};
 use crate::operator::gradient::ring_status_with;
-use crate::operator::{assemble_rows, Operator, Scheme, VertexStatus};
+use crate::operator::sparse::assemble_bounded;
+use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Δᴰ.
 ///
@@ -43,7 +43,16 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         .into_par_iter()
         .map(|t| mesh.is_degenerate(t))
         .collect();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
+    // Row i: the one-ring in slots 0..m, the vertices across in m..2m, the centre last.
+    let bound = |i: usize| {
+        let m = topology.valence(i);
+        if m == 0 || topology.is_boundary(i) {
+            0
+        } else {
+            2 * m + 1
+        }
+    };
+    let (matrix, status) = assemble_bounded(n, n, bound, |i, cols, vals| {
         if let Some(s) = ring_status_with(topology, i, |f| degenerate[f]) {
             return s;
         }
@@ -54,66 +63,108 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         }
         let m = ring.len();
         let pi = pos[i];
-        // Entries are pushed without the 1/𝒜 factor, known only once the whole fan is seen.
-        let first = row.len();
+        // The weights gather without the 1/𝒜 factor, known only once the whole fan is seen.
+        let (around, rest) = vals.split_at_mut(m);
+        let (across, centre) = rest.split_at_mut(m);
         let mut twice_area = 0.0;
-        let mut centre = 0.0;
-        for k in 0..m {
-            let (j, jn, jo) = (ring[k], ring[(k + 1) % m], opp[k]);
-            let (pj, pn, po) = (pos[j as usize], pos[jn as usize], pos[jo as usize]);
-            let (u, uo) = (edge_terms(pi, pj, pn), edge_terms(po, pj, pn));
-            let longest = dot(sub(pj, po), sub(pj, po))
-                .max(dot(sub(pn, po), sub(pn, po)))
-                .max(dot(sub(pn, pj), sub(pn, pj)));
-            if !(uo.twice_area > 1e-14 * longest) {
+        // Edges two at a time, one per SIMD lane (an odd last edge pairs with itself).
+        let at = |v: u32| pos[v as usize];
+        let mut k = 0;
+        while k < m {
+            let second = if k + 1 < m { k + 1 } else { k };
+            let next = |k: usize| if k + 1 == m { 0 } else { k + 1 };
+            let lanes = [k, second];
+            let Some(flux) = edge_flux_pair(
+                pi,
+                lanes.map(|k| at(ring[k])),
+                lanes.map(|k| at(ring[next(k)])),
+                lanes.map(|k| at(opp[k])),
+            ) else {
                 return VertexStatus::Degenerate;
+            };
+            for (lane, k) in lanes.into_iter().enumerate().take(1 + second - k) {
+                around[next(k)] += flux.to_next[lane];
+                around[k] += flux.to_this[lane];
+                across[k] = flux.to_across[lane];
+                centre[0] += flux.to_centre[lane];
+                twice_area += flux.twice_area[lane];
             }
-            twice_area += u.twice_area;
-            let dn = sub(u.normal, uo.normal);
-            let len = norm(dn);
-            let edge = norm(sub(pj, pn));
-            if !(len > 1e-8 * edge) {
-                return VertexStatus::Degenerate;
-            }
-            let rho = edge / len;
-            // ρ (f̄_j − f̄'_j), f̄ = a' f_{j₊} + b' f_j − (a' + b') f_apex in the scaled coefficients.
-            row.push(jn, rho * (u.a - uo.a));
-            row.push(j, rho * (u.b - uo.b));
-            row.push(jo, rho * (uo.a + uo.b));
-            centre -= rho * (u.a + u.b);
+            k += 2;
         }
-        row.push(i as u32, centre);
-        row.scale_from(first, 2.0 / twice_area);
+        let scale = 2.0 / twice_area;
+        for v in vals.iter_mut() {
+            *v *= scale;
+        }
+        cols[..m].copy_from_slice(ring);
+        cols[m..2 * m].copy_from_slice(opp);
+        cols[2 * m] = i as u32;
         VertexStatus::Valid
     });
     Ok(Operator::new(Scheme::Direct, matrix, status))
 }
 
-/// (3.6)/(3.8) for the face `(apex, j, j₊)`: `f̄ = a·f_{j₊} + b·f_j − (a + b)·f_apex` and the edge
-/// normal `n̄ = a·p_{j₊} + b·p_j − (a + b)·p_apex`, with the paper's `−1/(2A)` folded into `a`, `b`;
-/// and the face's doubled area `2A`.
-struct EdgeTerms {
-    a: f64,
-    b: f64,
-    normal: [f64; 3],
-    twice_area: f64,
+/// Each edge's terms of the row, unscaled by 1/𝒜: the weights of `f_{j₊}`, `f_j`, `f_{p'}` and
+/// `f_i` in `ρ (f̄_j − f̄'_j)`, and the doubled area of the face `(i, j, j₊)`; lane `l` for edge `l`.
+struct EdgeFlux {
+    to_next: [f64; 2],
+    to_this: [f64; 2],
+    to_across: [f64; 2],
+    to_centre: [f64; 2],
+    twice_area: [f64; 2],
 }
 
-#[inline]
-fn edge_terms(apex: [f64; 3], pj: [f64; 3], pn: [f64; 3]) -> EdgeTerms {
-    let twice_area = norm(cross(sub(pj, apex), sub(pn, apex)));
-    let s = -1.0 / twice_area;
-    let a = s * dot(sub(apex, pj), sub(pj, pn));
-    let b = s * dot(sub(apex, pn), sub(pn, pj));
-    let normal = [
-        a * (pn[0] - apex[0]) + b * (pj[0] - apex[0]),
-        a * (pn[1] - apex[1]) + b * (pj[1] - apex[1]),
-        a * (pn[2] - apex[2]) + b * (pj[2] - apex[2]),
-    ];
-    EdgeTerms {
-        a,
-        b,
-        normal,
-        twice_area,
+/// [`EdgeFlux`] of two edges `[j, j₊]` of the fan of `p_i`, with `p'` across each, in the two lanes of
+/// `f64x2` (four square roots and three divisions per edge bound this operator). `None` if either
+/// face across is degenerate or its edge normal nearly equals the fan's (`n̄'_j ≈ n̄_j`).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn edge_flux_pair(
+    pi: [f64; 3],
+    pj: [[f64; 3]; 2],
+    pn: [[f64; 3]; 2],
+    po: [[f64; 3]; 2],
+) -> Option<EdgeFlux> {
+    use wide::{f64x2, CmpGt};
+    type V = [f64x2; 3];
+    let lanes = |q: [[f64; 3]; 2]| [0, 1, 2].map(|c| f64x2::new([q[0][c], q[1][c]]));
+    let sub = |u: V, v: V| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
+    let dot = |u: V, v: V| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let norm = |u: V| dot(u, u).sqrt();
+    let (pi, pj, pn, po) = (pi.map(f64x2::splat), lanes(pj), lanes(pn), lanes(po));
+    // (3.6)/(3.8) for the face (apex, j, j₊): f̄ = a·f_{j₊} + b·f_j − (a + b)·f_apex and the edge
+    // normal n̄ = a·(p_{j₊} − p_apex) + b·(p_j − p_apex), with the paper's −1/(2A) folded into a, b.
+    let edge_terms = |apex: V| {
+        let (u, v) = (sub(pj, apex), sub(pn, apex));
+        let cross = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let twice_area = norm(cross);
+        let s = -f64x2::ONE / twice_area;
+        let a = s * dot(sub(apex, pj), sub(pj, pn));
+        let b = s * dot(sub(apex, pn), sub(pn, pj));
+        let normal = [0, 1, 2].map(|c| a * v[c] + b * u[c]);
+        (a, b, normal, twice_area)
+    };
+    let (ua, ub, un, twice_area) = edge_terms(pi);
+    let (oa, ob, on, twice_area_across) = edge_terms(po);
+    let (jo, no, nj) = (sub(pj, po), sub(pn, po), sub(pn, pj));
+    let shared = dot(nj, nj);
+    let longest_across = dot(jo, jo).max(dot(no, no)).max(shared);
+    let len = norm(sub(un, on));
+    let edge = shared.sqrt();
+    // NaN compares false: degenerate too.
+    let sound = twice_area_across.cmp_gt(f64x2::splat(1e-14) * longest_across)
+        & len.cmp_gt(f64x2::splat(1e-8) * edge);
+    if sound.move_mask() != 0b11 {
+        return None;
     }
+    let rho = edge / len;
+    Some(EdgeFlux {
+        to_next: (rho * (ua - oa)).to_array(),
+        to_this: (rho * (ub - ob)).to_array(),
+        to_across: (rho * (oa + ob)).to_array(),
+        to_centre: (-(rho * (ua + ub))).to_array(),
+        twice_area: twice_area.to_array(),
+    })
 }

@@ -363,6 +363,131 @@ where
     )
 }
 
+/// Assembles an `n × ncols` matrix whose row `i` has at most `bound(i)` entries. `row(i, cols, vals)`
+/// writes exactly `bound(i)` entries, in any order, columns possibly repeated (repeats are summed).
+///
+/// Rows are written in place into arrays sized by the bounds, sorted and merged there, so nothing is
+/// copied unless some row comes out shorter (repeated columns, an invalid or non-finite row, which
+/// is left empty and in the latter case reported as [`VertexStatus::Degenerate`]); then the rows
+/// from the first short one on are moved up.
+pub(crate) fn assemble_bounded<B, F>(
+    n: usize,
+    ncols: usize,
+    bound: B,
+    row: F,
+) -> (SparseMatrix, Vec<VertexStatus>)
+where
+    B: Fn(usize) -> usize,
+    F: Fn(usize, &mut [u32], &mut [f64]) -> VertexStatus + Sync,
+{
+    const BLOCK: usize = 4096;
+    let mut starts = Vec::with_capacity(n + 1);
+    starts.push(0usize);
+    for i in 0..n {
+        starts.push(starts[i] + bound(i));
+    }
+    let full = starts[n];
+    let mut cols = vec![0u32; full];
+    crate::memory::advise_huge_pages(&cols);
+    let mut vals = vec![0.0f64; full];
+    crate::memory::advise_huge_pages(&vals);
+    let mut status = vec![VertexStatus::Valid; n];
+    let mut lens = vec![0usize; n];
+    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+    {
+        let (mut c_rest, mut v_rest) = (&mut cols[..], &mut vals[..]);
+        let (mut s_rest, mut l_rest) = (&mut status[..], &mut lens[..]);
+        for lo in (0..n).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(n);
+            let len = starts[hi] - starts[lo];
+            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
+            let (st, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
+            let (l, lr) = std::mem::take(&mut l_rest).split_at_mut(hi - lo);
+            (c_rest, v_rest, s_rest, l_rest) = (cr, vr, sr, lr);
+            pieces.push((lo, hi, c, v, st, l));
+        }
+    }
+    let starts = &starts;
+    let all_full = pieces
+        .into_par_iter()
+        .map(|(lo, hi, c, v, st, l)| {
+            let base = starts[lo];
+            let mut keys = Vec::new();
+            let mut values = Vec::new();
+            let mut all_full = true;
+            for i in lo..hi {
+                let span = starts[i] - base..starts[i + 1] - base;
+                let (rc, rv) = (&mut c[span.clone()], &mut v[span]);
+                let mut s = row(i, rc, rv);
+                if s.is_valid() && !rv.iter().all(|x| x.is_finite()) {
+                    s = VertexStatus::Degenerate;
+                }
+                let len = if s.is_valid() {
+                    sort_and_merge(rc, rv, &mut keys, &mut values)
+                } else {
+                    0
+                };
+                all_full &= len == rc.len();
+                (st[i - lo], l[i - lo]) = (s, len);
+            }
+            all_full
+        })
+        .reduce(|| true, |a, b| a && b);
+    if all_full {
+        return (
+            SparseMatrix::from_parts_unchecked(n, ncols, starts.clone(), cols, vals),
+            status,
+        );
+    }
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0usize);
+    let mut write = 0;
+    for i in 0..n {
+        let start = starts[i];
+        cols.copy_within(start..start + lens[i], write);
+        vals.copy_within(start..start + lens[i], write);
+        write += lens[i];
+        offsets.push(write);
+    }
+    cols.truncate(write);
+    vals.truncate(write);
+    (
+        SparseMatrix::from_parts_unchecked(n, ncols, offsets, cols, vals),
+        status,
+    )
+}
+
+/// Sorts a row by column and sums repeated columns, in place; returns the merged length. Sorting
+/// packed `(column, slot)` integers is several times faster than sorting the pairs.
+fn sort_and_merge(
+    cols: &mut [u32],
+    vals: &mut [f64],
+    keys: &mut Vec<u64>,
+    values: &mut Vec<f64>,
+) -> usize {
+    keys.clear();
+    keys.extend(
+        cols.iter()
+            .enumerate()
+            .map(|(k, &c)| (u64::from(c) << 32) | k as u64),
+    );
+    keys.sort_unstable();
+    values.clear();
+    values.extend_from_slice(vals);
+    let mut len = 0;
+    for &key in keys.iter() {
+        let (c, v) = ((key >> 32) as u32, values[key as u32 as usize]);
+        if len > 0 && cols[len - 1] == c {
+            vals[len - 1] += v;
+        } else {
+            (cols[len], vals[len]) = (c, v);
+            len += 1;
+        }
+    }
+    len
+}
+
 /// Rows assembled by one parallel block, before they are joined: each row's length, the rows'
 /// columns and values back to back, and the block's vertex statuses.
 #[derive(Debug, Default)]
