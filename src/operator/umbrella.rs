@@ -108,6 +108,19 @@ pub(crate) fn fan_face(
     })
 }
 
+/// The closed one-ring of vertex `i`, or the status of a vertex that has none.
+#[inline]
+fn interior_ring(topology: &Topology, i: usize) -> std::result::Result<&[u32], VertexStatus> {
+    let ring = topology.one_ring(i);
+    if ring.is_empty() {
+        Err(VertexStatus::Isolated)
+    } else if topology.is_boundary(i) {
+        Err(VertexStatus::Boundary)
+    } else {
+        Ok(ring)
+    }
+}
+
 /// Evaluates `f` on the fan faces of vertex `i` (face `k` is `(i, j_k, j_{k+1})`), in a stack buffer
 /// up to [`STACK_VALENCE`] faces. `Err` with the row's status when the vertex is isolated, on the
 /// boundary, or has a degenerate face.
@@ -118,13 +131,7 @@ pub(crate) fn interior_fan<R>(
     i: usize,
     f: impl FnOnce(&[FanFace]) -> R,
 ) -> std::result::Result<R, VertexStatus> {
-    let ring = topology.one_ring(i);
-    if ring.is_empty() {
-        return Err(VertexStatus::Isolated);
-    }
-    if topology.is_boundary(i) {
-        return Err(VertexStatus::Boundary);
-    }
+    let ring = interior_ring(topology, i)?;
     let n = ring.len();
     let p = positions[i];
     let mut stack = [FanFace::default(); STACK_VALENCE];
@@ -160,13 +167,7 @@ pub(crate) fn cot_weights(
     i: usize,
     w: &mut [f64],
 ) -> std::result::Result<(f64, f64), VertexStatus> {
-    let ring = topology.one_ring(i);
-    if ring.is_empty() {
-        return Err(VertexStatus::Isolated);
-    }
-    if topology.is_boundary(i) {
-        return Err(VertexStatus::Boundary);
-    }
+    let ring = interior_ring(topology, i)?;
     let n = ring.len();
     let p = positions[i];
     let at = |k: usize| positions[ring[if k >= n { k - n } else { k }] as usize];
