@@ -817,3 +817,71 @@ fn auto_picks_the_operator_whose_theorem_applies() {
     }
     assert!(one_ring > 40 && two_ring > 0, "{one_ring} {two_ring}");
 }
+
+#[test]
+fn fused_indirect_assembly_equals_the_composition_on_every_path() {
+    use beltrami::operator::indirect;
+    // The fused Δᴬ/Δᴸ writes rows at offsets bounded from valences: exactly on the tori and the
+    // icosahedron, with rows moved up where a degenerate face empties rows (the collapsed torus),
+    // rows of zero length on the open grid, and by its fallback where the bound is too small (the
+    // octahedron, whose far vertex is across all four edges of each link).
+    let torus = shapes::torus(1.0, 0.4, 24, 12);
+    let mut collapsed = torus.positions().to_vec();
+    collapsed[40] = collapsed[41];
+    let collapsed = TriMesh::new(collapsed, torus.faces().to_vec()).unwrap();
+    let meshes = [
+        ("torus", torus),
+        ("collapsed torus", collapsed),
+        (
+            "jittered torus",
+            shapes::jittered_torus(1.0, 0.4, 20, 10, 0.3, 2),
+        ),
+        ("grid", shapes::jittered_grid(9, 9, 0.3, 1)),
+        ("icosahedron", shapes::icosahedron(1.0)),
+        ("octahedron", octahedron()),
+    ];
+    for (name, mesh) in &meshes {
+        let t = Topology::new(mesh).unwrap();
+        for (scheme, g) in [
+            (
+                Scheme::AveragedGradient,
+                gradient::averaged_gradient(mesh, &t).unwrap(),
+            ),
+            (
+                Scheme::LoopGradient,
+                gradient::loop_gradient(mesh, &t).unwrap(),
+            ),
+        ] {
+            let fused = assemble(mesh, &t, scheme).unwrap();
+            let composed = indirect::divergence_of(mesh, &t, &g, scheme).unwrap();
+            assert_eq!(fused.status(), composed.status(), "{name} {scheme:?}");
+            assert_eq!(fused.matrix(), composed.matrix(), "{name} {scheme:?}");
+            assert!(
+                fused.status().iter().any(|s| s.is_valid()),
+                "{name} {scheme:?}: no valid row"
+            );
+        }
+    }
+}
+
+fn octahedron() -> TriMesh {
+    let v = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let f = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    TriMesh::new(v, f).unwrap()
+}

@@ -32,7 +32,7 @@ use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{averaged_row_with, loop_row_with, ring_status_with};
-use crate::operator::sparse::{join_blocks, RowBlock};
+use crate::operator::sparse::{compact_rows, join_blocks, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
@@ -226,25 +226,137 @@ thread_local! {
 /// same as composing with the assembled gradient, entry for entry and in the same order, so the
 /// result equals `divergence_of(gradient)`, which would write and re-read a `3N × N` matrix larger
 /// than the result.
+///
+/// Rows go straight into the final arrays, at offsets from [`two_ball_bound`], which is exact on
+/// common meshes; shorter rows are moved up afterwards. A row longer than its bound (possible only
+/// on tiny closed meshes such as the octahedron) sends the whole assembly to
+/// [`compose_fused_blocks`], which needs no bound.
 fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
     use rayon::prelude::*;
     const BLOCK: usize = 16384;
     let n = mesh.vertex_count();
-    // Each face is in three fans, and each fan is checked as a row's and as a gradient's.
-    let degenerate: Vec<bool> = (0..mesh.face_count())
+    let degenerate = degenerate_faces(mesh);
+    let bounds: Vec<usize> = (0..n)
+        .into_par_iter()
+        .map(|i| two_ball_bound(topology, i))
+        .collect();
+    let mut starts = Vec::with_capacity(n + 1);
+    starts.push(0usize);
+    for (i, b) in bounds.iter().enumerate() {
+        starts.push(starts[i] + b);
+    }
+    drop(bounds);
+    let total = starts[n];
+    let mut cols = vec![0u32; total];
+    crate::memory::advise_huge_pages(&cols);
+    let mut vals = vec![0.0f64; total];
+    crate::memory::advise_huge_pages(&vals);
+    let mut status = vec![VertexStatus::Valid; n];
+    let mut lens = vec![0usize; n];
+    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+    {
+        let (mut c_rest, mut v_rest) = (&mut cols[..], &mut vals[..]);
+        let (mut s_rest, mut l_rest) = (&mut status[..], &mut lens[..]);
+        for lo in (0..n).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(n);
+            let len = starts[hi] - starts[lo];
+            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
+            let (st, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
+            let (l, lr) = std::mem::take(&mut l_rest).split_at_mut(hi - lo);
+            (c_rest, v_rest, s_rest, l_rest) = (cr, vr, sr, lr);
+            pieces.push((lo, hi, c, v, st, l));
+        }
+    }
+    let starts_ref = &starts;
+    let (exact, overflow) = pieces
+        .into_par_iter()
+        .map(|(lo, hi, c, v, st, l)| {
+            FUSED.with(|cell| {
+                let f = &mut *cell.borrow_mut();
+                let base = starts_ref[lo];
+                let (mut exact, mut overflow) = (true, false);
+                for i in lo..hi {
+                    let s = sorted_row(mesh, topology, averaged, &degenerate, i, f);
+                    let span = starts_ref[i] - base..starts_ref[i + 1] - base;
+                    let len = if f.keys.len() > span.len() {
+                        overflow = true;
+                        0
+                    } else {
+                        for (t, &key) in f.keys.iter().enumerate() {
+                            c[span.start + t] = (key >> 32) as u32;
+                            v[span.start + t] = f.acc[key as u32 as usize].1;
+                        }
+                        f.keys.len()
+                    };
+                    exact &= len == span.len();
+                    (st[i - lo], l[i - lo]) = (s, len);
+                }
+                end_block(f);
+                (exact, overflow)
+            })
+        })
+        .reduce(|| (true, false), |a, b| (a.0 && b.0, a.1 || b.1));
+    if overflow {
+        return compose_fused_blocks(mesh, topology, averaged, scheme, &degenerate);
+    }
+    let offsets = if exact {
+        starts
+    } else {
+        compact_rows(&starts[..n], &lens, &mut cols, &mut vals)
+    };
+    let matrix = crate::SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals);
+    Operator::new(scheme, matrix, status)
+}
+
+/// Per face, whether it is degenerate: each face is in three fans, and each fan is checked as a
+/// row's and as a gradient's.
+fn degenerate_faces(mesh: &TriMesh) -> Vec<bool> {
+    use rayon::prelude::*;
+    (0..mesh.face_count())
         .into_par_iter()
         .map(|t| mesh.is_degenerate(t))
-        .collect();
+        .collect()
+}
+
+/// An upper bound of the length of vertex `i`'s row: its two-ring ball, counted from valences.
+/// Interior neighbour `j_k` adds its neighbours other than `i, j_{k±1}`, `valence − 3` of them; the
+/// vertex across `[j_k, j_{k+1}]` is one of those of both `j_k` and `j_{k+1}`, unless either has
+/// valence 3 (then it is `j_{k−1}` or `j_{k+2}`), so it is counted once less. Further coincidences
+/// only shorten the row. 0 where the row is known to be empty (boundary, or a boundary neighbour).
+fn two_ball_bound(topology: &Topology, i: usize) -> usize {
+    let ring = topology.one_ring(i);
+    if ring.is_empty()
+        || topology.is_boundary(i)
+        || ring.iter().any(|&j| topology.is_boundary(j as usize))
+    {
+        return 0;
+    }
+    let m = ring.len();
+    let valence = |k: usize| topology.valence(ring[k % m] as usize);
+    (0..m).fold(1 + m, |bound, k| {
+        let (a, b) = (valence(k), valence(k + 1));
+        bound + a.saturating_sub(3) - usize::from(a != 3 && b != 3)
+    })
+}
+
+/// The same rows as [`compose_fused`], each block into its own buffers, joined at the end.
+fn compose_fused_blocks(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    scheme: Scheme,
+    degenerate: &[bool],
+) -> Operator {
+    use rayon::prelude::*;
+    const BLOCK: usize = 16384;
+    let n = mesh.vertex_count();
     let blocks: Vec<RowBlock> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
             let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
             FUSED.with(|cell| {
                 let f = &mut *cell.borrow_mut();
-                if f.gslot.len() < n {
-                    f.gslot.resize(n, u32::MAX);
-                    f.cslot.resize(n, u32::MAX);
-                }
                 let mut out = RowBlock {
                     lens: Vec::with_capacity(hi - lo),
                     cols: Vec::with_capacity((hi - lo) * 20),
@@ -252,43 +364,62 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
                     status: Vec::with_capacity(hi - lo),
                 };
                 for i in lo..hi {
-                    let mut st = fused_row(mesh, topology, averaged, &degenerate, i, f);
-                    if st.is_valid() && !f.acc.iter().all(|e| e.1.is_finite()) {
-                        st = VertexStatus::Degenerate;
-                    }
-                    if st.is_valid() {
-                        // Sort (column, slot) keys packed in one integer: cheaper to sort than the
-                        // pairs.
-                        f.keys.clear();
-                        f.keys.extend(
-                            f.acc
-                                .iter()
-                                .enumerate()
-                                .map(|(k, e)| (u64::from(e.0) << 32) | k as u64),
-                        );
-                        f.keys.sort_unstable();
-                        out.cols.extend(f.keys.iter().map(|&k| (k >> 32) as u32));
-                        out.vals
-                            .extend(f.keys.iter().map(|&k| f.acc[k as u32 as usize].1));
-                        out.lens.push(f.acc.len());
-                    } else {
-                        out.lens.push(0);
-                    }
+                    let st = sorted_row(mesh, topology, averaged, degenerate, i, f);
+                    out.cols.extend(f.keys.iter().map(|&k| (k >> 32) as u32));
+                    out.vals
+                        .extend(f.keys.iter().map(|&k| f.acc[k as u32 as usize].1));
+                    out.lens.push(f.keys.len());
                     out.status.push(st);
                 }
-                for &j in &f.cached {
-                    f.gslot[j as usize] = u32::MAX;
-                }
-                f.cached.clear();
-                f.start.clear();
-                f.status.clear();
-                f.weights.clear();
+                end_block(f);
                 out
             })
         })
         .collect();
     let (matrix, status) = join_blocks(blocks, n, n);
     Operator::new(scheme, matrix, status)
+}
+
+/// Row `i` merged into `f.acc` and its sort keys in `f.keys` (column in the high half, slot in
+/// `f.acc` in the low half: cheaper to sort than the pairs), empty unless the row is valid.
+fn sorted_row(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    degenerate: &[bool],
+    i: usize,
+    f: &mut Fused,
+) -> VertexStatus {
+    if f.gslot.len() < mesh.vertex_count() {
+        f.gslot.resize(mesh.vertex_count(), u32::MAX);
+        f.cslot.resize(mesh.vertex_count(), u32::MAX);
+    }
+    let mut st = fused_row(mesh, topology, averaged, degenerate, i, f);
+    if st.is_valid() && !f.acc.iter().all(|e| e.1.is_finite()) {
+        st = VertexStatus::Degenerate;
+    }
+    f.keys.clear();
+    if st.is_valid() {
+        f.keys.extend(
+            f.acc
+                .iter()
+                .enumerate()
+                .map(|(k, e)| (u64::from(e.0) << 32) | k as u64),
+        );
+        f.keys.sort_unstable();
+    }
+    st
+}
+
+/// Forgets the block's cached gradients.
+fn end_block(f: &mut Fused) {
+    for &j in &f.cached {
+        f.gslot[j as usize] = u32::MAX;
+    }
+    f.cached.clear();
+    f.start.clear();
+    f.status.clear();
+    f.weights.clear();
 }
 
 /// The cache index of vertex `j`'s gradient, computing it on first use.

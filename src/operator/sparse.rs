@@ -440,22 +440,33 @@ where
             status,
         );
     }
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0usize);
-    let mut write = 0;
-    for i in 0..n {
-        let start = starts[i];
-        cols.copy_within(start..start + lens[i], write);
-        vals.copy_within(start..start + lens[i], write);
-        write += lens[i];
-        offsets.push(write);
-    }
-    cols.truncate(write);
-    vals.truncate(write);
+    let offsets = compact_rows(starts, &lens, &mut cols, &mut vals);
     (
         SparseMatrix::from_parts_unchecked(n, ncols, offsets, cols, vals),
         status,
     )
+}
+
+/// Moves rows written at `starts[i]` with `lens[i]` entries together, in place (rows only move
+/// towards the front), and returns their CSR offsets.
+pub(crate) fn compact_rows(
+    starts: &[usize],
+    lens: &[usize],
+    cols: &mut Vec<u32>,
+    vals: &mut Vec<f64>,
+) -> Vec<usize> {
+    let mut offsets = Vec::with_capacity(lens.len() + 1);
+    offsets.push(0usize);
+    let mut write = 0;
+    for (&start, &len) in starts.iter().zip(lens) {
+        cols.copy_within(start..start + len, write);
+        vals.copy_within(start..start + len, write);
+        write += len;
+        offsets.push(write);
+    }
+    cols.truncate(write);
+    vals.truncate(write);
+    offsets
 }
 
 /// Sorts a row by column and sums repeated columns, in place; returns the merged length. Sorting
