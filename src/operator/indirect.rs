@@ -32,7 +32,7 @@ use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{averaged_row_with, loop_row_with, ring_status_with};
-use crate::operator::sparse::{compact_rows, join_blocks, RowBlock};
+use crate::operator::sparse::{join_blocks, BoundedRows, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
@@ -246,51 +246,29 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
         starts.push(starts[i] + b);
     }
     drop(bounds);
-    let total = starts[n];
-    let mut cols = vec![0u32; total];
-    crate::memory::advise_huge_pages(&cols);
-    let mut vals = vec![0.0f64; total];
-    crate::memory::advise_huge_pages(&vals);
-    let mut status = vec![VertexStatus::Valid; n];
-    let mut lens = vec![0usize; n];
-    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-    {
-        let (mut c_rest, mut v_rest) = (&mut cols[..], &mut vals[..]);
-        let (mut s_rest, mut l_rest) = (&mut status[..], &mut lens[..]);
-        for lo in (0..n).step_by(BLOCK) {
-            let hi = (lo + BLOCK).min(n);
-            let len = starts[hi] - starts[lo];
-            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
-            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
-            let (st, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
-            let (l, lr) = std::mem::take(&mut l_rest).split_at_mut(hi - lo);
-            (c_rest, v_rest, s_rest, l_rest) = (cr, vr, sr, lr);
-            pieces.push((lo, hi, c, v, st, l));
-        }
-    }
-    let starts_ref = &starts;
-    let (exact, overflow) = pieces
+    let mut rows = BoundedRows::new(starts);
+    let (starts, blocks) = rows.blocks(BLOCK);
+    let (exact, overflow) = blocks
         .into_par_iter()
-        .map(|(lo, hi, c, v, st, l)| {
+        .map(|slots| {
             FUSED.with(|cell| {
                 let f = &mut *cell.borrow_mut();
-                let base = starts_ref[lo];
                 let (mut exact, mut overflow) = (true, false);
-                for i in lo..hi {
+                for i in slots.lo..slots.hi {
                     let s = sorted_row(mesh, topology, averaged, &degenerate, i, f);
-                    let span = starts_ref[i] - base..starts_ref[i + 1] - base;
+                    let span = starts[i] - slots.base..starts[i + 1] - slots.base;
                     let len = if f.keys.len() > span.len() {
                         overflow = true;
                         0
                     } else {
                         for (t, &key) in f.keys.iter().enumerate() {
-                            c[span.start + t] = (key >> 32) as u32;
-                            v[span.start + t] = f.acc[key as u32 as usize].1;
+                            slots.cols[span.start + t] = (key >> 32) as u32;
+                            slots.vals[span.start + t] = f.acc[key as u32 as usize].1;
                         }
                         f.keys.len()
                     };
                     exact &= len == span.len();
-                    (st[i - lo], l[i - lo]) = (s, len);
+                    (slots.status[i - slots.lo], slots.lens[i - slots.lo]) = (s, len);
                 }
                 end_block(f);
                 (exact, overflow)
@@ -300,12 +278,7 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
     if overflow {
         return compose_fused_blocks(mesh, topology, averaged, scheme, &degenerate);
     }
-    let offsets = if exact {
-        starts
-    } else {
-        compact_rows(&starts[..n], &lens, &mut cols, &mut vals)
-    };
-    let matrix = crate::SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals);
+    let (matrix, status) = rows.finish(exact, n);
     Operator::new(scheme, matrix, status)
 }
 

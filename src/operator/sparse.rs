@@ -386,39 +386,17 @@ where
     for i in 0..n {
         starts.push(starts[i] + bound(i));
     }
-    let full = starts[n];
-    let mut cols = vec![0u32; full];
-    crate::memory::advise_huge_pages(&cols);
-    let mut vals = vec![0.0f64; full];
-    crate::memory::advise_huge_pages(&vals);
-    let mut status = vec![VertexStatus::Valid; n];
-    let mut lens = vec![0usize; n];
-    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-    {
-        let (mut c_rest, mut v_rest) = (&mut cols[..], &mut vals[..]);
-        let (mut s_rest, mut l_rest) = (&mut status[..], &mut lens[..]);
-        for lo in (0..n).step_by(BLOCK) {
-            let hi = (lo + BLOCK).min(n);
-            let len = starts[hi] - starts[lo];
-            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
-            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
-            let (st, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
-            let (l, lr) = std::mem::take(&mut l_rest).split_at_mut(hi - lo);
-            (c_rest, v_rest, s_rest, l_rest) = (cr, vr, sr, lr);
-            pieces.push((lo, hi, c, v, st, l));
-        }
-    }
-    let starts = &starts;
-    let all_full = pieces
+    let mut rows = BoundedRows::new(starts);
+    let (starts, blocks) = rows.blocks(BLOCK);
+    let all_full = blocks
         .into_par_iter()
-        .map(|(lo, hi, c, v, st, l)| {
-            let base = starts[lo];
+        .map(|slots| {
             let mut keys = Vec::new();
             let mut values = Vec::new();
             let mut all_full = true;
-            for i in lo..hi {
-                let span = starts[i] - base..starts[i + 1] - base;
-                let (rc, rv) = (&mut c[span.clone()], &mut v[span]);
+            for i in slots.lo..slots.hi {
+                let span = starts[i] - slots.base..starts[i + 1] - slots.base;
+                let (rc, rv) = (&mut slots.cols[span.clone()], &mut slots.vals[span]);
                 let mut s = row(i, rc, rv);
                 if s.is_valid() && !rv.iter().all(|x| x.is_finite()) {
                     s = VertexStatus::Degenerate;
@@ -429,27 +407,107 @@ where
                     0
                 };
                 all_full &= len == rc.len();
-                (st[i - lo], l[i - lo]) = (s, len);
+                (slots.status[i - slots.lo], slots.lens[i - slots.lo]) = (s, len);
             }
             all_full
         })
         .reduce(|| true, |a, b| a && b);
-    if all_full {
-        return (
-            SparseMatrix::from_parts_unchecked(n, ncols, starts.clone(), cols, vals),
-            status,
-        );
+    rows.finish(all_full, ncols)
+}
+
+/// Output arrays with room for `starts[i + 1] − starts[i]` entries in row `i`, on huge pages, cut
+/// into blocks of rows that parallel workers fill in place, then closed up into a matrix.
+pub(crate) struct BoundedRows {
+    starts: Vec<usize>,
+    cols: Vec<u32>,
+    vals: Vec<f64>,
+    status: Vec<VertexStatus>,
+    lens: Vec<usize>,
+}
+
+/// One block's share of [`BoundedRows`]: rows `lo..hi`, whose slots begin at `starts[lo] = base`,
+/// with each row's status and the number of entries it wrote.
+pub(crate) struct RowSlots<'a> {
+    pub lo: usize,
+    pub hi: usize,
+    pub base: usize,
+    pub cols: &'a mut [u32],
+    pub vals: &'a mut [f64],
+    pub status: &'a mut [VertexStatus],
+    pub lens: &'a mut [usize],
+}
+
+impl BoundedRows {
+    /// Room for row `i` at `starts[i]..starts[i + 1]` (`starts` has one entry per row and one more).
+    pub(crate) fn new(starts: Vec<usize>) -> Self {
+        let n = starts.len() - 1;
+        let cols = vec![0u32; starts[n]];
+        crate::memory::advise_huge_pages(&cols);
+        let vals = vec![0.0f64; starts[n]];
+        crate::memory::advise_huge_pages(&vals);
+        Self {
+            starts,
+            cols,
+            vals,
+            status: vec![VertexStatus::Valid; n],
+            lens: vec![0; n],
+        }
     }
-    let offsets = compact_rows(starts, &lens, &mut cols, &mut vals);
-    (
-        SparseMatrix::from_parts_unchecked(n, ncols, offsets, cols, vals),
-        status,
-    )
+
+    /// The row starts, and the arrays cut into blocks of `block` rows.
+    pub(crate) fn blocks(&mut self, block: usize) -> (&[usize], Vec<RowSlots<'_>>) {
+        let n = self.status.len();
+        let starts = &self.starts;
+        let mut blocks = Vec::with_capacity(n.div_ceil(block));
+        let (mut c_rest, mut v_rest) = (&mut self.cols[..], &mut self.vals[..]);
+        let (mut s_rest, mut l_rest) = (&mut self.status[..], &mut self.lens[..]);
+        for lo in (0..n).step_by(block) {
+            let hi = (lo + block).min(n);
+            let len = starts[hi] - starts[lo];
+            let (cols, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
+            let (vals, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
+            let (status, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
+            let (lens, lr) = std::mem::take(&mut l_rest).split_at_mut(hi - lo);
+            (c_rest, v_rest, s_rest, l_rest) = (cr, vr, sr, lr);
+            blocks.push(RowSlots {
+                lo,
+                hi,
+                base: starts[lo],
+                cols,
+                vals,
+                status,
+                lens,
+            });
+        }
+        (starts, blocks)
+    }
+
+    /// The matrix (`ncols` columns) and statuses; `full` when every row filled its room, else the
+    /// rows are first moved together.
+    pub(crate) fn finish(self, full: bool, ncols: usize) -> (SparseMatrix, Vec<VertexStatus>) {
+        let Self {
+            starts,
+            mut cols,
+            mut vals,
+            status,
+            lens,
+        } = self;
+        let n = status.len();
+        let offsets = if full {
+            starts
+        } else {
+            compact_rows(&starts[..n], &lens, &mut cols, &mut vals)
+        };
+        (
+            SparseMatrix::from_parts_unchecked(n, ncols, offsets, cols, vals),
+            status,
+        )
+    }
 }
 
 /// Moves rows written at `starts[i]` with `lens[i]` entries together, in place (rows only move
 /// towards the front), and returns their CSR offsets.
-pub(crate) fn compact_rows(
+fn compact_rows(
     starts: &[usize],
     lens: &[usize],
     cols: &mut Vec<u32>,
