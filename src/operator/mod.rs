@@ -493,18 +493,5 @@ where
 /// The status every scheme gives a vertex before its formula is tried: isolated, boundary, or a
 /// degenerate face in its fan; `None` when the one-ring formula can be evaluated.
 pub fn one_ring_status(mesh: &TriMesh, topology: &Topology, i: usize) -> Option<VertexStatus> {
-    if topology.valence(i) == 0 {
-        return Some(VertexStatus::Isolated);
-    }
-    if topology.is_boundary(i) {
-        return Some(VertexStatus::Boundary);
-    }
-    if topology
-        .fan_faces(i)
-        .iter()
-        .any(|&f| mesh.is_degenerate(f as usize))
-    {
-        return Some(VertexStatus::Degenerate);
-    }
-    None
+    gradient::ring_status_with(topology, i, |f| mesh.is_degenerate(f))
 }
