@@ -43,14 +43,20 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         .into_par_iter()
         .map(|t| mesh.is_degenerate(t))
         .collect();
-    // Row i: the one-ring in slots 0..m, the vertices across in m..2m, the centre last.
+    // Row i: the one-ring in slots 0..m, then one slot per run of equal vertices across (cyclically:
+    // the two edges at a valence-4 neighbour share theirs), the centre last. Rows that cannot be
+    // valid get no room.
     let bound = |i: usize| {
         let m = topology.valence(i);
         if m == 0 || topology.is_boundary(i) {
-            0
-        } else {
-            2 * m + 1
+            return 0;
         }
+        let opp = topology.opposite(i);
+        if opp.contains(&NO_VERTEX) {
+            return 0;
+        }
+        let (changes, wrap) = across_runs(opp);
+        1 + m + changes + 1 - usize::from(wrap)
     };
     let (matrix, status) = assemble_bounded(n, n, bound, |i, cols, vals| {
         if let Some(s) = ring_status_with(topology, i, |f| degenerate[f]) {
@@ -63,29 +69,40 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         }
         let m = ring.len();
         let pi = pos[i];
+        vals.fill(0.0);
         // The weights gather without the 1/𝒜 factor, known only once the whole fan is seen.
         let (around, rest) = vals.split_at_mut(m);
-        let (across, centre) = rest.split_at_mut(m);
+        let (across, centre) = rest.split_at_mut(rest.len() - 1);
+        let (ring_cols, rest) = cols.split_at_mut(m);
+        let (across_cols, centre_col) = rest.split_at_mut(rest.len() - 1);
+        ring_cols.copy_from_slice(ring);
+        centre_col[0] = i as u32;
+        let (changes, wrap) = across_runs(opp);
+        let mut run = 0;
         let mut twice_area = 0.0;
         // Edges two at a time, one per SIMD lane (an odd last edge pairs with itself).
         let at = |v: u32| pos[v as usize];
+        let next = |k: usize| if k + 1 == m { 0 } else { k + 1 };
         let mut k = 0;
         while k < m {
             let second = if k + 1 < m { k + 1 } else { k };
-            let next = |k: usize| if k + 1 == m { 0 } else { k + 1 };
-            let lanes = [k, second];
             let Some(flux) = edge_flux_pair(
                 pi,
-                lanes.map(|k| at(ring[k])),
-                lanes.map(|k| at(ring[next(k)])),
-                lanes.map(|k| at(opp[k])),
+                [at(ring[k]), at(ring[second])],
+                [at(ring[next(k)]), at(ring[next(second)])],
+                [at(opp[k]), at(opp[second])],
             ) else {
                 return VertexStatus::Degenerate;
             };
-            for (lane, k) in lanes.into_iter().enumerate().take(1 + second - k) {
+            for (lane, k) in [k, second].into_iter().enumerate().take(1 + second - k) {
                 around[next(k)] += flux.to_next[lane];
                 around[k] += flux.to_this[lane];
-                across[k] = flux.to_across[lane];
+                if k > 0 && opp[k] != opp[k - 1] {
+                    run += 1;
+                }
+                let slot = if wrap && run == changes { 0 } else { run };
+                across[slot] += flux.to_across[lane];
+                across_cols[slot] = opp[k];
                 centre[0] += flux.to_centre[lane];
                 twice_area += flux.twice_area[lane];
             }
@@ -95,12 +112,17 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         for v in vals.iter_mut() {
             *v *= scale;
         }
-        cols[..m].copy_from_slice(ring);
-        cols[m..2 * m].copy_from_slice(opp);
-        cols[2 * m] = i as u32;
         VertexStatus::Valid
     });
     Ok(Operator::new(Scheme::Direct, matrix, status))
+}
+
+/// The runs of equal vertices in the cyclic sequence `opp`: run `r` of `k` counts the changes of
+/// vertex up to `k`, except that the last run is run 0 again when it holds the first run's vertex
+/// (`wrap`). Returns `(changes, wrap)`; there are `changes + 1 − wrap` runs.
+fn across_runs(opp: &[u32]) -> (usize, bool) {
+    let changes = opp.windows(2).filter(|w| w[0] != w[1]).count();
+    (changes, changes > 0 && opp[0] == opp[opp.len() - 1])
 }
 
 /// Each edge's terms of the row, unscaled by 1/𝒜: the weights of `f_{j₊}`, `f_j`, `f_{p'}` and

@@ -93,7 +93,7 @@ pub(crate) fn averaged_row_with(
     }
     let nf = topology.face_valence(i);
     let p = pos[i];
-    let at = |k: usize| pos[ring[k % m] as usize];
+    let at = |k: usize| pos[ring[if k >= m { k - m } else { k }] as usize];
     // One pass over the faces: the weights are summed unscaled and divided by the total area at the
     // end (the same products in the same order as dividing face by face).
     let mut area = 0.0;

@@ -32,7 +32,7 @@ use crate::error::Result;
 use crate::geometry::{add, cross, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{averaged_row_with, loop_row_with, ring_status_with};
-use crate::operator::sparse::{join_blocks, BoundedRows, RowBlock};
+use crate::operator::sparse::{join_blocks, BoundedRows, Ranker, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
@@ -208,12 +208,13 @@ struct Fused {
     status: Vec<VertexStatus>,
     /// Gradient weights of the cached vertices in one-ring order (then the centre for ∇ᴬ).
     weights: Vec<[f64; 3]>,
-    /// The row being merged.
-    acc: Vec<(u32, f64)>,
+    /// The row being merged: columns and values.
+    acc_cols: Vec<u32>,
+    acc_vals: Vec<f64>,
     /// The edge normals `n̄_k` of the row's fan.
     normals: Vec<[f64; 3]>,
-    /// Sort keys of the row: column in the high half, slot in `acc` in the low half.
-    keys: Vec<u64>,
+    /// Sorts the merged row into place.
+    ranker: Ranker,
 }
 
 thread_local! {
@@ -255,17 +256,22 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
                 let f = &mut *cell.borrow_mut();
                 let (mut exact, mut overflow) = (true, false);
                 for i in slots.lo..slots.hi {
-                    let s = sorted_row(mesh, topology, averaged, &degenerate, i, f);
+                    let s = merged_row(mesh, topology, averaged, &degenerate, i, f);
                     let span = starts[i] - slots.base..starts[i + 1] - slots.base;
-                    let len = if f.keys.len() > span.len() {
+                    let len = f.acc_cols.len();
+                    let len = if len > span.len() {
                         overflow = true;
                         0
                     } else {
-                        for (t, &key) in f.keys.iter().enumerate() {
-                            slots.cols[span.start + t] = (key >> 32) as u32;
-                            slots.vals[span.start + t] = f.acc[key as u32 as usize].1;
-                        }
-                        f.keys.len()
+                        let to = span.start..span.start + len;
+                        let placed = f.ranker.place(
+                            &f.acc_cols,
+                            &f.acc_vals,
+                            &mut slots.cols[to.clone()],
+                            &mut slots.vals[to],
+                        );
+                        debug_assert!(placed, "merged columns are distinct");
+                        len
                     };
                     exact &= len == span.len();
                     (slots.status[i - slots.lo], slots.lens[i - slots.lo]) = (s, len);
@@ -306,10 +312,13 @@ fn two_ball_bound(topology: &Topology, i: usize) -> usize {
         return 0;
     }
     let m = ring.len();
-    let valence = |k: usize| topology.valence(ring[k % m] as usize);
-    (0..m).fold(1 + m, |bound, k| {
-        let (a, b) = (valence(k), valence(k + 1));
-        bound + a.saturating_sub(3) - usize::from(a != 3 && b != 3)
+    let valence = |k: usize| topology.valence(ring[k] as usize);
+    let mut b = valence(0);
+    (0..m).rev().fold(1 + m, |bound, k| {
+        let a = valence(k);
+        let bound = bound + a.saturating_sub(3) - usize::from(a != 3 && b != 3);
+        b = a;
+        bound
     })
 }
 
@@ -337,11 +346,18 @@ fn compose_fused_blocks(
                     status: Vec::with_capacity(hi - lo),
                 };
                 for i in lo..hi {
-                    let st = sorted_row(mesh, topology, averaged, degenerate, i, f);
-                    out.cols.extend(f.keys.iter().map(|&k| (k >> 32) as u32));
-                    out.vals
-                        .extend(f.keys.iter().map(|&k| f.acc[k as u32 as usize].1));
-                    out.lens.push(f.keys.len());
+                    let st = merged_row(mesh, topology, averaged, degenerate, i, f);
+                    let (at, len) = (out.cols.len(), f.acc_cols.len());
+                    out.cols.resize(at + len, 0);
+                    out.vals.resize(at + len, 0.0);
+                    let placed = f.ranker.place(
+                        &f.acc_cols,
+                        &f.acc_vals,
+                        &mut out.cols[at..],
+                        &mut out.vals[at..],
+                    );
+                    debug_assert!(placed, "merged columns are distinct");
+                    out.lens.push(len);
                     out.status.push(st);
                 }
                 end_block(f);
@@ -353,9 +369,9 @@ fn compose_fused_blocks(
     Operator::new(scheme, matrix, status)
 }
 
-/// Row `i` merged into `f.acc` and its sort keys in `f.keys` (column in the high half, slot in
-/// `f.acc` in the low half: cheaper to sort than the pairs), empty unless the row is valid.
-fn sorted_row(
+/// Row `i` merged into `f.acc_cols`/`f.acc_vals`, distinct columns in no order; empty unless the
+/// row is valid.
+fn merged_row(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
@@ -368,18 +384,12 @@ fn sorted_row(
         f.cslot.resize(mesh.vertex_count(), u32::MAX);
     }
     let mut st = fused_row(mesh, topology, averaged, degenerate, i, f);
-    if st.is_valid() && !f.acc.iter().all(|e| e.1.is_finite()) {
+    if st.is_valid() && !f.acc_vals.iter().all(|v| v.is_finite()) {
         st = VertexStatus::Degenerate;
     }
-    f.keys.clear();
-    if st.is_valid() {
-        f.keys.extend(
-            f.acc
-                .iter()
-                .enumerate()
-                .map(|(k, e)| (u64::from(e.0) << 32) | k as u64),
-        );
-        f.keys.sort_unstable();
+    if !st.is_valid() {
+        f.acc_cols.clear();
+        f.acc_vals.clear();
     }
     st
 }
@@ -430,7 +440,8 @@ fn cached_gradient(
     idx
 }
 
-/// [`divergence_row`] on the cached gradient weights; leaves the merged row, unsorted, in `f.acc`.
+/// [`divergence_row`] on the cached gradient weights; leaves the merged row, unsorted, in
+/// `f.acc_cols`/`f.acc_vals`.
 fn fused_row(
     mesh: &TriMesh,
     topology: &Topology,
@@ -439,7 +450,8 @@ fn fused_row(
     i: usize,
     f: &mut Fused,
 ) -> VertexStatus {
-    f.acc.clear();
+    f.acc_cols.clear();
+    f.acc_vals.clear();
     if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
         return s;
     }
@@ -458,13 +470,14 @@ fn fused_row(
     }
     let p = pos[i];
     // n̄_k of every face, and the doubled fan area, in one pass.
-    f.normals.clear();
+    f.normals.resize(m, [0.0; 3]);
     let mut area2 = 0.0;
-    for k in 0..m {
-        let (a, b) = (pos[ring[k] as usize], pos[ring[(k + 1) % m] as usize]);
+    for (k, normal) in f.normals.iter_mut().enumerate() {
+        let a = pos[ring[k] as usize];
+        let b = pos[ring[if k + 1 == m { 0 } else { k + 1 }] as usize];
         let nn = cross(sub(a, p), sub(b, p));
         let l = norm(nn);
-        f.normals.push(scale(cross(sub(b, a), nn), 1.0 / l));
+        *normal = scale(cross(sub(b, a), nn), 1.0 / l);
         area2 += l;
     }
     let s = 1.0 / area2;
@@ -473,10 +486,19 @@ fn fused_row(
         cslot,
         start,
         weights,
-        acc,
+        acc_cols,
+        acc_vals,
         normals,
         ..
     } = f;
+    // Room for every gradient entry; the merged row is `len` long.
+    let most: usize = ring
+        .iter()
+        .map(|&j| topology.valence(j as usize) + usize::from(averaged))
+        .sum();
+    acc_cols.resize(most, 0);
+    acc_vals.resize(most, 0.0);
+    let mut len = 0;
     let mut prev = normals[m - 1];
     for k in 0..m {
         let cur = normals[k];
@@ -490,10 +512,12 @@ fn fused_row(
             let v = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
             let sl = &mut cslot[c as usize];
             if *sl == u32::MAX {
-                *sl = acc.len() as u32;
-                acc.push((c, v));
+                *sl = len as u32;
+                acc_cols[len] = c;
+                acc_vals[len] = v;
+                len += 1;
             } else {
-                acc[*sl as usize].1 += v;
+                acc_vals[*sl as usize] += v;
             }
         };
         for (&c, &g) in nbrs.iter().zip(gw) {
@@ -503,7 +527,9 @@ fn fused_row(
             put(j as u32, gw[nbrs.len()]);
         }
     }
-    for &(c, _) in acc.iter() {
+    acc_cols.truncate(len);
+    acc_vals.truncate(len);
+    for &c in acc_cols.iter() {
         cslot[c as usize] = u32::MAX;
     }
     VertexStatus::Valid

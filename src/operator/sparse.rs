@@ -377,15 +377,18 @@ pub(crate) fn assemble_bounded<B, F>(
     row: F,
 ) -> (SparseMatrix, Vec<VertexStatus>)
 where
-    B: Fn(usize) -> usize,
+    B: Fn(usize) -> usize + Sync,
     F: Fn(usize, &mut [u32], &mut [f64]) -> VertexStatus + Sync,
 {
     const BLOCK: usize = 4096;
+    // The bounds read the mesh, so they are taken in parallel; only the running sum is sequential.
+    let bounds: Vec<u32> = (0..n).into_par_iter().map(|i| bound(i) as u32).collect();
     let mut starts = Vec::with_capacity(n + 1);
     starts.push(0usize);
-    for i in 0..n {
-        starts.push(starts[i] + bound(i));
+    for (i, &b) in bounds.iter().enumerate() {
+        starts.push(starts[i] + b as usize);
     }
+    drop(bounds);
     let mut rows = BoundedRows::new(starts);
     let (starts, blocks) = rows.blocks(BLOCK);
     let all_full = blocks
@@ -393,16 +396,29 @@ where
         .map(|slots| {
             let mut keys = Vec::new();
             let mut values = Vec::new();
+            let mut ranker = Ranker::default();
+            let (mut in_cols, mut in_vals) = (Vec::new(), Vec::new());
             let mut all_full = true;
             for i in slots.lo..slots.hi {
                 let span = starts[i] - slots.base..starts[i + 1] - slots.base;
                 let (rc, rv) = (&mut slots.cols[span.clone()], &mut slots.vals[span]);
-                let mut s = row(i, rc, rv);
-                if s.is_valid() && !rv.iter().all(|x| x.is_finite()) {
+                // The row is written to scratch and placed into its span sorted.
+                in_cols.resize(rc.len(), 0);
+                in_vals.resize(rc.len(), 0.0);
+                let (ic, iv) = (&mut in_cols[..rc.len()], &mut in_vals[..rc.len()]);
+                let mut s = row(i, ic, iv);
+                if s.is_valid() && !iv.iter().all(|x| x.is_finite()) {
                     s = VertexStatus::Degenerate;
                 }
                 let len = if s.is_valid() {
-                    sort_and_merge(rc, rv, &mut keys, &mut values)
+                    // Distinct columns are placed by rank; repeats are summed by the general path.
+                    if ranker.place(ic, iv, rc, rv) {
+                        rc.len()
+                    } else {
+                        rc.copy_from_slice(ic);
+                        rv.copy_from_slice(iv);
+                        sort_and_merge(rc, rv, &mut keys, &mut values)
+                    }
                 } else {
                     0
                 };
@@ -557,6 +573,101 @@ fn sort_and_merge(
     len
 }
 
+/// Sorts rows of distinct columns by placing each entry at its rank (the number of smaller columns),
+/// counted four columns at a time in SIMD lanes: no branches and no moves, several times fewer
+/// instructions than a comparison sort on the 13 to 19 columns of a two-ring row. Equal columns are
+/// detected, not merged: the ranks then sum to less than `0 + 1 + … + (n − 1)`.
+#[derive(Default)]
+pub(crate) struct Ranker {
+    /// The ranks, four columns to an entry (the last padded).
+    ranks: Vec<[i32; 4]>,
+}
+
+impl Ranker {
+    /// Writes `(cols[k], vals[k])` into `out_cols`/`out_vals` (of the same length) sorted by column;
+    /// returns `false`, having written nothing, when two columns are equal.
+    pub(crate) fn place(
+        &mut self,
+        cols: &[u32],
+        vals: &[f64],
+        out_cols: &mut [u32],
+        out_vals: &mut [f64],
+    ) -> bool {
+        let n = cols.len();
+        debug_assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
+        self.ranks.clear();
+        // With the number of four-column chunks known at compile time, keys and ranks stay in
+        // registers.
+        let total = match n.div_ceil(4) {
+            0 => 0,
+            1 => self.rank::<1>(cols),
+            2 => self.rank::<2>(cols),
+            3 => self.rank::<3>(cols),
+            4 => self.rank::<4>(cols),
+            5 => self.rank::<5>(cols),
+            6 => self.rank::<6>(cols),
+            7 => self.rank::<7>(cols),
+            8 => self.rank::<8>(cols),
+            _ => {
+                for chunk in cols.chunks(32) {
+                    self.rank_chunks::<8>(chunk, cols);
+                }
+                self.ranks
+                    .as_flattened()
+                    .iter()
+                    .map(|&r| r as usize)
+                    .sum::<usize>()
+                    - (4 * self.ranks.len() - n) * n
+            }
+        };
+        if total != n * n.saturating_sub(1) / 2 {
+            return false;
+        }
+        let ranks = self.ranks.as_flattened();
+        for ((&r, &c), &v) in ranks.iter().zip(cols).zip(vals) {
+            out_cols[r as usize] = c;
+            out_vals[r as usize] = v;
+        }
+        true
+    }
+
+    /// Ranks all of `cols` (at most `4C` of them), returning the sum of the ranks.
+    fn rank<const C: usize>(&mut self, cols: &[u32]) -> usize {
+        let n = cols.len();
+        self.rank_chunks::<C>(cols, cols);
+        let total: usize = self.ranks.as_flattened().iter().map(|&r| r as usize).sum();
+        // Padding lanes have rank n.
+        total - (4 * C - n) * n
+    }
+
+    /// Appends the ranks among `all` of the columns `part` (at most `4C`), in chunks of four.
+    fn rank_chunks<const C: usize>(&mut self, part: &[u32], all: &[u32]) {
+        use wide::{i32x4, CmpGt};
+        // Flipping the top bit orders u32 as i32 (the lanes compare signed); padding lanes, at
+        // i32::MAX, are greater than every column (columns are below u32::MAX).
+        let flip = |c: u32| (c ^ 0x8000_0000) as i32;
+        let mut lanes = [[i32::MAX; 4]; C];
+        for (lane, &c) in lanes.as_flattened_mut().iter_mut().zip(part) {
+            *lane = flip(c);
+        }
+        let keys = lanes.map(i32x4::new);
+        let mut ranks = [i32x4::ZERO; C];
+        for &c in all {
+            let c = i32x4::splat(flip(c));
+            for (rank, key) in ranks.iter_mut().zip(&keys) {
+                // True lanes are −1.
+                *rank -= key.cmp_gt(c);
+            }
+        }
+        self.ranks.extend(
+            ranks
+                .iter()
+                .map(|r| r.to_array())
+                .take(part.len().div_ceil(4)),
+        );
+    }
+}
+
 /// Rows assembled by one parallel block, before they are joined: each row's length, the rows'
 /// columns and values back to back, and the block's vertex statuses.
 #[derive(Debug, Default)]
@@ -625,5 +736,47 @@ fn sort_row(cols: &mut [u32], vals: &mut [f64]) {
         }
         cols[j] = c;
         vals[j] = v;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Ranker;
+    use rand::{seq::SliceRandom, Rng, SeedableRng};
+
+    #[test]
+    fn ranker_sorts_distinct_columns_and_refuses_repeats() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut ranker = Ranker::default();
+        for n in 0..80 {
+            // Distinct columns across the whole u32 range (the top bit is where signed lanes
+            // would go wrong), shuffled, with values that travel along.
+            let mut cols: Vec<u32> = (0..n as u32)
+                .map(|k| k.wrapping_mul(0x9E37_79B9) ^ (k << 31))
+                .map(|c| c.min(u32::MAX - 1))
+                .collect();
+            cols.sort_unstable();
+            cols.dedup();
+            cols.shuffle(&mut rng);
+            let vals: Vec<f64> = cols.iter().map(|&c| f64::from(c) * 0.5).collect();
+            let len = cols.len();
+            let (mut oc, mut ov) = (vec![0u32; len], vec![0.0; len]);
+            assert!(ranker.place(&cols, &vals, &mut oc, &mut ov), "n = {n}");
+            let mut want = cols.clone();
+            want.sort_unstable();
+            assert_eq!(oc, want, "n = {n}");
+            assert!(oc.iter().zip(&ov).all(|(&c, &v)| v == f64::from(c) * 0.5));
+            if len >= 2 {
+                // One column repeated: refused, and nothing written.
+                let mut repeated = cols.clone();
+                let (a, b) = (rng.gen_range(0..len), rng.gen_range(0..len));
+                if a != b {
+                    repeated[a] = repeated[b];
+                    let (mut rc, mut rv) = (vec![7u32; len], vec![7.0; len]);
+                    assert!(!ranker.place(&repeated, &vals, &mut rc, &mut rv), "n = {n}");
+                    assert!(rc.iter().all(|&c| c == 7) && rv.iter().all(|&v| v == 7.0));
+                }
+            }
+        }
     }
 }
