@@ -102,16 +102,21 @@ pub(crate) fn averaged_row_with(
     // an open fan.
     let mut carry = [0.0; 3];
     let mut first = [0.0; 3];
+    // Each face's j₊ is the next face's j_k: its position and offset from p carry over.
+    let (mut pj, mut dj) = (at(0), sub(at(0), p));
     for k in 0..nf {
-        let (pj, pn) = (at(k), at(k + 1));
+        let pn = at(k + 1);
+        let dn = sub(pn, p);
         // Doubled area of face k and its unit normal.
-        let nn = cross(sub(pj, p), sub(pn, p));
+        let nn = cross(dj, dn);
         let l = norm(nn);
         let nt = scale(nn, 1.0 / l);
         area += 0.5 * l;
         centre = add(centre, cross(nt, sub(pn, pj)));
-        let wj = add(carry, cross(nt, sub(p, pn)));
-        carry = cross(nt, sub(pj, p));
+        // n × (p − p₊) = −(n × (p₊ − p)), exactly.
+        let wj = sub(carry, cross(nt, dn));
+        carry = cross(nt, dj);
+        (pj, dj) = (pn, dn);
         if k == 0 {
             first = wj;
         } else {

@@ -208,9 +208,10 @@ struct Fused {
     status: Vec<VertexStatus>,
     /// Gradient weights of the cached vertices in one-ring order (then the centre for ∇ᴬ).
     weights: Vec<[f64; 3]>,
-    /// The row being merged: columns and values.
+    /// The row being merged: columns and values, the first `acc_len` of them (the arrays only grow).
     acc_cols: Vec<u32>,
     acc_vals: Vec<f64>,
+    acc_len: usize,
     /// The edge normals `n̄_k` of the row's fan.
     normals: Vec<[f64; 3]>,
     /// Sorts the merged row into place.
@@ -258,15 +259,15 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
                 for i in slots.lo..slots.hi {
                     let s = merged_row(mesh, topology, averaged, &degenerate, i, f);
                     let span = starts[i] - slots.base..starts[i + 1] - slots.base;
-                    let len = f.acc_cols.len();
+                    let len = f.acc_len;
                     let len = if len > span.len() {
                         overflow = true;
                         0
                     } else {
                         let to = span.start..span.start + len;
                         let placed = f.ranker.place(
-                            &f.acc_cols,
-                            &f.acc_vals,
+                            &f.acc_cols[..len],
+                            &f.acc_vals[..len],
                             &mut slots.cols[to.clone()],
                             &mut slots.vals[to],
                         );
@@ -347,12 +348,12 @@ fn compose_fused_blocks(
                 };
                 for i in lo..hi {
                     let st = merged_row(mesh, topology, averaged, degenerate, i, f);
-                    let (at, len) = (out.cols.len(), f.acc_cols.len());
+                    let (at, len) = (out.cols.len(), f.acc_len);
                     out.cols.resize(at + len, 0);
                     out.vals.resize(at + len, 0.0);
                     let placed = f.ranker.place(
-                        &f.acc_cols,
-                        &f.acc_vals,
+                        &f.acc_cols[..len],
+                        &f.acc_vals[..len],
                         &mut out.cols[at..],
                         &mut out.vals[at..],
                     );
@@ -369,8 +370,8 @@ fn compose_fused_blocks(
     Operator::new(scheme, matrix, status)
 }
 
-/// Row `i` merged into `f.acc_cols`/`f.acc_vals`, distinct columns in no order; empty unless the
-/// row is valid.
+/// Row `i` merged into the first `f.acc_len` of `f.acc_cols`/`f.acc_vals`, distinct columns in no
+/// order; empty unless the row is valid.
 fn merged_row(
     mesh: &TriMesh,
     topology: &Topology,
@@ -384,12 +385,11 @@ fn merged_row(
         f.cslot.resize(mesh.vertex_count(), u32::MAX);
     }
     let mut st = fused_row(mesh, topology, averaged, degenerate, i, f);
-    if st.is_valid() && !f.acc_vals.iter().all(|v| v.is_finite()) {
+    if st.is_valid() && !f.acc_vals[..f.acc_len].iter().all(|v| v.is_finite()) {
         st = VertexStatus::Degenerate;
     }
     if !st.is_valid() {
-        f.acc_cols.clear();
-        f.acc_vals.clear();
+        f.acc_len = 0;
     }
     st
 }
@@ -450,8 +450,7 @@ fn fused_row(
     i: usize,
     f: &mut Fused,
 ) -> VertexStatus {
-    f.acc_cols.clear();
-    f.acc_vals.clear();
+    f.acc_len = 0;
     if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
         return s;
     }
@@ -488,6 +487,7 @@ fn fused_row(
         weights,
         acc_cols,
         acc_vals,
+        acc_len,
         normals,
         ..
     } = f;
@@ -496,8 +496,10 @@ fn fused_row(
         .iter()
         .map(|&j| topology.valence(j as usize) + usize::from(averaged))
         .sum();
-    acc_cols.resize(most, 0);
-    acc_vals.resize(most, 0.0);
+    if acc_cols.len() < most {
+        acc_cols.resize(most, 0);
+        acc_vals.resize(most, 0.0);
+    }
     let mut len = 0;
     let mut prev = normals[m - 1];
     for k in 0..m {
@@ -527,9 +529,8 @@ fn fused_row(
             put(j as u32, gw[nbrs.len()]);
         }
     }
-    acc_cols.truncate(len);
-    acc_vals.truncate(len);
-    for &c in acc_cols.iter() {
+    *acc_len = len;
+    for &c in &acc_cols[..len] {
         cslot[c as usize] = u32::MAX;
     }
     VertexStatus::Valid
