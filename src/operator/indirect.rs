@@ -500,6 +500,10 @@ fn fused_row(
         acc_cols.resize(most, 0);
         acc_vals.resize(most, 0.0);
     }
+    // Slices, not the vectors: stores through them cannot move the vectors' own pointers, so these
+    // stay in registers across the merge loop.
+    let (cslot, acc_cols, acc_vals) = (&mut cslot[..], &mut acc_cols[..], &mut acc_vals[..]);
+    let (gslot, start, weights) = (&gslot[..], &start[..], &weights[..]);
     let mut len = 0;
     let mut prev = normals[m - 1];
     for k in 0..m {
