@@ -709,54 +709,79 @@ fn indirect_laplacian_is_the_divergence_of_the_gradient() {
 
 #[test]
 fn direct_matches_the_papers_formula() {
-    // Δᴰ f against (3.5)–(3.9) transcribed literally.
-    let mesh = shapes::jittered_torus(1.0, 0.4, 24, 12, 0.3, 9);
-    let t = Topology::new(&mesh).unwrap();
-    let pos = mesh.positions();
-    let f: Vec<f64> = pos
-        .iter()
-        .map(|p| (2.0 * p[1]).cos() * p[0] + p[2])
-        .collect();
-    let lap = assemble(&mesh, &t, Scheme::Direct)
-        .unwrap()
-        .apply(&f)
-        .unwrap();
-    let area2 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
-        let (u, v) = (sub(b, a), sub(c, a));
-        (dot(u, u) * dot(v, v) - dot(u, v).powi(2)).sqrt()
-    };
-    for i in 0..mesh.vertex_count() {
-        let (ring, opp) = (t.one_ring(i), t.opposite(i));
-        let n = ring.len();
-        let (mut sum, mut area) = (0.0, 0.0);
-        for k in 0..n {
-            let (j, jp, jo) = (
-                ring[k] as usize,
-                ring[(k + 1) % n] as usize,
-                opp[k] as usize,
-            );
-            let (pi, pj, pp, po) = (pos[i], pos[j], pos[jp], pos[jo]);
-            area += area2(pi, pj, pp) / 2.0;
-            let bar = |apex: [f64; 3], fa: f64| {
-                let (a, b) = (
-                    dot(sub(apex, pj), sub(pj, pp)),
-                    dot(sub(apex, pp), sub(pp, pj)),
+    // Δᴰ f against (3.5)–(3.9) transcribed literally, on every layout of a row: distinct columns
+    // (icosahedron), valence-4 neighbours whose two opposite vertices share an entry (jittered torus;
+    // octahedron, where all four coincide), and opposite vertices that are ring vertices, whose
+    // repeated columns go through the general merge (tetrahedron).
+    let tetrahedron = TriMesh::new(
+        vec![
+            [1.0, 1.0, 1.0],
+            [1.0, -1.0, -1.0],
+            [-1.0, 1.0, -1.0],
+            [-1.0, -1.0, 1.0],
+        ],
+        vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+    )
+    .unwrap();
+    let meshes = [
+        (
+            "jittered torus",
+            shapes::jittered_torus(1.0, 0.4, 24, 12, 0.3, 9),
+        ),
+        ("icosahedron", shapes::icosahedron(1.0)),
+        ("octahedron", octahedron()),
+        ("tetrahedron", tetrahedron),
+    ];
+    for (name, mesh) in &meshes {
+        let t = Topology::new(mesh).unwrap();
+        let pos = mesh.positions();
+        let f: Vec<f64> = pos
+            .iter()
+            .map(|p| (2.0 * p[1]).cos() * p[0] + p[2])
+            .collect();
+        let op = assemble(mesh, &t, Scheme::Direct).unwrap();
+        let lap = op.apply(&f).unwrap();
+        let area2 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+            let (u, v) = (sub(b, a), sub(c, a));
+            (dot(u, u) * dot(v, v) - dot(u, v).powi(2)).sqrt()
+        };
+        for i in 0..mesh.vertex_count() {
+            assert!(op.is_valid(i), "{name} vertex {i}");
+            let (cols, _) = op.matrix().row(i);
+            assert!(cols.windows(2).all(|w| w[0] < w[1]), "{name} row {i}");
+            let (ring, opp) = (t.one_ring(i), t.opposite(i));
+            let n = ring.len();
+            let (mut sum, mut area) = (0.0, 0.0);
+            for k in 0..n {
+                let (j, jp, jo) = (
+                    ring[k] as usize,
+                    ring[(k + 1) % n] as usize,
+                    opp[k] as usize,
                 );
-                let s = area2(apex, pj, pp);
-                let nv: Vec<f64> = (0..3)
-                    .map(|c| -(a * (pp[c] - apex[c]) + b * (pj[c] - apex[c])) / s)
-                    .collect();
-                (nv, -(a * (f[jp] - fa) + b * (f[j] - fa)) / s)
-            };
-            let ((n1, f1), (n2, f2)) = (bar(pi, f[i]), bar(po, f[jo]));
-            let dn = ((0..3).map(|c| (n1[c] - n2[c]).powi(2)).sum::<f64>()).sqrt();
-            sum += (f1 - f2) / dn * norm(sub(pj, pp));
+                let (pi, pj, pp, po) = (pos[i], pos[j], pos[jp], pos[jo]);
+                area += area2(pi, pj, pp) / 2.0;
+                let bar = |apex: [f64; 3], fa: f64| {
+                    let (a, b) = (
+                        dot(sub(apex, pj), sub(pj, pp)),
+                        dot(sub(apex, pp), sub(pp, pj)),
+                    );
+                    let s = area2(apex, pj, pp);
+                    let nv: Vec<f64> = (0..3)
+                        .map(|c| -(a * (pp[c] - apex[c]) + b * (pj[c] - apex[c])) / s)
+                        .collect();
+                    (nv, -(a * (f[jp] - fa) + b * (f[j] - fa)) / s)
+                };
+                let ((n1, f1), (n2, f2)) = (bar(pi, f[i]), bar(po, f[jo]));
+                let dn = ((0..3).map(|c| (n1[c] - n2[c]).powi(2)).sum::<f64>()).sqrt();
+                sum += (f1 - f2) / dn * norm(sub(pj, pp));
+            }
+            let by_hand = sum / area;
+            assert!(
+                (lap[i] - by_hand).abs() < 1e-10 * (1.0 + by_hand.abs()),
+                "{name} vertex {i}: {} against {by_hand}",
+                lap[i]
+            );
         }
-        let by_hand = sum / area;
-        assert!(
-            (lap[i] - by_hand).abs() < 1e-10 * (1.0 + by_hand.abs()),
-            "vertex {i}"
-        );
     }
 }
 

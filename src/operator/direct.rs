@@ -18,7 +18,8 @@
 //! its link (some `p'_j` missing) is [`VertexStatus::NearBoundary`]; a degenerate fan or face across,
 //! or `n̄'_j ≈ n̄_j`, gives [`VertexStatus::Degenerate`]. Those rows are zero.
 //!
-//! Cost: O(valence) per vertex, `2n + 1` columns (the one-ring, the `p'_j`, and `p_i`).
+//! Cost: O(valence) per vertex; `2n + 1` columns (the one-ring, the `p'_j`, and `p_i`), fewer where
+//! consecutive `p'_j` coincide (at a valence-4 neighbour), which share one entry.
 // Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
 // also rejects NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]

@@ -366,10 +366,11 @@ where
 /// Assembles an `n × ncols` matrix whose row `i` has at most `bound(i)` entries. `row(i, cols, vals)`
 /// writes exactly `bound(i)` entries, in any order, columns possibly repeated (repeats are summed).
 ///
-/// Rows are written in place into arrays sized by the bounds, sorted and merged there, so nothing is
-/// copied unless some row comes out shorter (repeated columns, an invalid or non-finite row, which
-/// is left empty and in the latter case reported as [`VertexStatus::Degenerate`]); then the rows
-/// from the first short one on are moved up.
+/// Each row is written to scratch and placed into the arrays sized by the bounds sorted by column
+/// ([`Ranker`]; repeated columns are summed by a general sort instead). Nothing is copied unless some
+/// row comes out shorter (repeated columns, an invalid or non-finite row, which is left empty and in
+/// the latter case reported as [`VertexStatus::Degenerate`]); then the rows from the first short one
+/// on are moved up.
 pub(crate) fn assemble_bounded<B, F>(
     n: usize,
     ncols: usize,
