@@ -370,30 +370,6 @@ fn compose_fused_blocks(
     Operator::new(scheme, matrix, status)
 }
 
-/// Row `i` merged into the first `f.acc_len` of `f.acc_cols`/`f.acc_vals`, distinct columns in no
-/// order; empty unless the row is valid.
-fn merged_row(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    degenerate: &[bool],
-    i: usize,
-    f: &mut Fused,
-) -> VertexStatus {
-    if f.gslot.len() < mesh.vertex_count() {
-        f.gslot.resize(mesh.vertex_count(), u32::MAX);
-        f.cslot.resize(mesh.vertex_count(), u32::MAX);
-    }
-    let mut st = fused_row(mesh, topology, averaged, degenerate, i, f);
-    if st.is_valid() && !f.acc_vals[..f.acc_len].iter().all(|v| v.is_finite()) {
-        st = VertexStatus::Degenerate;
-    }
-    if !st.is_valid() {
-        f.acc_len = 0;
-    }
-    st
-}
-
 /// Forgets the block's cached gradients.
 fn end_block(f: &mut Fused) {
     for &j in &f.cached {
@@ -440,9 +416,10 @@ fn cached_gradient(
     idx
 }
 
-/// [`divergence_row`] on the cached gradient weights; leaves the merged row, unsorted, in
-/// `f.acc_cols`/`f.acc_vals`.
-fn fused_row(
+/// [`divergence_row`] on the cached gradient weights: row `i` merged into the first `f.acc_len` of
+/// `f.acc_cols`/`f.acc_vals`, distinct columns in no order; empty unless the row is valid (a
+/// non-finite row is [`VertexStatus::Degenerate`]).
+fn merged_row(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
@@ -450,6 +427,10 @@ fn fused_row(
     i: usize,
     f: &mut Fused,
 ) -> VertexStatus {
+    if f.gslot.len() < mesh.vertex_count() {
+        f.gslot.resize(mesh.vertex_count(), u32::MAX);
+        f.cslot.resize(mesh.vertex_count(), u32::MAX);
+    }
     f.acc_len = 0;
     if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
         return s;
@@ -533,9 +514,12 @@ fn fused_row(
             put(j as u32, gw[nbrs.len()]);
         }
     }
-    *acc_len = len;
     for &c in &acc_cols[..len] {
         cslot[c as usize] = u32::MAX;
     }
+    if !acc_vals[..len].iter().all(|v| v.is_finite()) {
+        return VertexStatus::Degenerate;
+    }
+    *acc_len = len;
     VertexStatus::Valid
 }
