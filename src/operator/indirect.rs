@@ -200,7 +200,7 @@ fn add_gradient_rows(
 struct Fused {
     /// Vertex → index into `start`/`status` (`u32::MAX` when not cached; reset after each block).
     gslot: Vec<u32>,
-    /// Column → slot in `acc` (`u32::MAX` when absent; reset after each row).
+    /// Column → slot in `acc_cols`/`acc_vals` (`u32::MAX` when absent; reset after each row).
     cslot: Vec<u32>,
     /// Cached vertices, their first weight in `weights`, and their gradient status.
     cached: Vec<u32>,
