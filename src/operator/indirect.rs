@@ -202,12 +202,16 @@ struct Fused {
     gslot: Vec<u32>,
     /// Column → slot in `acc_cols`/`acc_vals` (`u32::MAX` when absent; reset after each row).
     cslot: Vec<u32>,
-    /// Cached vertices, their first weight in `weights`, and their gradient status.
+    /// Cached vertices, their first entry in `cols`/`weights`, and their gradient status.
     cached: Vec<u32>,
     start: Vec<u32>,
     status: Vec<VertexStatus>,
-    /// Gradient weights of the cached vertices in one-ring order (then the centre for ∇ᴬ).
+    /// Gradient columns and weights of the cached vertices: the one-ring in order, then the centre
+    /// for ∇ᴬ.
+    cols: Vec<u32>,
     weights: Vec<[f64; 3]>,
+    /// The row's neighbours' gradients, as ranges of `cols`/`weights`.
+    spans: Vec<(u32, u32)>,
     /// The row being merged: columns and values, the first `acc_len` of them (the arrays only grow).
     acc_cols: Vec<u32>,
     acc_vals: Vec<f64>,
@@ -378,6 +382,7 @@ fn end_block(f: &mut Fused) {
     f.cached.clear();
     f.start.clear();
     f.status.clear();
+    f.cols.clear();
     f.weights.clear();
 }
 
@@ -397,6 +402,10 @@ fn cached_gradient(
     }
     let start = f.weights.len();
     let len = topology.valence(j) + usize::from(averaged);
+    f.cols.extend_from_slice(topology.one_ring(j));
+    if averaged {
+        f.cols.push(j as u32);
+    }
     f.weights.resize(start + len, [0.0; 3]);
     let w = &mut f.weights[start..];
     let mut st = if averaged {
@@ -427,9 +436,10 @@ fn merged_row(
     i: usize,
     f: &mut Fused,
 ) -> VertexStatus {
-    if f.gslot.len() < mesh.vertex_count() {
-        f.gslot.resize(mesh.vertex_count(), u32::MAX);
-        f.cslot.resize(mesh.vertex_count(), u32::MAX);
+    let n = mesh.vertex_count();
+    if f.gslot.len() < n {
+        f.gslot.resize(n, u32::MAX);
+        f.cslot.resize(n, u32::MAX);
     }
     f.acc_len = 0;
     if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
@@ -438,6 +448,9 @@ fn merged_row(
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let m = ring.len();
+    // Room for every gradient entry; the merged row is `len` long.
+    let mut most = 0;
+    f.spans.clear();
     for &j in ring {
         let j = j as usize;
         if topology.is_boundary(j) {
@@ -447,71 +460,65 @@ fn merged_row(
         if !f.status[c].is_valid() {
             return VertexStatus::Degenerate;
         }
+        let len = topology.valence(j) + usize::from(averaged);
+        f.spans.push((f.start[c], len as u32));
+        most += len;
     }
     let p = pos[i];
     // n̄_k of every face, and the doubled fan area, in one pass.
     f.normals.resize(m, [0.0; 3]);
     let mut area2 = 0.0;
-    for (k, normal) in f.normals.iter_mut().enumerate() {
-        let a = pos[ring[k] as usize];
-        let b = pos[ring[if k + 1 == m { 0 } else { k + 1 }] as usize];
+    let mut a = pos[ring[0] as usize];
+    let next = ring[1..].iter().chain(&ring[..1]);
+    for (normal, &jn) in f.normals.iter_mut().zip(next) {
+        let b = pos[jn as usize];
         let nn = cross(sub(a, p), sub(b, p));
         let l = norm(nn);
         *normal = scale(cross(sub(b, a), nn), 1.0 / l);
         area2 += l;
+        a = b;
     }
     let s = 1.0 / area2;
     let Fused {
-        gslot,
         cslot,
-        start,
+        cols,
         weights,
+        spans,
         acc_cols,
         acc_vals,
         acc_len,
         normals,
         ..
     } = f;
-    // Room for every gradient entry; the merged row is `len` long.
-    let most: usize = ring
-        .iter()
-        .map(|&j| topology.valence(j as usize) + usize::from(averaged))
-        .sum();
     if acc_cols.len() < most {
         acc_cols.resize(most, 0);
         acc_vals.resize(most, 0.0);
     }
-    // Slices, not the vectors: stores through them cannot move the vectors' own pointers, so these
-    // stay in registers across the merge loop.
+    // Every column is a vertex (`cslot` has one slot per vertex), and the row is never longer than
+    // its `most` entries, so the unchecked accesses below stay in bounds.
+    debug_assert!(cslot.len() >= n && acc_cols.len() >= most && acc_vals.len() >= most);
     let (cslot, acc_cols, acc_vals) = (&mut cslot[..], &mut acc_cols[..], &mut acc_vals[..]);
-    let (gslot, start, weights) = (&gslot[..], &start[..], &weights[..]);
     let mut len = 0;
     let mut prev = normals[m - 1];
-    for k in 0..m {
-        let cur = normals[k];
+    for (&cur, &(at, count)) in normals.iter().zip(spans.iter()) {
         let w = scale(add(prev, cur), s);
         prev = cur;
-        let j = ring[k] as usize;
-        let at = start[gslot[j] as usize] as usize;
-        let nbrs = topology.one_ring(j);
-        let gw = &weights[at..at + nbrs.len() + usize::from(averaged)];
-        let mut put = |c: u32, g: [f64; 3]| {
+        let span = at as usize..(at + count) as usize;
+        for (&c, g) in cols[span.clone()].iter().zip(&weights[span]) {
             let v = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
-            let sl = &mut cslot[c as usize];
-            if *sl == u32::MAX {
-                *sl = len as u32;
-                acc_cols[len] = c;
-                acc_vals[len] = v;
-                len += 1;
-            } else {
-                acc_vals[*sl as usize] += v;
+            debug_assert!((c as usize) < n && len < most);
+            // SAFETY: `c < n ≤ cslot.len()` and `len < most ≤ acc_*.len()` (see above).
+            unsafe {
+                let sl = cslot.get_unchecked_mut(c as usize);
+                if *sl == u32::MAX {
+                    *sl = len as u32;
+                    *acc_cols.get_unchecked_mut(len) = c;
+                    *acc_vals.get_unchecked_mut(len) = v;
+                    len += 1;
+                } else {
+                    *acc_vals.get_unchecked_mut(*sl as usize) += v;
+                }
             }
-        };
-        for (&c, &g) in nbrs.iter().zip(gw) {
-            put(c, g);
-        }
-        if averaged {
-            put(j as u32, gw[nbrs.len()]);
         }
     }
     for &c in &acc_cols[..len] {

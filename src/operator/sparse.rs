@@ -575,16 +575,46 @@ fn sort_and_merge(
 }
 
 /// Sorts rows of distinct columns by placing each entry at its rank (the number of smaller columns),
-/// counted four columns at a time in SIMD lanes: no branches and no moves, several times fewer
-/// instructions than a comparison sort on the 13 to 19 columns of a two-ring row. Equal columns are
-/// detected, not merged: the ranks then sum to less than `0 + 1 + … + (n − 1)`.
-#[derive(Default)]
+/// counted in SIMD lanes: no branches and no moves, several times fewer instructions than a
+/// comparison sort on the 13 to 19 columns of a two-ring row. Equal columns are detected, not
+/// merged: the ranks then sum to less than `0 + 1 + … + (n − 1)`. Where the processor has AVX2
+/// (checked once, when the ranker is made), the lanes are eight wide instead of four; the ranks,
+/// integers, are the same either way.
 pub(crate) struct Ranker {
-    /// The ranks, four columns to an entry (the last padded).
-    ranks: Vec<[i32; 4]>,
+    /// Ranks of rows longer than [`Ranker::WIDEST`].
+    ranks: Vec<i32>,
+    avx2: bool,
+}
+
+impl Default for Ranker {
+    fn default() -> Self {
+        Self {
+            ranks: Vec::new(),
+            avx2: has_avx2(),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn has_avx2() -> bool {
+    false
 }
 
 impl Ranker {
+    /// The ranker without AVX2, to test both paths on one machine.
+    #[cfg(test)]
+    fn portable() -> Self {
+        Self {
+            ranks: Vec::new(),
+            avx2: false,
+        }
+    }
+
     /// Writes `(cols[k], vals[k])` into `out_cols`/`out_vals` (of the same length) sorted by column;
     /// returns `false`, having written nothing, when two columns are equal.
     pub(crate) fn place(
@@ -596,77 +626,152 @@ impl Ranker {
     ) -> bool {
         let n = cols.len();
         debug_assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
-        self.ranks.clear();
-        // With the number of four-column chunks known at compile time, keys and ranks stay in
+        // With the number of eight-column chunks known at compile time, keys and ranks stay in
         // registers.
-        let total = match n.div_ceil(4) {
-            0 => 0,
-            1 => self.rank::<1>(cols),
-            2 => self.rank::<2>(cols),
-            3 => self.rank::<3>(cols),
-            4 => self.rank::<4>(cols),
-            5 => self.rank::<5>(cols),
-            6 => self.rank::<6>(cols),
-            7 => self.rank::<7>(cols),
-            8 => self.rank::<8>(cols),
+        match n.div_ceil(8) {
+            0 => true,
+            1 => self.place_in::<1>(cols, vals, out_cols, out_vals),
+            2 => self.place_in::<2>(cols, vals, out_cols, out_vals),
+            3 => self.place_in::<3>(cols, vals, out_cols, out_vals),
+            4 => self.place_in::<4>(cols, vals, out_cols, out_vals),
+            5 => self.place_in::<5>(cols, vals, out_cols, out_vals),
+            6 => self.place_in::<6>(cols, vals, out_cols, out_vals),
             _ => {
-                for chunk in cols.chunks(32) {
-                    self.rank_chunks::<8>(chunk, cols);
+                let mut ranks = std::mem::take(&mut self.ranks);
+                ranks.clear();
+                for part in cols.chunks(48) {
+                    let r = self.rank::<6>(part, cols);
+                    ranks.extend_from_slice(&r.as_flattened()[..part.len()]);
                 }
-                self.ranks
-                    .as_flattened()
-                    .iter()
-                    .map(|&r| r as usize)
-                    .sum::<usize>()
-                    - (4 * self.ranks.len() - n) * n
-            }
-        };
-        if total != n * n.saturating_sub(1) / 2 {
-            return false;
-        }
-        let ranks = self.ranks.as_flattened();
-        for ((&r, &c), &v) in ranks.iter().zip(cols).zip(vals) {
-            out_cols[r as usize] = c;
-            out_vals[r as usize] = v;
-        }
-        true
-    }
-
-    /// Ranks all of `cols` (at most `4C` of them), returning the sum of the ranks.
-    fn rank<const C: usize>(&mut self, cols: &[u32]) -> usize {
-        let n = cols.len();
-        self.rank_chunks::<C>(cols, cols);
-        let total: usize = self.ranks.as_flattened().iter().map(|&r| r as usize).sum();
-        // Padding lanes have rank n.
-        total - (4 * C - n) * n
-    }
-
-    /// Appends the ranks among `all` of the columns `part` (at most `4C`), in chunks of four.
-    fn rank_chunks<const C: usize>(&mut self, part: &[u32], all: &[u32]) {
-        use wide::{i32x4, CmpGt};
-        // Flipping the top bit orders u32 as i32 (the lanes compare signed); padding lanes, at
-        // i32::MAX, are greater than every column (columns are below u32::MAX).
-        let flip = |c: u32| (c ^ 0x8000_0000) as i32;
-        let mut lanes = [[i32::MAX; 4]; C];
-        for (lane, &c) in lanes.as_flattened_mut().iter_mut().zip(part) {
-            *lane = flip(c);
-        }
-        let keys = lanes.map(i32x4::new);
-        let mut ranks = [i32x4::ZERO; C];
-        for &c in all {
-            let c = i32x4::splat(flip(c));
-            for (rank, key) in ranks.iter_mut().zip(&keys) {
-                // True lanes are −1.
-                *rank -= key.cmp_gt(c);
+                let placed = scatter(&ranks, cols, vals, out_cols, out_vals);
+                self.ranks = ranks;
+                placed
             }
         }
-        self.ranks.extend(
-            ranks
-                .iter()
-                .map(|r| r.to_array())
-                .take(part.len().div_ceil(4)),
-        );
     }
+
+    /// [`Ranker::place`] for rows of at most `8C` columns.
+    #[inline(always)]
+    fn place_in<const C: usize>(
+        &self,
+        cols: &[u32],
+        vals: &[f64],
+        out_cols: &mut [u32],
+        out_vals: &mut [f64],
+    ) -> bool {
+        let ranks = self.rank::<C>(cols, cols);
+        scatter(
+            &ranks.as_flattened()[..cols.len()],
+            cols,
+            vals,
+            out_cols,
+            out_vals,
+        )
+    }
+
+    /// The ranks among `all` of the columns `part` (at most `8C`); lanes past `part` are padding.
+    #[inline(always)]
+    fn rank<const C: usize>(&self, part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: AVX2 was detected when the ranker was made.
+            return unsafe { rank_avx2::<C>(part, all) };
+        }
+        rank_portable::<C>(part, all)
+    }
+}
+
+/// Writes each entry at its rank, unless the ranks show a repeated column.
+#[inline(always)]
+fn scatter(
+    ranks: &[i32],
+    cols: &[u32],
+    vals: &[f64],
+    out_cols: &mut [u32],
+    out_vals: &mut [f64],
+) -> bool {
+    let n = cols.len();
+    let total: usize = ranks.iter().map(|&r| r as usize).sum();
+    if total != n * n.saturating_sub(1) / 2 {
+        return false;
+    }
+    for ((&r, &c), &v) in ranks.iter().zip(cols).zip(vals) {
+        out_cols[r as usize] = c;
+        out_vals[r as usize] = v;
+    }
+    true
+}
+
+/// Flipping the top bit orders u32 as i32 (vector compares are signed). Padding lanes, at
+/// i32::MAX, are greater than every column (columns are below u32::MAX).
+#[inline(always)]
+fn padded_keys<const C: usize>(part: &[u32]) -> [[i32; 8]; C] {
+    let mut keys = [[i32::MAX; 8]; C];
+    for (key, &c) in keys.as_flattened_mut().iter_mut().zip(part) {
+        *key = (c ^ 0x8000_0000) as i32;
+    }
+    keys
+}
+
+/// Lane `k` counts the columns of `all` smaller than `part[k]`, four lanes to a vector.
+#[inline(always)]
+fn rank_portable<const C: usize>(part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
+    use wide::{i32x4, CmpGt};
+    let keys = padded_keys::<C>(part);
+    let mut lo = [i32x4::ZERO; C];
+    let mut hi = [i32x4::ZERO; C];
+    let split = |k: &[i32; 8]| {
+        (
+            i32x4::new([k[0], k[1], k[2], k[3]]),
+            i32x4::new([k[4], k[5], k[6], k[7]]),
+        )
+    };
+    let keys = keys.map(|k| split(&k));
+    for &c in all {
+        let c = i32x4::splat((c ^ 0x8000_0000) as i32);
+        for ((l, h), (kl, kh)) in lo.iter_mut().zip(hi.iter_mut()).zip(&keys) {
+            // True lanes are −1.
+            *l -= kl.cmp_gt(c);
+            *h -= kh.cmp_gt(c);
+        }
+    }
+    let mut ranks = [[0i32; 8]; C];
+    for ((r, l), h) in ranks.iter_mut().zip(&lo).zip(&hi) {
+        r[..4].copy_from_slice(&l.to_array());
+        r[4..].copy_from_slice(&h.to_array());
+    }
+    ranks
+}
+
+/// [`rank_portable`] eight lanes to a vector.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rank_avx2<const C: usize>(part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
+    use std::arch::x86_64::{
+        __m256i, _mm256_cmpgt_epi32, _mm256_loadu_si256, _mm256_set1_epi32, _mm256_setzero_si256,
+        _mm256_storeu_si256, _mm256_sub_epi32,
+    };
+    let lanes = padded_keys::<C>(part);
+    let mut keys = [_mm256_setzero_si256(); C];
+    for (key, lane) in keys.iter_mut().zip(&lanes) {
+        *key = _mm256_loadu_si256(lane.as_ptr().cast::<__m256i>());
+    }
+    let mut ranks = [_mm256_setzero_si256(); C];
+    for &c in all {
+        let c = _mm256_set1_epi32((c ^ 0x8000_0000) as i32);
+        for (rank, key) in ranks.iter_mut().zip(&keys) {
+            // True lanes are −1.
+            *rank = _mm256_sub_epi32(*rank, _mm256_cmpgt_epi32(*key, c));
+        }
+    }
+    let mut out = [[0i32; 8]; C];
+    for (o, rank) in out.iter_mut().zip(&ranks) {
+        _mm256_storeu_si256(o.as_mut_ptr().cast::<__m256i>(), *rank);
+    }
+    out
 }
 
 /// Rows assembled by one parallel block, before they are joined: each row's length, the rows'
@@ -747,9 +852,15 @@ mod tests {
 
     #[test]
     fn ranker_sorts_distinct_columns_and_refuses_repeats() {
+        // The detected path (AVX2 where the processor has it) and the portable one.
+        for mut ranker in [Ranker::default(), Ranker::portable()] {
+            check_ranker(&mut ranker);
+        }
+    }
+
+    fn check_ranker(ranker: &mut Ranker) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut ranker = Ranker::default();
-        for n in 0..80 {
+        for n in 0..150 {
             // Distinct columns across the whole u32 range (the top bit is where signed lanes
             // would go wrong), shuffled, with values that travel along.
             let mut cols: Vec<u32> = (0..n as u32)
