@@ -6,7 +6,8 @@
 //! `∇_T f = Σ_{v∈T} f_v ∇φ_v` with `∇φ_v = n_T × e_v / (2A_T)`, `e_v` the edge opposite `v` walked
 //! counter-clockwise and `n_T` the unit face normal — the paper's dot-product form, written with a
 //! cross product. The vertex gradient is the area average (4.2) `∇ᴬf(p_i) = Σ_T A_T ∇_T f / 𝒜(p_i)`,
-//! so each face contributes `½ n_T × e_v` and only the total area is divided by.
+//! so each face contributes `½ n_T × e_v` and only the total area is divided by. The centre's weight
+//! is minus the sum of the neighbours', since the gradient of a constant is zero.
 //!
 //! **Boundary:** the area average over an open fan is still well defined, exact for linear `f` on a
 //! plane and first-order accurate, so boundary vertices get it with status [`VertexStatus::Valid`].
@@ -64,7 +65,7 @@ pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator
     Ok(Operator::new(Scheme::AveragedGradient, matrix, status))
 }
 
-/// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre), arriving zeroed.
+/// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre).
 fn averaged_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
     averaged_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
 }
@@ -78,52 +79,74 @@ pub(crate) fn averaged_row_with(
     w: &mut [[f64; 3]],
     degenerate: impl Fn(usize) -> bool,
 ) -> VertexStatus {
+    averaged_fan::<false>(mesh, topology, i, w, &mut [], degenerate).0
+}
+
+/// Of the fan face `(p_i, p_j, p_{j₊})`, given `dj = p_j − p_i` and `dn = p_{j₊} − p_i`: `a = n × dj`
+/// and `b = n × dn`, with `n` the unit normal, and the doubled area. ∇ᴬ is made of them
+/// (`∇φ_{j₊} = a/(2A)`, `∇φ_j = −b/(2A)` on the face), and so is (3.6)'s outward normal of the
+/// edge `[p_j p_{j₊}]`, `n̄ = (dn − dj) × n = a − b`, which Δᴬ and Δᴸ take from here too.
+#[inline(always)]
+pub(crate) fn fan_face_crosses(dj: [f64; 3], dn: [f64; 3]) -> ([f64; 3], [f64; 3], f64) {
+    let nn = cross(dj, dn);
+    let l = norm(nn);
+    let nt = scale(nn, 1.0 / l);
+    (cross(nt, dj), cross(nt, dn), l)
+}
+
+/// ∇ᴬ's weights at vertex `i` into `w` (all written when valid) and the fan's doubled area; with
+/// `NORMALS`, also each face's edge normal `n̄_k` ([`fan_face_crosses`]) into `normals[k]`.
+#[inline(always)]
+pub(crate) fn averaged_fan<const NORMALS: bool>(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    w: &mut [[f64; 3]],
+    normals: &mut [[f64; 3]],
+    degenerate: impl Fn(usize) -> bool,
+) -> (VertexStatus, f64) {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let faces = topology.fan_faces(i);
     let m = ring.len();
     if m == 0 {
-        return VertexStatus::Isolated;
+        return (VertexStatus::Isolated, 0.0);
     }
     if faces
         .iter()
         .any(|&f| f != NO_VERTEX && degenerate(f as usize))
     {
-        return VertexStatus::Degenerate;
+        return (VertexStatus::Degenerate, 0.0);
     }
     let nf = topology.face_valence(i);
     let p = pos[i];
     let at = |k: usize| pos[ring[if k >= m { k - m } else { k }] as usize];
-    // One pass over the faces: the weights are summed unscaled and divided by the total area at the
-    // end (the same products in the same order as dividing face by face).
-    let mut area = 0.0;
-    let mut centre = [0.0; 3];
+    // One pass over the faces: each face's weights are summed unscaled and divided by the total
+    // area at the end.
+    let mut area2 = 0.0;
     // Contribution of the previous face to its j₊ (the current j_k); none before the first face of
     // an open fan.
     let mut carry = [0.0; 3];
     let mut first = [0.0; 3];
-    // Each face's j₊ is the next face's j_k: its position and offset from p carry over.
-    let (mut pj, mut dj) = (at(0), sub(at(0), p));
+    // Each face's j₊ is the next face's j_k: its offset from p carries over.
+    let mut dj = sub(at(0), p);
     for k in 0..nf {
-        let pn = at(k + 1);
-        let dn = sub(pn, p);
-        // Doubled area of face k and its unit normal.
-        let nn = cross(dj, dn);
-        let l = norm(nn);
-        let nt = scale(nn, 1.0 / l);
-        area += 0.5 * l;
-        centre = add(centre, cross(nt, sub(pn, pj)));
-        // n × (p − p₊) = −(n × (p₊ − p)), exactly.
-        let wj = sub(carry, cross(nt, dn));
-        carry = cross(nt, dj);
-        (pj, dj) = (pn, dn);
+        let dn = sub(at(k + 1), p);
+        let (a, b, l) = fan_face_crosses(dj, dn);
+        area2 += l;
+        let wj = sub(carry, b);
+        if NORMALS {
+            normals[k] = sub(a, b);
+        }
+        carry = a;
+        dj = dn;
         if k == 0 {
             first = wj;
         } else {
             w[k] = wj;
         }
     }
-    let s = 0.5 / area;
+    let s = 1.0 / area2;
     for wk in &mut w[1..nf] {
         *wk = scale(*wk, s);
     }
@@ -134,8 +157,34 @@ pub(crate) fn averaged_row_with(
         w[0] = scale(first, s);
         w[m - 1] = scale(carry, s);
     }
-    w[m] = scale(centre, s);
-    VertexStatus::Valid
+    // The gradient of a constant is zero: the centre's weight balances the others.
+    w[m] = w[..m].iter().fold([0.0; 3], |c, &wk| sub(c, wk));
+    (VertexStatus::Valid, area2)
+}
+
+/// The edge normals `n̄_k` ([`fan_face_crosses`]) of interior vertex `i`'s fan into `normals`, and
+/// its doubled area.
+#[inline]
+pub(crate) fn fan_normals(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    normals: &mut [[f64; 3]],
+) -> f64 {
+    let pos = mesh.positions();
+    let ring = topology.one_ring(i);
+    let p = pos[i];
+    let mut area2 = 0.0;
+    let mut dj = sub(pos[ring[0] as usize], p);
+    let next = ring[1..].iter().chain(&ring[..1]);
+    for (normal, &jn) in normals.iter_mut().zip(next) {
+        let dn = sub(pos[jn as usize], p);
+        let (a, b, l) = fan_face_crosses(dj, dn);
+        *normal = sub(a, b);
+        area2 += l;
+        dj = dn;
+    }
+    area2
 }
 
 /// Assembles a `3N × N` gradient whose three rows at vertex `i` share the pattern `one_ring(i)`
@@ -263,7 +312,7 @@ fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -
     loop_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
 }
 
-/// ∇ᴸ's weights at vertex `i`: `w[k]` for neighbour `k` (no centre entry), arriving zeroed; face
+/// ∇ᴸ's weights at vertex `i`: `w[k]` for neighbour `k` (no centre entry; all written when valid); face
 /// degeneracy from `degenerate(f)` (see [`averaged_row_with`]).
 pub(crate) fn loop_row_with(
     mesh: &TriMesh,

@@ -3,7 +3,8 @@
 //! `Δf(p_i) = 1/(2𝒜(p_i)) Σ_j n̄_jᵀ [∇f(p_j) + ∇f(p_{j₊})]`,
 //!
 //! with `n̄_j` the outward normal of the edge `[p_j p_{j₊}]` in the face `(i, j, j₊)`, of length
-//! `‖p_j − p_{j₊}‖` ((3.6); computed as `e × N/‖N‖`, `e = p_{j₊} − p_j`, `N` the face normal), and
+//! `‖p_j − p_{j₊}‖` ((3.6); computed as `e × n`, `e = p_{j₊} − p_j`, `n` the unit face normal, from
+//! the two cross products ∇ᴬ is made of, [`super::gradient::fan_face_crosses`]), and
 //! `𝒜(p_i)` the total area of the fan. The gradient is ∇ᴬ (4.2) for Δᴬ, ∇ᴸ (Section 4.2) for Δᴸ
 //! ([`super::gradient`]); the row is composed from the gradient operator's rows, so
 //! `Δ = D·G` exactly, with `D` the `N × 3N` edge-flux matrix. Neighbour `j_k` receives
@@ -29,9 +30,11 @@
 use std::cell::RefCell;
 
 use crate::error::Result;
-use crate::geometry::{add, cross, norm, scale, sub};
+use crate::geometry::{add, scale, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::gradient::{averaged_row_with, loop_row_with, ring_status_with};
+use crate::operator::gradient::{
+    averaged_fan, averaged_row_with, fan_face_crosses, fan_normals, loop_row_with, ring_status_with,
+};
 use crate::operator::sparse::{join_blocks, BoundedRows, Ranker, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
@@ -115,12 +118,10 @@ pub(crate) fn divergence_row(
     }
     let p = pos[i];
     let at = |k: usize| pos[ring[k % m] as usize];
-    // Doubled area of face (i, j_k, j_{k+1}) and its n̄_k = e × N / ‖N‖.
+    // n̄_k of face (i, j_k, j_{k+1}), and its doubled area.
     let face = |k: usize| {
-        let (a, b) = (at(k), at(k + 1));
-        let nn = cross(sub(a, p), sub(b, p));
-        let l = norm(nn);
-        (scale(cross(sub(b, a), nn), 1.0 / l), l)
+        let (a, b, l) = fan_face_crosses(sub(at(k), p), sub(at(k + 1), p));
+        (sub(a, b), l)
     };
     let area2: f64 = (0..m).map(|k| face(k).1).sum();
     // 1/(2𝒜) = 1/area2.
@@ -195,29 +196,37 @@ fn add_gradient_rows(
     }
 }
 
-/// Per-block gradient cache and row merge state of [`compose_fused`].
+/// Per-block state of [`compose_fused`]: the gradients of the block's vertices `lo..hi`, with the
+/// edge normals and doubled area of their fans; the gradients of halo vertices (outside the block,
+/// neighbours of its rows), computed on first use; and the row being merged.
 #[derive(Default)]
 struct Fused {
-    /// Vertex → index into `start`/`status` (`u32::MAX` when not cached; reset after each block).
+    lo: usize,
+    hi: usize,
+    /// `ring_offsets[lo]`: block vertex `j`'s gradient weights start at
+    /// `ring_offsets[j] − base + (j − lo)` for ∇ᴬ (one per neighbour, then the centre) and at
+    /// `ring_offsets[j] − base` for ∇ᴸ; its edge normals at `ring_offsets[j] − base`.
+    base: usize,
+    /// Gradient status and doubled fan area of each block vertex.
+    status: Vec<VertexStatus>,
+    area2: Vec<f64>,
+    normals: Vec<[f64; 3]>,
+    /// The block's gradient weights, then the halo's.
+    weights: Vec<[f64; 3]>,
+    /// Halo vertex → index into `halo`/`halo_at`/`halo_status` (`u32::MAX` when not cached;
+    /// reset after each block).
     gslot: Vec<u32>,
+    halo: Vec<u32>,
+    halo_at: Vec<u32>,
+    halo_status: Vec<VertexStatus>,
+    /// Where the row's neighbours' weights start in `weights`.
+    spans: Vec<u32>,
     /// Column → slot in `acc_cols`/`acc_vals` (`u32::MAX` when absent; reset after each row).
     cslot: Vec<u32>,
-    /// Cached vertices, their first entry in `cols`/`weights`, and their gradient status.
-    cached: Vec<u32>,
-    start: Vec<u32>,
-    status: Vec<VertexStatus>,
-    /// Gradient columns and weights of the cached vertices: the one-ring in order, then the centre
-    /// for ∇ᴬ.
-    cols: Vec<u32>,
-    weights: Vec<[f64; 3]>,
-    /// The row's neighbours' gradients, as ranges of `cols`/`weights`.
-    spans: Vec<(u32, u32)>,
     /// The row being merged: columns and values, the first `acc_len` of them (the arrays only grow).
     acc_cols: Vec<u32>,
     acc_vals: Vec<f64>,
     acc_len: usize,
-    /// The edge normals `n̄_k` of the row's fan.
-    normals: Vec<[f64; 3]>,
     /// Sorts the merged row into place.
     ranker: Ranker,
 }
@@ -226,9 +235,10 @@ thread_local! {
     static FUSED: RefCell<Fused> = RefCell::new(Fused::default());
 }
 
-/// Δᴬ (`averaged`) or Δᴸ without the gradient matrix: each block of rows computes the gradient
-/// weights of the vertices it touches once (a halo of neighbours is recomputed by adjacent blocks),
-/// keeps them in a small cache, and writes its two-ring rows merged and sorted. The arithmetic is the
+/// Δᴬ (`averaged`) or Δᴸ without the gradient matrix: each block of rows first computes the
+/// gradients of its own vertices, with their fans' edge normals (for ∇ᴬ in the same pass over the
+/// faces), then writes its two-ring rows merged and sorted, computing the gradients of halo
+/// neighbours outside the block on first use (adjacent blocks compute them again). The arithmetic is the
 /// same as composing with the assembled gradient, entry for entry and in the same order, so the
 /// result equals `divergence_of(gradient)`, which would write and re-read a `3N × N` matrix larger
 /// than the result.
@@ -259,6 +269,7 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
         .map(|slots| {
             FUSED.with(|cell| {
                 let f = &mut *cell.borrow_mut();
+                begin_block(mesh, topology, averaged, &degenerate, slots.lo, slots.hi, f);
                 let (mut exact, mut overflow) = (true, false);
                 for i in slots.lo..slots.hi {
                     let s = merged_row(mesh, topology, averaged, &degenerate, i, f);
@@ -344,6 +355,7 @@ fn compose_fused_blocks(
             let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
             FUSED.with(|cell| {
                 let f = &mut *cell.borrow_mut();
+                begin_block(mesh, topology, averaged, degenerate, lo, hi, f);
                 let mut out = RowBlock {
                     lens: Vec::with_capacity(hi - lo),
                     cols: Vec::with_capacity((hi - lo) * 20),
@@ -374,60 +386,113 @@ fn compose_fused_blocks(
     Operator::new(scheme, matrix, status)
 }
 
-/// Forgets the block's cached gradients.
-fn end_block(f: &mut Fused) {
-    for &j in &f.cached {
-        f.gslot[j as usize] = u32::MAX;
+/// Computes the gradients of the block's vertices `lo..hi`, and the edge normals and doubled area
+/// of their fans (for ∇ᴬ in the same pass over the faces).
+fn begin_block(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    degenerate: &[bool],
+    lo: usize,
+    hi: usize,
+    f: &mut Fused,
+) {
+    let n = mesh.vertex_count();
+    if f.gslot.len() < n {
+        f.gslot.resize(n, u32::MAX);
+        f.cslot.resize(n, u32::MAX);
     }
-    f.cached.clear();
-    f.start.clear();
+    let (offsets, _) = topology.ring_arrays();
+    let c = usize::from(averaged);
+    let base = offsets[lo] as usize;
+    let ring_len = offsets[hi] as usize - base;
+    (f.lo, f.hi, f.base) = (lo, hi, base);
+    // Every entry of a valid vertex is written before it is read, so the arrays are only grown,
+    // never cleared.
+    f.weights.resize(ring_len + c * (hi - lo), [0.0; 3]);
+    if f.normals.len() < ring_len {
+        f.normals.resize(ring_len, [0.0; 3]);
+    }
     f.status.clear();
-    f.cols.clear();
-    f.weights.clear();
+    f.area2.clear();
+    for j in lo..hi {
+        let (r0, r1) = (offsets[j] as usize - base, offsets[j + 1] as usize - base);
+        let at = r0 + c * (j - lo);
+        let w = &mut f.weights[at..r1 + c * (j - lo + 1)];
+        let normals = &mut f.normals[r0..r1];
+        let (mut st, area2) = if averaged {
+            averaged_fan::<true>(mesh, topology, j, w, normals, |t| degenerate[t])
+        } else {
+            let st = loop_row_with(mesh, topology, j, w, |t| degenerate[t]);
+            // The row at `j` needs its fan's normals even where ∇ᴸ(p_j) is degenerate.
+            let area2 = if ring_status_with(topology, j, |t| degenerate[t]).is_none() {
+                fan_normals(mesh, topology, j, normals)
+            } else {
+                0.0
+            };
+            (st, area2)
+        };
+        // As the gradient assembly does: a non-finite gradient is degenerate.
+        if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
+            st = VertexStatus::Degenerate;
+        }
+        f.status.push(st);
+        f.area2.push(area2);
+    }
 }
 
-/// The cache index of vertex `j`'s gradient, computing it on first use.
+/// Forgets the block's halo.
+fn end_block(f: &mut Fused) {
+    for &j in &f.halo {
+        f.gslot[j as usize] = u32::MAX;
+    }
+    f.halo.clear();
+    f.halo_at.clear();
+    f.halo_status.clear();
+}
+
+/// Where vertex `j`'s gradient weights start in `f.weights`, and its status; a halo vertex's are
+/// computed on first use.
 #[inline]
-fn cached_gradient(
+fn gradient_at(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
     degenerate: &[bool],
     j: usize,
     f: &mut Fused,
-) -> usize {
+) -> (usize, VertexStatus) {
+    let c = usize::from(averaged);
+    if (f.lo..f.hi).contains(&j) {
+        let at = topology.ring_arrays().0[j] as usize - f.base + c * (j - f.lo);
+        return (at, f.status[j - f.lo]);
+    }
     let slot = f.gslot[j];
     if slot != u32::MAX {
-        return slot as usize;
+        let h = slot as usize;
+        return (f.halo_at[h] as usize, f.halo_status[h]);
     }
-    let start = f.weights.len();
-    let len = topology.valence(j) + usize::from(averaged);
-    f.cols.extend_from_slice(topology.one_ring(j));
-    if averaged {
-        f.cols.push(j as u32);
-    }
-    f.weights.resize(start + len, [0.0; 3]);
-    let w = &mut f.weights[start..];
+    let at = f.weights.len();
+    f.weights.resize(at + topology.valence(j) + c, [0.0; 3]);
+    let w = &mut f.weights[at..];
     let mut st = if averaged {
-        averaged_row_with(mesh, topology, j, w, |f| degenerate[f])
+        averaged_row_with(mesh, topology, j, w, |t| degenerate[t])
     } else {
-        loop_row_with(mesh, topology, j, w, |f| degenerate[f])
+        loop_row_with(mesh, topology, j, w, |t| degenerate[t])
     };
-    // As the gradient assembly does: a non-finite gradient is degenerate.
     if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
         st = VertexStatus::Degenerate;
     }
-    let idx = f.cached.len();
-    f.gslot[j] = idx as u32;
-    f.cached.push(j as u32);
-    f.start.push(start as u32);
-    f.status.push(st);
-    idx
+    f.gslot[j] = f.halo.len() as u32;
+    f.halo.push(j as u32);
+    f.halo_at.push(at as u32);
+    f.halo_status.push(st);
+    (at, st)
 }
 
-/// [`divergence_row`] on the cached gradient weights: row `i` merged into the first `f.acc_len` of
-/// `f.acc_cols`/`f.acc_vals`, distinct columns in no order; empty unless the row is valid (a
-/// non-finite row is [`VertexStatus::Degenerate`]).
+/// [`divergence_row`] on the block's gradients: row `i` (in the block) merged into the first
+/// `f.acc_len` of `f.acc_cols`/`f.acc_vals`, distinct columns in no order; empty unless the row is
+/// valid (a non-finite row is [`VertexStatus::Degenerate`]).
 fn merged_row(
     mesh: &TriMesh,
     topology: &Topology,
@@ -436,18 +501,12 @@ fn merged_row(
     i: usize,
     f: &mut Fused,
 ) -> VertexStatus {
-    let n = mesh.vertex_count();
-    if f.gslot.len() < n {
-        f.gslot.resize(n, u32::MAX);
-        f.cslot.resize(n, u32::MAX);
-    }
     f.acc_len = 0;
     if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
         return s;
     }
-    let pos = mesh.positions();
+    let c = usize::from(averaged);
     let ring = topology.one_ring(i);
-    let m = ring.len();
     // Room for every gradient entry; the merged row is `len` long.
     let mut most = 0;
     f.spans.clear();
@@ -456,38 +515,23 @@ fn merged_row(
         if topology.is_boundary(j) {
             return VertexStatus::NearBoundary;
         }
-        let c = cached_gradient(mesh, topology, averaged, degenerate, j, f);
-        if !f.status[c].is_valid() {
+        let (at, st) = gradient_at(mesh, topology, averaged, degenerate, j, f);
+        if !st.is_valid() {
             return VertexStatus::Degenerate;
         }
-        let len = topology.valence(j) + usize::from(averaged);
-        f.spans.push((f.start[c], len as u32));
-        most += len;
+        f.spans.push(at as u32);
+        most += topology.valence(j) + c;
     }
-    let p = pos[i];
-    // n̄_k of every face, and the doubled fan area, in one pass.
-    f.normals.resize(m, [0.0; 3]);
-    let mut area2 = 0.0;
-    let mut a = pos[ring[0] as usize];
-    let next = ring[1..].iter().chain(&ring[..1]);
-    for (normal, &jn) in f.normals.iter_mut().zip(next) {
-        let b = pos[jn as usize];
-        let nn = cross(sub(a, p), sub(b, p));
-        let l = norm(nn);
-        *normal = scale(cross(sub(b, a), nn), 1.0 / l);
-        area2 += l;
-        a = b;
-    }
-    let s = 1.0 / area2;
+    let r0 = topology.ring_arrays().0[i] as usize - f.base;
+    let normals = &f.normals[r0..r0 + ring.len()];
+    let s = 1.0 / f.area2[i - f.lo];
     let Fused {
-        cslot,
-        cols,
         weights,
         spans,
+        cslot,
         acc_cols,
         acc_vals,
         acc_len,
-        normals,
         ..
     } = f;
     if acc_cols.len() < most {
@@ -496,33 +540,42 @@ fn merged_row(
     }
     // Every column is a vertex (`cslot` has one slot per vertex), and the row is never longer than
     // its `most` entries, so the unchecked accesses below stay in bounds.
+    let n = mesh.vertex_count();
     debug_assert!(cslot.len() >= n && acc_cols.len() >= most && acc_vals.len() >= most);
     let (cslot, acc_cols, acc_vals) = (&mut cslot[..], &mut acc_cols[..], &mut acc_vals[..]);
     let mut len = 0;
-    let mut prev = normals[m - 1];
-    for (&cur, &(at, count)) in normals.iter().zip(spans.iter()) {
-        let w = scale(add(prev, cur), s);
-        prev = cur;
-        let span = at as usize..(at + count) as usize;
-        for (&c, g) in cols[span.clone()].iter().zip(&weights[span]) {
-            let v = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
-            debug_assert!((c as usize) < n && len < most);
-            // SAFETY: `c < n ≤ cslot.len()` and `len < most ≤ acc_*.len()` (see above).
-            unsafe {
-                let sl = cslot.get_unchecked_mut(c as usize);
-                if *sl == u32::MAX {
-                    *sl = len as u32;
-                    *acc_cols.get_unchecked_mut(len) = c;
-                    *acc_vals.get_unchecked_mut(len) = v;
-                    len += 1;
-                } else {
-                    *acc_vals.get_unchecked_mut(*sl as usize) += v;
-                }
+    let mut put = |col: u32, w: [f64; 3], g: &[f64; 3]| {
+        let v = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
+        debug_assert!((col as usize) < n && len < most);
+        // SAFETY: `col < n ≤ cslot.len()` and `len < most ≤ acc_*.len()` (see above).
+        unsafe {
+            let sl = cslot.get_unchecked_mut(col as usize);
+            if *sl == u32::MAX {
+                *sl = len as u32;
+                *acc_cols.get_unchecked_mut(len) = col;
+                *acc_vals.get_unchecked_mut(len) = v;
+                len += 1;
+            } else {
+                *acc_vals.get_unchecked_mut(*sl as usize) += v;
             }
         }
+    };
+    let mut prev = normals[normals.len() - 1];
+    for ((&cur, &at), &j) in normals.iter().zip(spans.iter()).zip(ring) {
+        let w = scale(add(prev, cur), s);
+        prev = cur;
+        let nbrs = topology.one_ring(j as usize);
+        let at = at as usize;
+        let gw = &weights[at..at + nbrs.len() + c];
+        for (&col, g) in nbrs.iter().zip(gw) {
+            put(col, w, g);
+        }
+        if averaged {
+            put(j, w, &gw[nbrs.len()]);
+        }
     }
-    for &c in &acc_cols[..len] {
-        cslot[c as usize] = u32::MAX;
+    for &col in &acc_cols[..len] {
+        cslot[col as usize] = u32::MAX;
     }
     if !acc_vals[..len].iter().all(|v| v.is_finite()) {
         return VertexStatus::Degenerate;
