@@ -196,11 +196,18 @@ fn add_gradient_rows(
     }
 }
 
-/// Per-block state of [`compose_fused`]: the gradients of the block's vertices `lo..hi`, with the
-/// edge normals and doubled area of their fans; the gradients of halo vertices (outside the block,
-/// neighbours of its rows), computed on first use; and the row being merged.
+/// Per-thread state of [`compose_fused`]: the block's gradients and the row being merged.
 #[derive(Default)]
 struct Fused {
+    block: Block,
+    merge: Merge,
+}
+
+/// The gradients of a block's vertices `lo..hi`, with the edge normals and doubled area of their
+/// fans, and the gradients of halo vertices (outside the block, neighbours of its rows), computed on
+/// first use.
+#[derive(Default)]
+struct Block {
     lo: usize,
     hi: usize,
     /// `ring_offsets[lo]`: block vertex `j`'s gradient weights start at
@@ -219,11 +226,17 @@ struct Fused {
     halo: Vec<u32>,
     halo_at: Vec<u32>,
     halo_status: Vec<VertexStatus>,
-    /// Where the row's neighbours' weights start in `weights`.
-    spans: Vec<u32>,
+}
+
+/// The row being merged.
+#[derive(Default)]
+struct Merge {
+    /// Per neighbour of the row: where its weights start in `Block::weights`, and its one-ring's
+    /// range in the topology's ring array.
+    spans: Vec<(u32, u32, u32)>,
     /// Column → slot in `acc_cols`/`acc_vals` (`u32::MAX` when absent; reset after each row).
     cslot: Vec<u32>,
-    /// The row being merged: columns and values, the first `acc_len` of them (the arrays only grow).
+    /// Columns and values, the first `acc_len` of them (the arrays only grow).
     acc_cols: Vec<u32>,
     acc_vals: Vec<f64>,
     acc_len: usize,
@@ -268,21 +281,29 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
         .into_par_iter()
         .map(|slots| {
             FUSED.with(|cell| {
-                let f = &mut *cell.borrow_mut();
-                begin_block(mesh, topology, averaged, &degenerate, slots.lo, slots.hi, f);
+                let Fused { block, merge } = &mut *cell.borrow_mut();
+                begin_block(
+                    mesh,
+                    topology,
+                    averaged,
+                    &degenerate,
+                    slots.lo,
+                    slots.hi,
+                    block,
+                );
                 let (mut exact, mut overflow) = (true, false);
                 for i in slots.lo..slots.hi {
-                    let s = merged_row(mesh, topology, averaged, &degenerate, i, f);
+                    let s = merged_row(mesh, topology, averaged, &degenerate, i, block, merge);
                     let span = starts[i] - slots.base..starts[i + 1] - slots.base;
-                    let len = f.acc_len;
+                    let len = merge.acc_len;
                     let len = if len > span.len() {
                         overflow = true;
                         0
                     } else {
                         let to = span.start..span.start + len;
-                        let placed = f.ranker.place(
-                            &f.acc_cols[..len],
-                            &f.acc_vals[..len],
+                        let placed = merge.ranker.place(
+                            &merge.acc_cols[..len],
+                            &merge.acc_vals[..len],
                             &mut slots.cols[to.clone()],
                             &mut slots.vals[to],
                         );
@@ -292,7 +313,7 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
                     exact &= len == span.len();
                     (slots.status[i - slots.lo], slots.lens[i - slots.lo]) = (s, len);
                 }
-                end_block(f);
+                end_block(block);
                 (exact, overflow)
             })
         })
@@ -354,8 +375,8 @@ fn compose_fused_blocks(
         .map(|b| {
             let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
             FUSED.with(|cell| {
-                let f = &mut *cell.borrow_mut();
-                begin_block(mesh, topology, averaged, degenerate, lo, hi, f);
+                let Fused { block, merge } = &mut *cell.borrow_mut();
+                begin_block(mesh, topology, averaged, degenerate, lo, hi, block);
                 let mut out = RowBlock {
                     lens: Vec::with_capacity(hi - lo),
                     cols: Vec::with_capacity((hi - lo) * 20),
@@ -363,13 +384,13 @@ fn compose_fused_blocks(
                     status: Vec::with_capacity(hi - lo),
                 };
                 for i in lo..hi {
-                    let st = merged_row(mesh, topology, averaged, degenerate, i, f);
-                    let (at, len) = (out.cols.len(), f.acc_len);
+                    let st = merged_row(mesh, topology, averaged, degenerate, i, block, merge);
+                    let (at, len) = (out.cols.len(), merge.acc_len);
                     out.cols.resize(at + len, 0);
                     out.vals.resize(at + len, 0.0);
-                    let placed = f.ranker.place(
-                        &f.acc_cols[..len],
-                        &f.acc_vals[..len],
+                    let placed = merge.ranker.place(
+                        &merge.acc_cols[..len],
+                        &merge.acc_vals[..len],
                         &mut out.cols[at..],
                         &mut out.vals[at..],
                     );
@@ -377,7 +398,7 @@ fn compose_fused_blocks(
                     out.lens.push(len);
                     out.status.push(st);
                 }
-                end_block(f);
+                end_block(block);
                 out
             })
         })
@@ -395,12 +416,11 @@ fn begin_block(
     degenerate: &[bool],
     lo: usize,
     hi: usize,
-    f: &mut Fused,
+    f: &mut Block,
 ) {
     let n = mesh.vertex_count();
     if f.gslot.len() < n {
         f.gslot.resize(n, u32::MAX);
-        f.cslot.resize(n, u32::MAX);
     }
     let (offsets, _) = topology.ring_arrays();
     let c = usize::from(averaged);
@@ -442,7 +462,7 @@ fn begin_block(
 }
 
 /// Forgets the block's halo.
-fn end_block(f: &mut Fused) {
+fn end_block(f: &mut Block) {
     for &j in &f.halo {
         f.gslot[j as usize] = u32::MAX;
     }
@@ -451,22 +471,18 @@ fn end_block(f: &mut Fused) {
     f.halo_status.clear();
 }
 
-/// Where vertex `j`'s gradient weights start in `f.weights`, and its status; a halo vertex's are
-/// computed on first use.
-#[inline]
-fn gradient_at(
+/// Where halo vertex `j`'s gradient weights start in `f.weights`, and its status, computed on first
+/// use.
+#[inline(never)]
+fn halo_gradient(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
     degenerate: &[bool],
     j: usize,
-    f: &mut Fused,
+    f: &mut Block,
 ) -> (usize, VertexStatus) {
     let c = usize::from(averaged);
-    if (f.lo..f.hi).contains(&j) {
-        let at = topology.ring_arrays().0[j] as usize - f.base + c * (j - f.lo);
-        return (at, f.status[j - f.lo]);
-    }
     let slot = f.gslot[j];
     if slot != u32::MAX {
         let h = slot as usize;
@@ -491,56 +507,73 @@ fn gradient_at(
 }
 
 /// [`divergence_row`] on the block's gradients: row `i` (in the block) merged into the first
-/// `f.acc_len` of `f.acc_cols`/`f.acc_vals`, distinct columns in no order; empty unless the row is
-/// valid (a non-finite row is [`VertexStatus::Degenerate`]).
+/// `merge.acc_len` of `merge.acc_cols`/`merge.acc_vals`, distinct columns in no order; empty unless
+/// the row is valid (a non-finite row is [`VertexStatus::Degenerate`]).
 fn merged_row(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
     degenerate: &[bool],
     i: usize,
-    f: &mut Fused,
+    block: &mut Block,
+    merge: &mut Merge,
 ) -> VertexStatus {
-    f.acc_len = 0;
+    merge.acc_len = 0;
     if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
         return s;
     }
+    let n = mesh.vertex_count();
+    if merge.cslot.len() < n {
+        merge.cslot.resize(n, u32::MAX);
+    }
     let c = usize::from(averaged);
+    let (offsets, rings) = topology.ring_arrays();
+    let boundary = topology.boundary_flags();
     let ring = topology.one_ring(i);
+    let m = ring.len();
+    if merge.spans.len() < m {
+        merge.spans.resize(m, (0, 0, 0));
+    }
     // Room for every gradient entry; the merged row is `len` long.
     let mut most = 0;
-    f.spans.clear();
-    for &j in ring {
+    let (lo, hi, base) = (block.lo, block.hi, block.base);
+    for (span, &j) in merge.spans[..m].iter_mut().zip(ring) {
         let j = j as usize;
-        if topology.is_boundary(j) {
+        if boundary[j] {
             return VertexStatus::NearBoundary;
         }
-        let (at, st) = gradient_at(mesh, topology, averaged, degenerate, j, f);
+        debug_assert!(j < n && offsets.len() == n + 1);
+        // SAFETY: `j` is a vertex, and the ring offsets have one entry per vertex and one more.
+        let (r0, r1) = unsafe { (*offsets.get_unchecked(j), *offsets.get_unchecked(j + 1)) };
+        let (at, st) = if (lo..hi).contains(&j) {
+            (r0 as usize - base + c * (j - lo), block.status[j - lo])
+        } else {
+            halo_gradient(mesh, topology, averaged, degenerate, j, block)
+        };
         if !st.is_valid() {
             return VertexStatus::Degenerate;
         }
-        f.spans.push(at as u32);
-        most += topology.valence(j) + c;
+        *span = (at as u32, r0, r1);
+        most += (r1 - r0) as usize + c;
     }
-    let r0 = topology.ring_arrays().0[i] as usize - f.base;
-    let normals = &f.normals[r0..r0 + ring.len()];
-    let s = 1.0 / f.area2[i - f.lo];
-    let Fused {
-        weights,
+    let r0 = offsets[i] as usize - block.base;
+    let normals = &block.normals[r0..r0 + ring.len()];
+    let s = 1.0 / block.area2[i - block.lo];
+    let weights = &block.weights[..];
+    let Merge {
         spans,
         cslot,
         acc_cols,
         acc_vals,
         acc_len,
         ..
-    } = f;
+    } = merge;
     if acc_cols.len() < most {
         acc_cols.resize(most, 0);
         acc_vals.resize(most, 0.0);
     }
     // Every column is a vertex (`cslot` has one slot per vertex), and the row is never longer than
     // its `most` entries, so the unchecked accesses below stay in bounds.
-    let n = mesh.vertex_count();
     debug_assert!(cslot.len() >= n && acc_cols.len() >= most && acc_vals.len() >= most);
     let (cslot, acc_cols, acc_vals) = (&mut cslot[..], &mut acc_cols[..], &mut acc_vals[..]);
     let mut len = 0;
@@ -560,24 +593,35 @@ fn merged_row(
             }
         }
     };
-    let mut prev = normals[normals.len() - 1];
-    for ((&cur, &at), &j) in normals.iter().zip(spans.iter()).zip(ring) {
+    let mut prev = normals[m - 1];
+    for ((&cur, &(at, r0, r1)), &j) in normals.iter().zip(&spans[..m]).zip(ring) {
         let w = scale(add(prev, cur), s);
         prev = cur;
-        let nbrs = topology.one_ring(j as usize);
-        let at = at as usize;
-        let gw = &weights[at..at + nbrs.len() + c];
+        let (at, r0, r1) = (at as usize, r0 as usize, r1 as usize);
+        debug_assert!(r1 <= rings.len() && at + r1 - r0 + c <= weights.len());
+        // SAFETY: `r0..r1` is `j`'s range in the ring array, and `j`'s gradient has one weight per
+        // neighbour (then the centre's) at `at` (`begin_block`, `gradient_at`).
+        let (nbrs, gw) = unsafe {
+            (
+                rings.get_unchecked(r0..r1),
+                weights.get_unchecked(at..at + r1 - r0 + c),
+            )
+        };
         for (&col, g) in nbrs.iter().zip(gw) {
             put(col, w, g);
         }
         if averaged {
-            put(j, w, &gw[nbrs.len()]);
+            put(j, w, &gw[r1 - r0]);
         }
     }
     for &col in &acc_cols[..len] {
-        cslot[col as usize] = u32::MAX;
+        // SAFETY: every merged column is a vertex, below `n ≤ cslot.len()`.
+        unsafe { *cslot.get_unchecked_mut(col as usize) = u32::MAX };
     }
-    if !acc_vals[..len].iter().all(|v| v.is_finite()) {
+    if acc_vals[..len]
+        .iter()
+        .fold(false, |bad, v| bad | !v.is_finite())
+    {
         return VertexStatus::Degenerate;
     }
     *acc_len = len;
