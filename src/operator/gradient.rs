@@ -95,7 +95,8 @@ pub(crate) fn fan_face_crosses(dj: [f64; 3], dn: [f64; 3]) -> ([f64; 3], [f64; 3
 }
 
 /// ∇ᴬ's weights at vertex `i` into `w` (all written when valid) and the fan's doubled area; with
-/// `NORMALS`, also each face's edge normal `n̄_k` ([`fan_face_crosses`]) into `normals[k]`.
+/// `NORMALS`, also each face's edge normal `n̄_k` ([`fan_face_crosses`]) into `normals[k]`. A
+/// non-finite gradient (only on overflow) is [`VertexStatus::Degenerate`].
 #[inline(always)]
 pub(crate) fn averaged_fan<const NORMALS: bool>(
     mesh: &TriMesh,
@@ -107,58 +108,61 @@ pub(crate) fn averaged_fan<const NORMALS: bool>(
 ) -> (VertexStatus, f64) {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
-    let faces = topology.fan_faces(i);
     let m = ring.len();
     if m == 0 {
         return (VertexStatus::Isolated, 0.0);
     }
-    if faces
+    if topology
+        .fan_faces(i)
         .iter()
         .any(|&f| f != NO_VERTEX && degenerate(f as usize))
     {
         return (VertexStatus::Degenerate, 0.0);
     }
-    let nf = topology.face_valence(i);
+    let closed = topology.face_valence(i) == m;
     let p = pos[i];
-    let at = |k: usize| pos[ring[if k >= m { k - m } else { k }] as usize];
+    let w = &mut w[..=m];
     // One pass over the faces: each face's weights are summed unscaled and divided by the total
     // area at the end.
     let mut area2 = 0.0;
     // Contribution of the previous face to its j₊ (the current j_k); none before the first face of
     // an open fan.
     let mut carry = [0.0; 3];
-    let mut first = [0.0; 3];
     // Each face's j₊ is the next face's j_k: its offset from p carries over.
-    let mut dj = sub(at(0), p);
-    for k in 0..nf {
-        let dn = sub(at(k + 1), p);
+    let mut dj = sub(pos[ring[0] as usize], p);
+    let mut face = |k: usize, next: u32| {
+        let dn = sub(pos[next as usize], p);
         let (a, b, l) = fan_face_crosses(dj, dn);
         area2 += l;
-        let wj = sub(carry, b);
+        w[k] = sub(carry, b);
         if NORMALS {
             normals[k] = sub(a, b);
         }
         carry = a;
         dj = dn;
-        if k == 0 {
-            first = wj;
-        } else {
-            w[k] = wj;
-        }
+    };
+    for (k, pair) in ring.windows(2).enumerate() {
+        face(k, pair[1]);
+    }
+    if closed {
+        // The last face's j₊ is j_1.
+        face(m - 1, ring[0]);
+        w[0] = add(w[0], carry);
+    } else {
+        w[m - 1] = carry;
     }
     let s = 1.0 / area2;
-    for wk in &mut w[1..nf] {
+    // The gradient of a constant is zero: the centre's weight balances the others. It is finite
+    // exactly when they all are.
+    let mut centre = [0.0; 3];
+    for wk in &mut w[..m] {
         *wk = scale(*wk, s);
+        centre = sub(centre, *wk);
     }
-    if nf == m {
-        // Closed fan: the last face's j₊ is j_1.
-        w[0] = scale(add(first, carry), s);
-    } else {
-        w[0] = scale(first, s);
-        w[m - 1] = scale(carry, s);
+    w[m] = centre;
+    if !centre.iter().all(|x| x.is_finite()) {
+        return (VertexStatus::Degenerate, area2);
     }
-    // The gradient of a constant is zero: the centre's weight balances the others.
-    w[m] = w[..m].iter().fold([0.0; 3], |c, &wk| sub(c, wk));
     (VertexStatus::Valid, area2)
 }
 
@@ -324,8 +328,17 @@ pub(crate) fn loop_row_with(
     if let Some(s) = ring_status_with(topology, i, degenerate) {
         return s;
     }
-    let ring = topology.one_ring(i);
-    let n = ring.len();
+    loop_row_interior(mesh, topology, i, w)
+}
+
+/// [`loop_row_with`] at a vertex that passed [`ring_status_with`].
+pub(crate) fn loop_row_interior(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    w: &mut [[f64; 3]],
+) -> VertexStatus {
+    let n = topology.valence(i);
     with_trig(n, |trig| {
         let (t1, t2) = match loop_frame_trig(mesh, topology, i, trig) {
             Ok(t) => t,

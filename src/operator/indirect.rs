@@ -33,7 +33,8 @@ use crate::error::Result;
 use crate::geometry::{add, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
-    averaged_fan, averaged_row_with, fan_face_crosses, fan_normals, loop_row_with, ring_status_with,
+    averaged_fan, averaged_row_with, fan_face_crosses, fan_normals, loop_row_interior,
+    loop_row_with, ring_status_with,
 };
 use crate::operator::sparse::{join_blocks, BoundedRows, Ranker, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
@@ -435,30 +436,44 @@ fn begin_block(
     }
     f.status.clear();
     f.area2.clear();
-    for j in lo..hi {
-        let (r0, r1) = (offsets[j] as usize - base, offsets[j + 1] as usize - base);
-        let at = r0 + c * (j - lo);
-        let w = &mut f.weights[at..r1 + c * (j - lo + 1)];
+    for (j, range) in (lo..hi).zip(offsets[lo..=hi].windows(2)) {
+        let (r0, r1) = (range[0] as usize - base, range[1] as usize - base);
+        let w = &mut f.weights[r0 + c * (j - lo)..r1 + c * (j - lo + 1)];
         let normals = &mut f.normals[r0..r1];
-        let (mut st, area2) = if averaged {
+        let (st, area2) = if averaged {
             averaged_fan::<true>(mesh, topology, j, w, normals, |t| degenerate[t])
         } else {
-            let st = loop_row_with(mesh, topology, j, w, |t| degenerate[t]);
-            // The row at `j` needs its fan's normals even where ∇ᴸ(p_j) is degenerate.
-            let area2 = if ring_status_with(topology, j, |t| degenerate[t]).is_none() {
-                fan_normals(mesh, topology, j, normals)
-            } else {
-                0.0
-            };
-            (st, area2)
+            match ring_status_with(topology, j, |t| degenerate[t]) {
+                Some(st) => (st, 0.0),
+                // The row at `j` needs its fan's normals even where ∇ᴸ(p_j) is degenerate.
+                None => {
+                    let area2 = fan_normals(mesh, topology, j, normals);
+                    (loop_gradient_checked(mesh, topology, j, w), area2)
+                }
+            }
         };
-        // As the gradient assembly does: a non-finite gradient is degenerate.
-        if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
-            st = VertexStatus::Degenerate;
-        }
         f.status.push(st);
         f.area2.push(area2);
     }
+}
+
+/// ∇ᴸ at a vertex that passed [`ring_status_with`]; as the gradient assembly does, a non-finite
+/// gradient is degenerate.
+fn loop_gradient_checked(
+    mesh: &TriMesh,
+    topology: &Topology,
+    j: usize,
+    w: &mut [[f64; 3]],
+) -> VertexStatus {
+    let st = loop_row_interior(mesh, topology, j, w);
+    if st.is_valid()
+        && w.iter()
+            .flatten()
+            .fold(false, |bad, x| bad | !x.is_finite())
+    {
+        return VertexStatus::Degenerate;
+    }
+    st
 }
 
 /// Forgets the block's halo.
