@@ -659,6 +659,11 @@ impl Ranker {
         out_cols: &mut [u32],
         out_vals: &mut [f64],
     ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: AVX2 was detected when the ranker was made.
+            return unsafe { place_avx2::<C>(cols, vals, out_cols, out_vals) };
+        }
         let ranks = self.rank::<C>(cols, cols);
         scatter(
             &ranks.as_flattened()[..cols.len()],
@@ -772,6 +777,77 @@ unsafe fn rank_avx2<const C: usize>(part: &[u32], all: &[u32]) -> [[i32; 8]; C] 
         _mm256_storeu_si256(o.as_mut_ptr().cast::<__m256i>(), *rank);
     }
     out
+}
+
+/// [`Ranker::place`] for `8(C − 1) < n ≤ 8C` columns on AVX2, in one pass: the keys are loaded
+/// under a mask, the ranks summed in the vector lanes, and the entries placed without bounds checks
+/// (a rank counts the other columns smaller than one's own, so it is below `n`).
+///
+/// # Safety
+/// The processor must support AVX2; `vals`, `out_cols` and `out_vals` are as long as `cols`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn place_avx2<const C: usize>(
+    cols: &[u32],
+    vals: &[f64],
+    out_cols: &mut [u32],
+    out_vals: &mut [f64],
+) -> bool {
+    use std::arch::x86_64::{
+        __m256i, _mm256_add_epi32, _mm256_blendv_epi8, _mm256_castsi256_si128, _mm256_cmpgt_epi32,
+        _mm256_extracti128_si256, _mm256_maskload_epi32, _mm256_set1_epi32, _mm256_setr_epi32,
+        _mm256_setzero_si256, _mm256_storeu_si256, _mm256_sub_epi32, _mm256_xor_si256,
+        _mm_add_epi32, _mm_cvtsi128_si32, _mm_shuffle_epi32,
+    };
+    let n = cols.len();
+    debug_assert!(n > 8 * (C - 1) && n <= 8 * C);
+    debug_assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
+    let flip = _mm256_set1_epi32(i32::MIN);
+    let padding = _mm256_set1_epi32(i32::MAX);
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    // Flipping the top bit orders u32 as i32; padding lanes, at i32::MAX, are greater than every
+    // column (columns are below u32::MAX) and are not read from `cols`.
+    let mut keys = [_mm256_setzero_si256(); C];
+    let mut flat = [[0i32; 8]; C];
+    for (q, (key, out)) in keys.iter_mut().zip(flat.iter_mut()).enumerate() {
+        let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((n - 8 * q) as i32), lane);
+        let loaded = _mm256_maskload_epi32(cols.as_ptr().add(8 * q).cast::<i32>(), inside);
+        *key = _mm256_blendv_epi8(padding, _mm256_xor_si256(loaded, flip), inside);
+        _mm256_storeu_si256(out.as_mut_ptr().cast::<__m256i>(), *key);
+    }
+    let mut ranks = [_mm256_setzero_si256(); C];
+    for &c in &flat.as_flattened()[..n] {
+        let c = _mm256_set1_epi32(c);
+        for (rank, key) in ranks.iter_mut().zip(&keys) {
+            // True lanes are −1.
+            *rank = _mm256_sub_epi32(*rank, _mm256_cmpgt_epi32(*key, c));
+        }
+    }
+    let mut total = ranks[0];
+    for rank in &ranks[1..] {
+        total = _mm256_add_epi32(total, *rank);
+    }
+    let half = _mm_add_epi32(
+        _mm256_castsi256_si128(total),
+        _mm256_extracti128_si256::<1>(total),
+    );
+    let half = _mm_add_epi32(half, _mm_shuffle_epi32::<0b01_00_11_10>(half));
+    let half = _mm_add_epi32(half, _mm_shuffle_epi32::<0b10_11_00_01>(half));
+    // Padding lanes have rank n.
+    let sum = _mm_cvtsi128_si32(half) as i64 - ((8 * C - n) * n) as i64;
+    if sum != (n * (n - 1) / 2) as i64 {
+        return false;
+    }
+    for (out, rank) in flat.iter_mut().zip(&ranks) {
+        _mm256_storeu_si256(out.as_mut_ptr().cast::<__m256i>(), *rank);
+    }
+    for (k, &r) in flat.as_flattened()[..n].iter().enumerate() {
+        let r = r as usize;
+        debug_assert!(r < n);
+        *out_cols.get_unchecked_mut(r) = *cols.get_unchecked(k);
+        *out_vals.get_unchecked_mut(r) = *vals.get_unchecked(k);
+    }
+    true
 }
 
 /// Rows assembled by one parallel block, before they are joined: each row's length, the rows'
