@@ -342,22 +342,33 @@ fn degenerate_faces(mesh: &TriMesh) -> Vec<bool> {
 /// valence 3 (then it is `j_{k−1}` or `j_{k+2}`), so it is counted once less. Further coincidences
 /// only shorten the row. 0 where the row is known to be empty (boundary, or a boundary neighbour).
 fn two_ball_bound(topology: &Topology, i: usize) -> usize {
+    let (offsets, _) = topology.ring_arrays();
+    let boundary = topology.boundary_flags();
     let ring = topology.one_ring(i);
-    if ring.is_empty()
-        || topology.is_boundary(i)
-        || ring.iter().any(|&j| topology.is_boundary(j as usize))
-    {
+    let Some(&first) = ring.first() else {
         return 0;
+    };
+    let valence = |j: u32| {
+        let j = j as usize;
+        debug_assert!(j + 1 < offsets.len());
+        // SAFETY: `j` is a vertex, and the ring offsets have one entry per vertex and one more.
+        unsafe { (*offsets.get_unchecked(j + 1) - *offsets.get_unchecked(j)) as usize }
+    };
+    let mut near_boundary = boundary[i];
+    let mut bound = 1 + ring.len();
+    // Walking the ring backwards, `next` is the valence of `j_{k+1}`.
+    let mut next = valence(first);
+    for &j in ring.iter().rev() {
+        near_boundary |= boundary[j as usize];
+        let a = valence(j);
+        bound += a.saturating_sub(3) - usize::from(a != 3 && next != 3);
+        next = a;
     }
-    let m = ring.len();
-    let valence = |k: usize| topology.valence(ring[k] as usize);
-    let mut b = valence(0);
-    (0..m).rev().fold(1 + m, |bound, k| {
-        let a = valence(k);
-        let bound = bound + a.saturating_sub(3) - usize::from(a != 3 && b != 3);
-        b = a;
+    if near_boundary {
+        0
+    } else {
         bound
-    })
+    }
 }
 
 /// The same rows as [`compose_fused`], each block into its own buffers, joined at the end.
