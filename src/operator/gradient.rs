@@ -120,6 +120,7 @@ pub(crate) fn averaged_fan<const NORMALS: bool>(
         return (VertexStatus::Degenerate, 0.0);
     }
     let closed = topology.face_valence(i) == m;
+    let faces = if closed { m } else { m - 1 };
     let p = pos[i];
     let w = &mut w[..=m];
     // One pass over the faces: each face's weights are summed unscaled and divided by the total
@@ -130,7 +131,8 @@ pub(crate) fn averaged_fan<const NORMALS: bool>(
     let mut carry = [0.0; 3];
     // Each face's j₊ is the next face's j_k: its offset from p carries over.
     let mut dj = sub(pos[ring[0] as usize], p);
-    let mut face = |k: usize, next: u32| {
+    for k in 0..faces {
+        let next = ring[if k + 1 == m { 0 } else { k + 1 }];
         let dn = sub(pos[next as usize], p);
         let (a, b, l) = fan_face_crosses(dj, dn);
         area2 += l;
@@ -140,13 +142,9 @@ pub(crate) fn averaged_fan<const NORMALS: bool>(
         }
         carry = a;
         dj = dn;
-    };
-    for (k, pair) in ring.windows(2).enumerate() {
-        face(k, pair[1]);
     }
     if closed {
         // The last face's j₊ is j_1.
-        face(m - 1, ring[0]);
         w[0] = add(w[0], carry);
     } else {
         w[m - 1] = carry;

@@ -215,8 +215,10 @@ struct Block {
     /// `ring_offsets[j] − base + (j − lo)` for ∇ᴬ (one per neighbour, then the centre) and at
     /// `ring_offsets[j] − base` for ∇ᴸ; its edge normals at `ring_offsets[j] − base`.
     base: usize,
-    /// Gradient status and doubled fan area of each block vertex.
+    /// Gradient status and doubled fan area of each block vertex, and why its own row is empty
+    /// ([`ring_status_with`]; `None` when it is not known to be).
     status: Vec<VertexStatus>,
+    fan: Vec<Option<VertexStatus>>,
     area2: Vec<f64>,
     normals: Vec<[f64; 3]>,
     /// The block's gradient weights, then the halo's.
@@ -446,24 +448,37 @@ fn begin_block(
         f.normals.resize(ring_len, [0.0; 3]);
     }
     f.status.clear();
+    f.fan.clear();
     f.area2.clear();
+    let boundary = topology.boundary_flags();
     for (j, range) in (lo..hi).zip(offsets[lo..=hi].windows(2)) {
         let (r0, r1) = (range[0] as usize - base, range[1] as usize - base);
         let w = &mut f.weights[r0 + c * (j - lo)..r1 + c * (j - lo + 1)];
         let normals = &mut f.normals[r0..r1];
-        let (st, area2) = if averaged {
-            averaged_fan::<true>(mesh, topology, j, w, normals, |t| degenerate[t])
+        let (st, fan, area2) = if averaged {
+            let (st, area2) =
+                averaged_fan::<true>(mesh, topology, j, w, normals, |t| degenerate[t]);
+            // `ring_status_with`, from what `averaged_fan` found: it has rejected isolated vertices
+            // and degenerate fans (the latter with no area) before anything else.
+            let fan = match st {
+                VertexStatus::Isolated => Some(st),
+                _ if boundary[j] => Some(VertexStatus::Boundary),
+                VertexStatus::Degenerate if area2 == 0.0 => Some(st),
+                _ => None,
+            };
+            (st, fan, area2)
         } else {
             match ring_status_with(topology, j, |t| degenerate[t]) {
-                Some(st) => (st, 0.0),
+                Some(st) => (st, Some(st), 0.0),
                 // The row at `j` needs its fan's normals even where ∇ᴸ(p_j) is degenerate.
                 None => {
                     let area2 = fan_normals(mesh, topology, j, normals);
-                    (loop_gradient_checked(mesh, topology, j, w), area2)
+                    (loop_gradient_checked(mesh, topology, j, w), None, area2)
                 }
             }
         };
         f.status.push(st);
+        f.fan.push(fan);
         f.area2.push(area2);
     }
 }
@@ -545,7 +560,7 @@ fn merged_row(
     merge: &mut Merge,
 ) -> VertexStatus {
     merge.acc_len = 0;
-    if let Some(s) = ring_status_with(topology, i, |t| degenerate[t]) {
+    if let Some(s) = block.fan[i - block.lo] {
         return s;
     }
     let n = mesh.vertex_count();
