@@ -164,31 +164,6 @@ pub(crate) fn averaged_fan<const NORMALS: bool>(
     (VertexStatus::Valid, area2)
 }
 
-/// The edge normals `n̄_k` ([`fan_face_crosses`]) of interior vertex `i`'s fan into `normals`, and
-/// its doubled area.
-#[inline]
-pub(crate) fn fan_normals(
-    mesh: &TriMesh,
-    topology: &Topology,
-    i: usize,
-    normals: &mut [[f64; 3]],
-) -> f64 {
-    let pos = mesh.positions();
-    let ring = topology.one_ring(i);
-    let p = pos[i];
-    let mut area2 = 0.0;
-    let mut dj = sub(pos[ring[0] as usize], p);
-    let next = ring[1..].iter().chain(&ring[..1]);
-    for (normal, &jn) in normals.iter_mut().zip(next) {
-        let dn = sub(pos[jn as usize], p);
-        let (a, b, l) = fan_face_crosses(dj, dn);
-        *normal = sub(a, b);
-        area2 += l;
-        dj = dn;
-    }
-    area2
-}
-
 /// Assembles a `3N × N` gradient whose three rows at vertex `i` share the pattern `one_ring(i)`
 /// (plus `i` itself when `centre`). `row(i, w)` fills `w[k]` with the (x, y, z) weight of neighbour
 /// `k` and, with `centre`, `w[n]` with the centre's; `w` arrives zeroed. The pattern is known from
@@ -337,22 +312,69 @@ pub(crate) fn loop_row_interior(
     w: &mut [[f64; 3]],
 ) -> VertexStatus {
     let n = topology.valence(i);
-    with_trig(n, |trig| {
-        let (t1, t2) = match loop_frame_trig(mesh, topology, i, trig) {
-            Ok(t) => t,
-            Err(s) => return s,
-        };
-        // [t̃₁ t̃₂] G⁻¹ precomputed as two vectors a, b: weight of f_{j_k} is a·V1_k + b·V2_k.
-        let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
-        let det = g11 * g22 - g12 * g12;
-        let a = scale(sub(scale(t1, g22), scale(t2, g12)), 1.0 / det);
-        let b = scale(sub(scale(t2, g11), scale(t1, g12)), 1.0 / det);
-        let c = 2.0 / n as f64;
-        for (wk, &(s, co)) in w.iter_mut().zip(trig) {
-            *wk = add(scale(a, c * co), scale(b, c * s));
-        }
-        VertexStatus::Valid
+    with_trig(n, |trig| match loop_frame_trig(mesh, topology, i, trig) {
+        Ok((t1, t2)) => loop_weights(t1, t2, trig, w),
+        Err(s) => s,
     })
+}
+
+/// [`loop_row_interior`], and the edge normals `n̄_k` ([`fan_face_crosses`]) and doubled area of the
+/// vertex's fan, in one pass over the ring.
+pub(crate) fn loop_row_and_normals(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    w: &mut [[f64; 3]],
+    normals: &mut [[f64; 3]],
+) -> (VertexStatus, f64) {
+    let pos = mesh.positions();
+    let ring = topology.one_ring(i);
+    let n = ring.len();
+    let p = pos[i];
+    with_trig(n, |trig| {
+        let (mut t1, mut t2) = ([0.0; 3], [0.0; 3]);
+        let mut area2 = 0.0;
+        let first = sub(pos[ring[0] as usize], p);
+        let mut dj = first;
+        for (k, (normal, &(s, c))) in normals[..n].iter_mut().zip(trig).enumerate() {
+            t1 = add(t1, scale(dj, c));
+            t2 = add(t2, scale(dj, s));
+            let dn = if k + 1 == n {
+                first
+            } else {
+                sub(pos[ring[k + 1] as usize], p)
+            };
+            let (a, b, l) = fan_face_crosses(dj, dn);
+            *normal = sub(a, b);
+            area2 += l;
+            dj = dn;
+        }
+        let st = match loop_frame_finish(p, t1, t2, n) {
+            Ok((t1, t2)) => loop_weights(t1, t2, trig, w),
+            Err(s) => s,
+        };
+        (st, area2)
+    })
+}
+
+/// ∇ᴸ's weights from the limit tangents: `[t̃₁ t̃₂] G⁻¹` precomputed as two vectors `a, b`, so the
+/// weight of `f_{j_k}` is `a·V1_k + b·V2_k`.
+#[inline(always)]
+fn loop_weights(
+    t1: [f64; 3],
+    t2: [f64; 3],
+    trig: &[(f64, f64)],
+    w: &mut [[f64; 3]],
+) -> VertexStatus {
+    let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
+    let det = g11 * g22 - g12 * g12;
+    let a = scale(sub(scale(t1, g22), scale(t2, g12)), 1.0 / det);
+    let b = scale(sub(scale(t2, g11), scale(t1, g12)), 1.0 / det);
+    let c = 2.0 / trig.len() as f64;
+    for (wk, &(s, co)) in w.iter_mut().zip(trig) {
+        *wk = add(scale(a, c * co), scale(b, c * s));
+    }
+    VertexStatus::Valid
 }
 
 /// [`crate::operator::one_ring_status`] with face degeneracy from `degenerate(f)`.
@@ -450,6 +472,18 @@ fn loop_frame_trig(
         t1 = add(t1, scale(d, c));
         t2 = add(t2, scale(d, s));
     }
+    loop_frame_finish(p, t1, t2, n)
+}
+
+/// The tangents from the mask sums `Σ_k cos·(p_{j_k} − p)`, `Σ_k sin·(p_{j_k} − p)` at `p` of
+/// valence `n`: scaled by `2/n`, and rejected when (nearly) parallel.
+#[inline(always)]
+fn loop_frame_finish(
+    p: [f64; 3],
+    t1: [f64; 3],
+    t2: [f64; 3],
+    n: usize,
+) -> std::result::Result<([f64; 3], [f64; 3]), VertexStatus> {
     let c = 2.0 / n as f64;
     let (t1, t2) = (scale(t1, c), scale(t2, c));
     let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));

@@ -33,8 +33,8 @@ use crate::error::Result;
 use crate::geometry::{add, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
-    averaged_fan, averaged_row_with, fan_face_crosses, fan_normals, loop_row_interior,
-    loop_row_with, ring_status_with,
+    averaged_fan, averaged_row_with, fan_face_crosses, loop_row_and_normals, loop_row_with,
+    ring_status_with,
 };
 use crate::operator::sparse::{join_blocks, BoundedRows, Ranker, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
@@ -472,8 +472,8 @@ fn begin_block(
                 Some(st) => (st, Some(st), 0.0),
                 // The row at `j` needs its fan's normals even where ∇ᴸ(p_j) is degenerate.
                 None => {
-                    let area2 = fan_normals(mesh, topology, j, normals);
-                    (loop_gradient_checked(mesh, topology, j, w), None, area2)
+                    let (st, area2) = loop_row_and_normals(mesh, topology, j, w, normals);
+                    (finite_or_degenerate(st, w), None, area2)
                 }
             }
         };
@@ -483,15 +483,8 @@ fn begin_block(
     }
 }
 
-/// ∇ᴸ at a vertex that passed [`ring_status_with`]; as the gradient assembly does, a non-finite
-/// gradient is degenerate.
-fn loop_gradient_checked(
-    mesh: &TriMesh,
-    topology: &Topology,
-    j: usize,
-    w: &mut [[f64; 3]],
-) -> VertexStatus {
-    let st = loop_row_interior(mesh, topology, j, w);
+/// As the gradient assembly does: a non-finite gradient is degenerate.
+fn finite_or_degenerate(st: VertexStatus, w: &[[f64; 3]]) -> VertexStatus {
     if st.is_valid()
         && w.iter()
             .flatten()
