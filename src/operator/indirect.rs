@@ -648,14 +648,14 @@ fn merged_row(
             put(j, w, &gw[r1 - r0]);
         }
     }
-    for &col in &acc_cols[..len] {
+    // One pass resets the slots and checks the values.
+    let mut bad = false;
+    for (&col, v) in acc_cols[..len].iter().zip(&acc_vals[..len]) {
         // SAFETY: every merged column is a vertex, below `n ≤ cslot.len()`.
         unsafe { *cslot.get_unchecked_mut(col as usize) = u32::MAX };
+        bad |= !v.is_finite();
     }
-    if acc_vals[..len]
-        .iter()
-        .fold(false, |bad, v| bad | !v.is_finite())
-    {
+    if bad {
         return VertexStatus::Degenerate;
     }
     *acc_len = len;
