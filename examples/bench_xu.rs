@@ -1,11 +1,12 @@
 //! Assembly times of Xu's operators on `shapes::benchmark_mesh`: Δ⁴ (`meyer`), the gradients ∇ᴬ and
 //! ∇ᴸ, the indirect Δᴬ and Δᴸ (which include their gradient's assembly), the direct Δᴰ and the
-//! fitting Δᶠ; best of `--repeat` runs, with each time's ratio to Δ⁴'s. "via ∇ matrix" times the
+//! fitting Δᶠ; best of `--repeat` rounds (each round calls every operator once, so all see the same
+//! machine load), with each time's ratio to Δ⁴'s. "via ∇ matrix" times the
 //! general composition `indirect::divergence_of` on an assembled gradient, for comparison with the
 //! fused assembly `assemble` uses.
 //!
 //! ```text
-//! cargo run --release --example bench_xu -- [--faces N] [--repeat K]
+//! cargo run --release --example bench_xu -- [--faces N] [--repeat K] [--consecutive]
 //! ```
 
 use std::time::Instant;
@@ -13,24 +14,23 @@ use std::time::Instant;
 use beltrami::operator::{gradient, indirect};
 use beltrami::{assemble, shapes, Scheme, Topology};
 
-fn best<T>(repeat: usize, mut f: impl FnMut() -> T) -> f64 {
-    (0..repeat)
-        .map(|_| {
-            let t0 = Instant::now();
-            std::hint::black_box(f());
-            t0.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+/// Seconds one call of `f` takes.
+fn time<T>(f: &mut dyn FnMut() -> T) -> f64 {
+    let t0 = Instant::now();
+    std::hint::black_box(f());
+    t0.elapsed().as_secs_f64()
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut faces = 1_000_000usize;
     let mut repeat = 3usize;
+    let mut consecutive = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--faces" => faces = args.next().ok_or("--faces needs a value")?.parse()?,
             "--repeat" => repeat = args.next().ok_or("--repeat needs a value")?.parse()?,
+            "--consecutive" => consecutive = true,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -38,47 +38,75 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mesh = shapes::benchmark_mesh(faces);
     let topology = Topology::new(&mesh)?;
     let (mesh, topology) = (&mesh, &topology);
-    let scheme = |s: Scheme| move || assemble(mesh, topology, s).expect("assembles");
-    let rows: Vec<(&str, f64)> = vec![
-        ("Δ⁴", best(repeat, scheme(Scheme::Meyer))),
+    let scheme = |s: Scheme| move || drop(assemble(mesh, topology, s).expect("assembles"));
+    type Job<'a> = (&'static str, Box<dyn FnMut() + 'a>);
+    let mut jobs: Vec<Job> = vec![
+        ("Δ⁴", Box::new(scheme(Scheme::Meyer))),
         (
             "∇ᴬ",
-            best(repeat, || {
-                gradient::averaged_gradient(mesh, topology).expect("assembles")
-            }),
+            Box::new(|| drop(gradient::averaged_gradient(mesh, topology).expect("assembles"))),
         ),
         (
             "∇ᴸ",
-            best(repeat, || {
-                gradient::loop_gradient(mesh, topology).expect("assembles")
-            }),
+            Box::new(|| drop(gradient::loop_gradient(mesh, topology).expect("assembles"))),
         ),
-        ("Δᴬ", best(repeat, scheme(Scheme::AveragedGradient))),
-        ("Δᴸ", best(repeat, scheme(Scheme::LoopGradient))),
+        ("Δᴬ", Box::new(scheme(Scheme::AveragedGradient))),
+        ("Δᴸ", Box::new(scheme(Scheme::LoopGradient))),
         (
             "Δᴬ via ∇ᴬ matrix",
-            best(repeat, || {
+            Box::new(|| {
                 let g = gradient::averaged_gradient(mesh, topology).expect("assembles");
-                indirect::divergence_of(mesh, topology, &g, Scheme::AveragedGradient)
-                    .expect("assembles")
+                drop(
+                    indirect::divergence_of(mesh, topology, &g, Scheme::AveragedGradient)
+                        .expect("assembles"),
+                );
             }),
         ),
         (
             "Δᴸ via ∇ᴸ matrix",
-            best(repeat, || {
+            Box::new(|| {
                 let g = gradient::loop_gradient(mesh, topology).expect("assembles");
-                indirect::divergence_of(mesh, topology, &g, Scheme::LoopGradient)
-                    .expect("assembles")
+                drop(
+                    indirect::divergence_of(mesh, topology, &g, Scheme::LoopGradient)
+                        .expect("assembles"),
+                );
             }),
         ),
-        ("Δᴰ", best(repeat, scheme(Scheme::Direct))),
-        ("Δᶠ", best(repeat, scheme(Scheme::Fitting))),
+        ("Δᴰ", Box::new(scheme(Scheme::Direct))),
+        ("Δᶠ", Box::new(scheme(Scheme::Fitting))),
     ];
+    // Rounds of one call each, so that every operator's best time comes from the same stretches of
+    // machine load (times on a shared machine drift by up to 2× within minutes).
+    let mut rows: Vec<(&str, f64)> = jobs
+        .iter()
+        .map(|(name, _)| (*name, f64::INFINITY))
+        .collect();
+    // With `--consecutive`, each operator's calls run back to back instead: then the allocator hands
+    // each call the memory the previous one freed, and arrays below its mapping threshold (Δ⁴'s, not
+    // the larger ones) skip the first-touch page faults a single assembly pays.
+    if consecutive {
+        for ((_, job), (_, t)) in jobs.iter_mut().zip(&mut rows) {
+            for _ in 0..repeat {
+                *t = t.min(time(job.as_mut()));
+            }
+        }
+    } else {
+        for _ in 0..repeat {
+            for ((_, job), (_, t)) in jobs.iter_mut().zip(&mut rows) {
+                *t = t.min(time(job.as_mut()));
+            }
+        }
+    }
     println!(
-        "{} faces, {} vertices, {} threads, best of {repeat}",
+        "{} faces, {} vertices, {} threads, best of {repeat} {}",
         mesh.face_count(),
         mesh.vertex_count(),
-        rayon::current_num_threads()
+        rayon::current_num_threads(),
+        if consecutive {
+            "consecutive calls"
+        } else {
+            "rounds"
+        }
     );
     let base = rows[0].1;
     for (name, t) in &rows {
