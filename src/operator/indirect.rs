@@ -363,7 +363,8 @@ fn two_ball_bound(topology: &Topology, i: usize) -> usize {
     for &j in ring.iter().rev() {
         near_boundary |= boundary[j as usize];
         let a = valence(j);
-        bound += a.saturating_sub(3) - usize::from(a != 3 && next != 3);
+        // Added before subtracting: a boundary neighbour's valence can be below 3.
+        bound = bound + a.saturating_sub(3) - usize::from(a != 3 && next != 3);
         next = a;
     }
     if near_boundary {
