@@ -849,7 +849,9 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
     // The fused Δᴬ/Δᴸ writes rows at offsets bounded from valences: exactly on the tori and the
     // icosahedron, with rows moved up where a degenerate face empties rows (the collapsed torus),
     // rows of zero length on the open grid, and by its fallback where the bound is too small (the
-    // octahedron, whose far vertex is across all four edges of each link).
+    // octahedron, whose far vertex is across all four edges of each link). The large jittered torus
+    // spans several blocks of rows, so rows near block ends take neighbours' gradients from outside
+    // their block.
     let torus = shapes::torus(1.0, 0.4, 24, 12);
     let mut collapsed = torus.positions().to_vec();
     collapsed[40] = collapsed[41];
@@ -862,6 +864,10 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
             shapes::jittered_torus(1.0, 0.4, 20, 10, 0.3, 2),
         ),
         ("grid", shapes::jittered_grid(9, 9, 0.3, 1)),
+        (
+            "large jittered torus",
+            shapes::jittered_torus(1.0, 0.4, 160, 128, 0.3, 5),
+        ),
         ("icosahedron", shapes::icosahedron(1.0)),
         ("octahedron", octahedron()),
     ];

@@ -265,7 +265,8 @@ thread_local! {
 /// [`compose_fused_blocks`], which needs no bound.
 fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
     use rayon::prelude::*;
-    const BLOCK: usize = 16384;
+    // Measured best among 4096–32768 rows: a block's gradients and fan normals stay in L2.
+    const BLOCK: usize = 8192;
     let n = mesh.vertex_count();
     let degenerate = degenerate_faces(mesh);
     let bounds: Vec<usize> = (0..n)
