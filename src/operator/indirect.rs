@@ -265,7 +265,7 @@ thread_local! {
 /// [`compose_fused_blocks`], which needs no bound.
 fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
     use rayon::prelude::*;
-    // Measured best among 4096–32768 rows: a block's gradients and fan normals stay in L2.
+    // Measured best among 4096–32768 rows on the 1M-face benchmark mesh (alternating A/B runs).
     const BLOCK: usize = 8192;
     let n = mesh.vertex_count();
     let degenerate = degenerate_faces(mesh);
