@@ -3,7 +3,10 @@
 //! fitting Δᶠ; best of `--repeat` rounds (each round calls every operator once, so all see the same
 //! machine load), with each time's ratio to Δ⁴'s. "via ∇ matrix" times the
 //! general composition `indirect::divergence_of` on an assembled gradient, for comparison with the
-//! fused assembly `assemble` uses.
+//! fused assembly `assemble` uses. Δᴬ and Δᴸ merge their rows at their first call on a topology,
+//! build its two-ring pattern at the second and reuse it from then on: the plain rows time calls on
+//! one topology (the pattern built), "1st call" and "2nd call" that call on a topology built
+//! afresh (untimed) for each round.
 //!
 //! ```text
 //! cargo run --release --example bench_xu -- [--faces N] [--repeat K] [--consecutive]
@@ -15,10 +18,15 @@ use beltrami::operator::{gradient, indirect};
 use beltrami::{assemble, shapes, Scheme, Topology};
 
 /// Seconds one call of `f` takes.
-fn time<T>(f: &mut dyn FnMut() -> T) -> f64 {
+fn time<T>(f: &mut impl FnMut() -> T) -> f64 {
     let t0 = Instant::now();
     std::hint::black_box(f());
     t0.elapsed().as_secs_f64()
+}
+
+/// `f` as a job that times itself.
+fn timed<'a>(mut f: impl FnMut() + 'a) -> Box<dyn FnMut() -> f64 + 'a> {
+    Box::new(move || time(&mut f))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -39,22 +47,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let topology = Topology::new(&mesh)?;
     let (mesh, topology) = (&mesh, &topology);
     let scheme = |s: Scheme| move || drop(assemble(mesh, topology, s).expect("assembles"));
-    type Job<'a> = (&'static str, Box<dyn FnMut() + 'a>);
+    // The `calls`-th assembly on a topology built afresh, timed alone.
+    let nth_call = |s: Scheme, calls: usize| {
+        move || {
+            let fresh = Topology::new(mesh).expect("builds");
+            for _ in 1..calls {
+                drop(assemble(mesh, &fresh, s).expect("assembles"));
+            }
+            time(&mut || drop(assemble(mesh, &fresh, s).expect("assembles")))
+        }
+    };
+    type Job<'a> = (&'static str, Box<dyn FnMut() -> f64 + 'a>);
     let mut jobs: Vec<Job> = vec![
-        ("Δ⁴", Box::new(scheme(Scheme::Meyer))),
+        ("Δ⁴", timed(scheme(Scheme::Meyer))),
         (
             "∇ᴬ",
-            Box::new(|| drop(gradient::averaged_gradient(mesh, topology).expect("assembles"))),
+            timed(|| drop(gradient::averaged_gradient(mesh, topology).expect("assembles"))),
         ),
         (
             "∇ᴸ",
-            Box::new(|| drop(gradient::loop_gradient(mesh, topology).expect("assembles"))),
+            timed(|| drop(gradient::loop_gradient(mesh, topology).expect("assembles"))),
         ),
-        ("Δᴬ", Box::new(scheme(Scheme::AveragedGradient))),
-        ("Δᴸ", Box::new(scheme(Scheme::LoopGradient))),
+        ("Δᴬ", timed(scheme(Scheme::AveragedGradient))),
+        ("Δᴸ", timed(scheme(Scheme::LoopGradient))),
+        (
+            "Δᴬ, 1st call",
+            Box::new(nth_call(Scheme::AveragedGradient, 1)),
+        ),
+        (
+            "Δᴬ, 2nd call",
+            Box::new(nth_call(Scheme::AveragedGradient, 2)),
+        ),
+        ("Δᴸ, 1st call", Box::new(nth_call(Scheme::LoopGradient, 1))),
+        ("Δᴸ, 2nd call", Box::new(nth_call(Scheme::LoopGradient, 2))),
         (
             "Δᴬ via ∇ᴬ matrix",
-            Box::new(|| {
+            timed(|| {
                 let g = gradient::averaged_gradient(mesh, topology).expect("assembles");
                 drop(
                     indirect::divergence_of(mesh, topology, &g, Scheme::AveragedGradient)
@@ -64,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         (
             "Δᴸ via ∇ᴸ matrix",
-            Box::new(|| {
+            timed(|| {
                 let g = gradient::loop_gradient(mesh, topology).expect("assembles");
                 drop(
                     indirect::divergence_of(mesh, topology, &g, Scheme::LoopGradient)
@@ -72,8 +100,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
             }),
         ),
-        ("Δᴰ", Box::new(scheme(Scheme::Direct))),
-        ("Δᶠ", Box::new(scheme(Scheme::Fitting))),
+        ("Δᴰ", timed(scheme(Scheme::Direct))),
+        ("Δᶠ", timed(scheme(Scheme::Fitting))),
     ];
     // Rounds of one call each, so that every operator's best time comes from the same stretches of
     // machine load (times on a shared machine drift by up to 2× within minutes).
@@ -87,13 +115,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if consecutive {
         for ((_, job), (_, t)) in jobs.iter_mut().zip(&mut rows) {
             for _ in 0..repeat {
-                *t = t.min(time(job.as_mut()));
+                *t = t.min(job());
             }
         }
     } else {
         for _ in 0..repeat {
             for ((_, job), (_, t)) in jobs.iter_mut().zip(&mut rows) {
-                *t = t.min(time(job.as_mut()));
+                *t = t.min(job());
             }
         }
     }
@@ -108,9 +136,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "rounds"
         }
     );
+    println!(
+        "topology {:.1} MB, {:.1} MB with the two-ring pattern",
+        Topology::new(mesh)?.heap_bytes() as f64 / 1e6,
+        topology.heap_bytes() as f64 / 1e6
+    );
     let base = rows[0].1;
     for (name, t) in &rows {
-        println!("{name:18} {t:8.4} s  {:5.2}× Δ⁴", t / base);
+        println!("{name:22} {t:8.4} s  {:5.2}× Δ⁴", t / base);
     }
     Ok(())
 }

@@ -846,10 +846,12 @@ fn auto_picks_the_operator_whose_theorem_applies() {
 #[test]
 fn fused_indirect_assembly_equals_the_composition_on_every_path() {
     use beltrami::operator::indirect;
-    // The fused Δᴬ/Δᴸ writes rows at offsets bounded from valences: exactly on the tori and the
-    // icosahedron, with rows moved up where a degenerate face empties rows (the collapsed torus),
-    // rows of zero length on the open grid, and by its fallback where the bound is too small (the
-    // octahedron, whose far vertex is across all four edges of each link). The large jittered torus
+    // The fused Δᴬ/Δᴸ's first assembly writes rows at offsets bounded from valences: exactly on the
+    // tori and the icosahedron, with rows moved up where a degenerate face empties rows (the
+    // collapsed torus), rows of zero length on the open grid, and by its fallback where the bound is
+    // too small (the octahedron, whose far vertex is across all four edges of each link). Later
+    // assemblies share the two-ring pattern's rows, and copy and close them up where a row is
+    // empty (the collapsed torus). The large jittered torus
     // spans several blocks of rows, so rows near block ends take neighbours' gradients from outside
     // their block.
     let torus = shapes::torus(1.0, 0.4, 24, 12);
@@ -883,12 +885,25 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
                 gradient::loop_gradient(mesh, &t).unwrap(),
             ),
         ] {
-            let fused = assemble(mesh, &t, scheme).unwrap();
             let composed = indirect::divergence_of(mesh, &t, &g, scheme).unwrap();
-            assert_eq!(fused.status(), composed.status(), "{name} {scheme:?}");
-            assert_eq!(fused.matrix(), composed.matrix(), "{name} {scheme:?}");
+            // The first assembly on a topology merges its rows; the second builds the two-ring
+            // pattern and assembles on it, as the third does.
+            let fresh = Topology::new(mesh).unwrap();
+            for call in ["first", "second", "third"] {
+                let fused = assemble(mesh, &fresh, scheme).unwrap();
+                assert_eq!(
+                    fused.status(),
+                    composed.status(),
+                    "{name} {scheme:?} {call}"
+                );
+                assert_eq!(
+                    fused.matrix(),
+                    composed.matrix(),
+                    "{name} {scheme:?} {call}"
+                );
+            }
             assert!(
-                fused.status().iter().any(|s| s.is_valid()),
+                composed.status().iter().any(|s| s.is_valid()),
                 "{name} {scheme:?}: no valid row"
             );
         }

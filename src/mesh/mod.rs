@@ -5,6 +5,7 @@
 //! `f64`, and `usize` at the API's edges.
 
 mod topology;
+pub(crate) mod two_ring;
 mod validate;
 
 pub use topology::{Topology, NO_VERTEX};

@@ -18,6 +18,7 @@ use std::sync::OnceLock;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::mesh::two_ring::TwoRing;
 use crate::mesh::TriMesh;
 
 /// Fans with at most this many corners are ordered in stack buffers, with their corners compared
@@ -36,6 +37,10 @@ pub struct Topology {
     /// Built on first use by [`Topology::opposite`]: of all the operators only Δᴰ needs it, and
     /// building it with the rest would cost a fifth more.
     opposite: OnceLock<Vec<u32>>,
+    /// Built on the second use by [`Topology::two_ring_on_reuse`], for Δᴬ and Δᴸ only; `used`
+    /// records the first.
+    two_ring: OnceLock<Option<TwoRing>>,
+    two_ring_used: OnceLock<()>,
     fan_faces: Vec<u32>,
     boundary: Vec<bool>,
     boundary_loops: Vec<Vec<u32>>,
@@ -183,6 +188,8 @@ impl Topology {
             offsets,
             ring,
             opposite: OnceLock::new(),
+            two_ring: OnceLock::new(),
+            two_ring_used: OnceLock::new(),
             fan_faces,
             boundary,
             boundary_loops: Vec::new(),
@@ -192,6 +199,25 @@ impl Topology {
             topology.boundary_loops = topology.trace_boundary_loops();
         }
         Ok(topology)
+    }
+
+    /// Memory held, in bytes, including what was built on first use ([`Topology::opposite`], and
+    /// the two-ring pattern Δᴬ and Δᴸ build at their second assembly on this topology, about
+    /// 160 bytes a vertex).
+    pub fn heap_bytes(&self) -> usize {
+        let u32s = self.offsets.len()
+            + self.ring.len()
+            + self.fan_faces.len()
+            + self.isolated.len()
+            + self.boundary_loops.iter().map(Vec::len).sum::<usize>()
+            + self.opposite.get().map_or(0, Vec::len);
+        u32s * 4
+            + self.boundary.len()
+            + self
+                .two_ring
+                .get()
+                .and_then(Option::as_ref)
+                .map_or(0, TwoRing::heap_bytes)
     }
 
     /// Number of vertices.
@@ -214,6 +240,18 @@ impl Topology {
     /// The first call builds these for every vertex, in parallel.
     pub fn opposite(&self, i: usize) -> &[u32] {
         &self.opposite.get_or_init(|| self.opposite_vertices())[self.span(i)]
+    }
+
+    /// Every vertex's two-ring pattern ([`TwoRing`]) from the second call on, which builds it (in
+    /// parallel); `None` on the first call, and when some two-ring ball is too large for it.
+    ///
+    /// Building it costs about one assembly of Δᴬ and saves a third of every later one, so a
+    /// topology assembled on once never pays for it.
+    pub(crate) fn two_ring_on_reuse(&self) -> Option<&TwoRing> {
+        if self.two_ring.get().is_none() && self.two_ring_used.set(()).is_ok() {
+            return None;
+        }
+        self.two_ring.get_or_init(|| TwoRing::new(self)).as_ref()
     }
 
     /// The vertex across each ring edge, for all vertices. Face `(i, a, b)` is `(a, b, i)` in

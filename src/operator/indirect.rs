@@ -28,16 +28,19 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use std::cell::RefCell;
+use std::sync::Arc;
 
 use crate::error::Result;
 use crate::geometry::{add, scale, sub};
+use crate::mesh::two_ring::{Position, TwoRing};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
     averaged_fan, averaged_row_with, fan_face_crosses, loop_row_and_normals, loop_row_with,
     ring_status_with,
 };
-use crate::operator::sparse::{join_blocks, BoundedRows, Ranker, RowBlock};
+use crate::operator::sparse::{compact_rows, join_blocks, BoundedRows, Ranker, RowBlock};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
+use crate::SparseMatrix;
 
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
 ///
@@ -253,22 +256,40 @@ thread_local! {
 
 /// Δᴬ (`averaged`) or Δᴸ without the gradient matrix: each block of rows first computes the
 /// gradients of its own vertices, with their fans' edge normals (for ∇ᴬ in the same pass over the
-/// faces), then writes its two-ring rows merged and sorted, computing the gradients of halo
-/// neighbours outside the block on first use (adjacent blocks compute them again). The arithmetic is the
-/// same as composing with the assembled gradient, entry for entry and in the same order, so the
-/// result equals `divergence_of(gradient)`, which would write and re-read a `3N × N` matrix larger
-/// than the result.
+/// faces), then writes its two-ring rows, computing the gradients of halo neighbours outside the
+/// block on first use (adjacent blocks compute them again). The arithmetic is the same as composing
+/// with the assembled gradient, entry for entry and in the same order, so the result equals
+/// `divergence_of(gradient)`, which would write and re-read a `3N × N` matrix larger than the
+/// result.
 ///
-/// Rows go straight into the final arrays, at offsets from [`two_ball_bound`], which is exact on
-/// common meshes; shorter rows are moved up afterwards. A row longer than its bound (possible only
-/// on tiny closed meshes such as the octahedron) sends the whole assembly to
-/// [`compose_fused_blocks`], which needs no bound.
+/// The first assembly on a topology merges and sorts each row ([`compose_merged`]). Later ones
+/// reassemble on the same connectivity (as a flow does at every step), so they take the topology's
+/// two-ring pattern ([`Topology::two_ring_on_reuse`], built by the second) and only add each
+/// weighted gradient at the position it gives ([`compose_on_pattern`]).
 fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
+    let degenerate = degenerate_faces(mesh);
+    match topology.two_ring_on_reuse() {
+        Some(pattern) => compose_on_pattern(mesh, topology, averaged, scheme, &degenerate, pattern),
+        None => compose_merged(mesh, topology, averaged, scheme, &degenerate),
+    }
+}
+
+/// [`compose_fused`] row by row: each row merged, then sorted into place. Rows go straight into
+/// the final arrays, at offsets from [`two_ball_bound`], which is exact on common meshes; shorter
+/// rows are moved up afterwards. A row longer than its bound (possible only on tiny closed meshes
+/// such as the octahedron) sends the whole assembly to [`compose_fused_blocks`], which needs no
+/// bound.
+fn compose_merged(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    scheme: Scheme,
+    degenerate: &[bool],
+) -> Operator {
     use rayon::prelude::*;
     // Measured best among 4096–32768 rows on the 1M-face benchmark mesh (alternating A/B runs).
     const BLOCK: usize = 8192;
     let n = mesh.vertex_count();
-    let degenerate = degenerate_faces(mesh);
     let bounds: Vec<usize> = (0..n)
         .into_par_iter()
         .map(|i| two_ball_bound(topology, i))
@@ -287,17 +308,11 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
             FUSED.with(|cell| {
                 let Fused { block, merge } = &mut *cell.borrow_mut();
                 begin_block(
-                    mesh,
-                    topology,
-                    averaged,
-                    &degenerate,
-                    slots.lo,
-                    slots.hi,
-                    block,
+                    mesh, topology, averaged, degenerate, slots.lo, slots.hi, block,
                 );
                 let (mut exact, mut overflow) = (true, false);
                 for i in slots.lo..slots.hi {
-                    let s = merged_row(mesh, topology, averaged, &degenerate, i, block, merge);
+                    let s = merged_row(mesh, topology, averaged, degenerate, i, block, merge);
                     let span = starts[i] - slots.base..starts[i + 1] - slots.base;
                     let len = merge.acc_len;
                     let len = if len > span.len() {
@@ -323,9 +338,88 @@ fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Sc
         })
         .reduce(|| (true, false), |a, b| (a.0 && b.0, a.1 || b.1));
     if overflow {
-        return compose_fused_blocks(mesh, topology, averaged, scheme, &degenerate);
+        return compose_fused_blocks(mesh, topology, averaged, scheme, degenerate);
     }
     let (matrix, status) = rows.finish(exact, n);
+    Operator::new(scheme, matrix, status)
+}
+
+/// [`compose_fused`] on the two-ring pattern: the matrix shares the pattern's rows and only its
+/// values are computed. Should a row turn out empty (degenerate), the rows are copied and closed up.
+fn compose_on_pattern(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    scheme: Scheme,
+    degenerate: &[bool],
+    pattern: &TwoRing,
+) -> Operator {
+    use rayon::prelude::*;
+    let n = mesh.vertex_count();
+    let structure = pattern.structure();
+    let starts = &structure.row_offsets;
+    let mut vals = vec![0.0f64; structure.col_indices.len()];
+    crate::memory::advise_huge_pages(&vals);
+    let mut status = vec![VertexStatus::Valid; n];
+    let mut pieces = Vec::with_capacity(pattern.blocks().len());
+    {
+        let (mut v_rest, mut s_rest) = (&mut vals[..], &mut status[..]);
+        for (b, part) in pattern.blocks().iter().enumerate() {
+            let lo = b * TwoRing::BLOCK;
+            let hi = (lo + TwoRing::BLOCK).min(n);
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(starts[hi] - starts[lo]);
+            let (s, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
+            (v_rest, s_rest) = (vr, sr);
+            pieces.push((lo, hi, part, v, s));
+        }
+    }
+    let full = pieces
+        .into_par_iter()
+        .map(|(lo, hi, part, vals, status)| {
+            FUSED.with(|cell| {
+                let Fused { block, merge } = &mut *cell.borrow_mut();
+                begin_block(mesh, topology, averaged, degenerate, lo, hi, block);
+                let mut full = true;
+                for i in lo..hi {
+                    let r = i - lo;
+                    let span = starts[i] - starts[lo]..starts[i + 1] - starts[lo];
+                    let positions =
+                        &part.scatter[part.scatter_offsets[r]..part.scatter_offsets[r + 1]];
+                    let s = scattered_row(
+                        mesh,
+                        topology,
+                        averaged,
+                        degenerate,
+                        i,
+                        block,
+                        &mut merge.spans,
+                        positions,
+                        &mut vals[span.clone()],
+                    );
+                    full &= s.is_valid() || span.is_empty();
+                    status[r] = s;
+                }
+                end_block(block);
+                full
+            })
+        })
+        .reduce(|| true, |a, b| a && b);
+    let matrix = if full {
+        SparseMatrix::from_structure_unchecked(n, Arc::clone(structure), vals)
+    } else {
+        let mut cols = structure.col_indices.clone();
+        let lens: Vec<usize> = (0..n)
+            .map(|i| {
+                if status[i].is_valid() {
+                    starts[i + 1] - starts[i]
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let offsets = compact_rows(&starts[..n], &lens, &mut cols, &mut vals);
+        SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals)
+    };
     Operator::new(scheme, matrix, status)
 }
 
@@ -542,6 +636,52 @@ fn halo_gradient(
     (at, st)
 }
 
+/// Row `i`'s neighbours' gradients, found or computed (halo) into `merge.spans`: `None` when the
+/// row can be merged, else the status of its (empty) row, as [`divergence_row`] finds it.
+#[inline(always)]
+fn gather_neighbours(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    degenerate: &[bool],
+    i: usize,
+    block: &mut Block,
+    spans: &mut Vec<(u32, u32, u32)>,
+) -> Option<VertexStatus> {
+    if let Some(s) = block.fan[i - block.lo] {
+        return Some(s);
+    }
+    let n = mesh.vertex_count();
+    let c = usize::from(averaged);
+    let (offsets, _) = topology.ring_arrays();
+    let boundary = topology.boundary_flags();
+    let ring = topology.one_ring(i);
+    let m = ring.len();
+    if spans.len() < m {
+        spans.resize(m, (0, 0, 0));
+    }
+    let (lo, hi, base) = (block.lo, block.hi, block.base);
+    for (span, &j) in spans[..m].iter_mut().zip(ring) {
+        let j = j as usize;
+        if boundary[j] {
+            return Some(VertexStatus::NearBoundary);
+        }
+        debug_assert!(j < n && offsets.len() == n + 1);
+        // SAFETY: `j` is a vertex, and the ring offsets have one entry per vertex and one more.
+        let (r0, r1) = unsafe { (*offsets.get_unchecked(j), *offsets.get_unchecked(j + 1)) };
+        let (at, st) = if (lo..hi).contains(&j) {
+            (r0 as usize - base + c * (j - lo), block.status[j - lo])
+        } else {
+            halo_gradient(mesh, topology, averaged, degenerate, j, block)
+        };
+        if !st.is_valid() {
+            return Some(VertexStatus::Degenerate);
+        }
+        *span = (at as u32, r0, r1);
+    }
+    None
+}
+
 /// [`divergence_row`] on the block's gradients: row `i` (in the block) merged into the first
 /// `merge.acc_len` of `merge.acc_cols`/`merge.acc_vals`, distinct columns in no order; empty unless
 /// the row is valid (a non-finite row is [`VertexStatus::Degenerate`]).
@@ -555,7 +695,15 @@ fn merged_row(
     merge: &mut Merge,
 ) -> VertexStatus {
     merge.acc_len = 0;
-    if let Some(s) = block.fan[i - block.lo] {
+    if let Some(s) = gather_neighbours(
+        mesh,
+        topology,
+        averaged,
+        degenerate,
+        i,
+        block,
+        &mut merge.spans,
+    ) {
         return s;
     }
     let n = mesh.vertex_count();
@@ -564,34 +712,13 @@ fn merged_row(
     }
     let c = usize::from(averaged);
     let (offsets, rings) = topology.ring_arrays();
-    let boundary = topology.boundary_flags();
     let ring = topology.one_ring(i);
     let m = ring.len();
-    if merge.spans.len() < m {
-        merge.spans.resize(m, (0, 0, 0));
-    }
     // Room for every gradient entry; the merged row is `len` long.
-    let mut most = 0;
-    let (lo, hi, base) = (block.lo, block.hi, block.base);
-    for (span, &j) in merge.spans[..m].iter_mut().zip(ring) {
-        let j = j as usize;
-        if boundary[j] {
-            return VertexStatus::NearBoundary;
-        }
-        debug_assert!(j < n && offsets.len() == n + 1);
-        // SAFETY: `j` is a vertex, and the ring offsets have one entry per vertex and one more.
-        let (r0, r1) = unsafe { (*offsets.get_unchecked(j), *offsets.get_unchecked(j + 1)) };
-        let (at, st) = if (lo..hi).contains(&j) {
-            (r0 as usize - base + c * (j - lo), block.status[j - lo])
-        } else {
-            halo_gradient(mesh, topology, averaged, degenerate, j, block)
-        };
-        if !st.is_valid() {
-            return VertexStatus::Degenerate;
-        }
-        *span = (at as u32, r0, r1);
-        most += (r1 - r0) as usize + c;
-    }
+    let most: usize = merge.spans[..m]
+        .iter()
+        .map(|&(_, r0, r1)| (r1 - r0) as usize + c)
+        .sum();
     let r0 = offsets[i] as usize - block.base;
     let normals = &block.normals[r0..r0 + ring.len()];
     let s = 1.0 / block.area2[i - block.lo];
@@ -636,7 +763,7 @@ fn merged_row(
         let (at, r0, r1) = (at as usize, r0 as usize, r1 as usize);
         debug_assert!(r1 <= rings.len() && at + r1 - r0 + c <= weights.len());
         // SAFETY: `r0..r1` is `j`'s range in the ring array, and `j`'s gradient has one weight per
-        // neighbour (then the centre's) at `at` (`begin_block`, `gradient_at`).
+        // neighbour (then the centre's) at `at` (`begin_block`, `halo_gradient`).
         let (nbrs, gw) = unsafe {
             (
                 rings.get_unchecked(r0..r1),
@@ -662,4 +789,63 @@ fn merged_row(
     }
     *acc_len = len;
     VertexStatus::Valid
+}
+
+/// [`divergence_row`] on the block's gradients and row `i`'s two-ring pattern: each gradient entry
+/// is added at its position from `positions` in `out`, row `i`'s values, which arrive zeroed. Same
+/// sums in the same order as merging (adding to zero changes no value). Not valid (then `out` is
+/// left non-zero) when the row is empty or not finite.
+#[allow(clippy::too_many_arguments)]
+fn scattered_row(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    degenerate: &[bool],
+    i: usize,
+    block: &mut Block,
+    spans: &mut Vec<(u32, u32, u32)>,
+    positions: &[Position],
+    out: &mut [f64],
+) -> VertexStatus {
+    if let Some(s) = gather_neighbours(mesh, topology, averaged, degenerate, i, block, spans) {
+        return s;
+    }
+    let c = usize::from(averaged);
+    let (offsets, _) = topology.ring_arrays();
+    let m = topology.valence(i);
+    let r0 = offsets[i] as usize - block.base;
+    let normals = &block.normals[r0..r0 + m];
+    let s = 1.0 / block.area2[i - block.lo];
+    let weights = &block.weights[..];
+    let mut prev = normals[m - 1];
+    let mut at_position = 0;
+    for (&cur, &(at, r0, r1)) in normals.iter().zip(&spans[..m]) {
+        let w = scale(add(prev, cur), s);
+        prev = cur;
+        let (at, valence) = (at as usize, (r1 - r0) as usize);
+        debug_assert!(at + valence + c <= weights.len());
+        debug_assert!(at_position + valence < positions.len());
+        // SAFETY: `j`'s gradient has one weight per neighbour (then the centre's) at `at`
+        // (`begin_block`, `halo_gradient`), and the pattern one position per neighbour and one for
+        // `j` ([`TwoRing`]).
+        let (gw, ps) = unsafe {
+            (
+                weights.get_unchecked(at..at + valence + c),
+                positions.get_unchecked(at_position..at_position + valence + 1),
+            )
+        };
+        at_position += valence + 1;
+        for (g, &p) in gw.iter().zip(ps) {
+            debug_assert!(usize::from(p) < out.len());
+            // SAFETY: a position indexes the row it belongs to.
+            unsafe {
+                *out.get_unchecked_mut(usize::from(p)) += w[0] * g[0] + w[1] * g[1] + w[2] * g[2]
+            };
+        }
+    }
+    if out.iter().all(|v| v.is_finite()) {
+        VertexStatus::Valid
+    } else {
+        VertexStatus::Degenerate
+    }
 }

@@ -36,7 +36,7 @@ pub mod gradient;
 pub mod indirect;
 pub mod mayer;
 pub mod meyer;
-mod sparse;
+pub(crate) mod sparse;
 pub mod umbrella;
 
 pub use sparse::SparseMatrix;

@@ -3,6 +3,8 @@
 //! Written by hand because assembly fills rows in place, block by block in parallel, and the
 //! C ABI hands these exact arrays to callers; [`SparseMatrix::to_faer`] converts for factorisation.
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -10,13 +12,22 @@ use crate::mesh::Topology;
 use crate::operator::VertexStatus;
 
 /// CSR matrix with `u32` column indices; within a row, columns are strictly increasing.
+///
+/// The row offsets and column indices (the structure) may be shared with other matrices of the
+/// same pattern: Δᴬ and Δᴸ take theirs from the topology's two-ring pattern instead of copying it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SparseMatrix {
     nrows: usize,
     ncols: usize,
-    row_offsets: Vec<usize>,
-    col_indices: Vec<u32>,
+    structure: Arc<Structure>,
     values: Vec<f64>,
+}
+
+/// The row offsets and column indices of a [`SparseMatrix`].
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Structure {
+    pub row_offsets: Vec<usize>,
+    pub col_indices: Vec<u32>,
 }
 
 impl SparseMatrix {
@@ -64,13 +75,13 @@ impl SparseMatrix {
                 });
             }
         }
-        Ok(Self {
+        Ok(Self::from_parts_unchecked(
             nrows,
             ncols,
             row_offsets,
             col_indices,
             values,
-        })
+        ))
     }
 
     /// Builds without checks; callers guarantee sorted, in-range columns.
@@ -86,8 +97,25 @@ impl SparseMatrix {
         Self {
             nrows,
             ncols,
-            row_offsets,
-            col_indices,
+            structure: Arc::new(Structure {
+                row_offsets,
+                col_indices,
+            }),
+            values,
+        }
+    }
+
+    /// Builds on a shared structure without checks; callers guarantee sorted, in-range columns.
+    pub(crate) fn from_structure_unchecked(
+        ncols: usize,
+        structure: Arc<Structure>,
+        values: Vec<f64>,
+    ) -> Self {
+        debug_assert_eq!(structure.col_indices.len(), values.len());
+        Self {
+            nrows: structure.row_offsets.len() - 1,
+            ncols,
+            structure,
             values,
         }
     }
@@ -109,12 +137,12 @@ impl SparseMatrix {
 
     /// Row offsets (`nrows + 1` entries).
     pub fn row_offsets(&self) -> &[usize] {
-        &self.row_offsets
+        &self.structure.row_offsets
     }
 
     /// Column indices, row by row.
     pub fn col_indices(&self) -> &[u32] {
-        &self.col_indices
+        &self.structure.col_indices
     }
 
     /// Values, row by row.
@@ -129,8 +157,11 @@ impl SparseMatrix {
 
     /// Row `r` as `(columns, values)`.
     pub fn row(&self, r: usize) -> (&[u32], &[f64]) {
-        let (s, e) = (self.row_offsets[r], self.row_offsets[r + 1]);
-        (&self.col_indices[s..e], &self.values[s..e])
+        let (s, e) = (
+            self.structure.row_offsets[r],
+            self.structure.row_offsets[r + 1],
+        );
+        (&self.structure.col_indices[s..e], &self.values[s..e])
     }
 
     /// The entry at `(r, c)`, zero when not stored.
@@ -139,10 +170,10 @@ impl SparseMatrix {
         cols.binary_search(&(c as u32)).map_or(0.0, |k| vals[k])
     }
 
-    /// Memory held by the arrays, in bytes.
+    /// Memory held by the arrays, in bytes (a shared structure counted in full).
     pub fn heap_bytes(&self) -> usize {
-        self.row_offsets.len() * std::mem::size_of::<usize>()
-            + self.col_indices.len() * 4
+        self.structure.row_offsets.len() * std::mem::size_of::<usize>()
+            + self.structure.col_indices.len() * 4
             + self.values.len() * 8
     }
 
@@ -158,8 +189,11 @@ impl SparseMatrix {
             let r0 = b * CHUNK;
             for (k, yr) in ys.iter_mut().enumerate() {
                 let r = r0 + k;
-                let (s, e) = (self.row_offsets[r], self.row_offsets[r + 1]);
-                let (cols, vals) = (&self.col_indices[s..e], &self.values[s..e]);
+                let (s, e) = (
+                    self.structure.row_offsets[r],
+                    self.structure.row_offsets[r + 1],
+                );
+                let (cols, vals) = (&self.structure.col_indices[s..e], &self.values[s..e]);
                 let mut acc = 0.0;
                 for (&c, &w) in cols.iter().zip(vals) {
                     acc += w * x[c as usize];
@@ -192,9 +226,12 @@ impl SparseMatrix {
             let r0 = b * CHUNK;
             for (k, yr) in ys.iter_mut().enumerate() {
                 let r = r0 + k;
-                let (s, e) = (self.row_offsets[r], self.row_offsets[r + 1]);
+                let (s, e) = (
+                    self.structure.row_offsets[r],
+                    self.structure.row_offsets[r + 1],
+                );
                 // Slices first, so the loop carries one bounds check (the gather) per entry.
-                let (cols, vals) = (&self.col_indices[s..e], &self.values[s..e]);
+                let (cols, vals) = (&self.structure.col_indices[s..e], &self.values[s..e]);
                 let mut acc = [0.0; 3];
                 for (&c, &w) in cols.iter().zip(vals) {
                     let p = x[c as usize];
@@ -236,7 +273,7 @@ impl SparseMatrix {
     /// The transpose.
     pub fn transpose(&self) -> SparseMatrix {
         let mut counts = vec![0usize; self.ncols + 1];
-        for &c in &self.col_indices {
+        for &c in &self.structure.col_indices {
             counts[c as usize + 1] += 1;
         }
         for c in 0..self.ncols {
@@ -524,7 +561,7 @@ impl BoundedRows {
 
 /// Moves rows written at `starts[i]` with `lens[i]` entries together, in place (rows only move
 /// towards the front), and returns their CSR offsets.
-fn compact_rows(
+pub(crate) fn compact_rows(
     starts: &[usize],
     lens: &[usize],
     cols: &mut Vec<u32>,
@@ -646,6 +683,25 @@ impl Ranker {
                 let placed = scatter(&ranks, cols, vals, out_cols, out_vals);
                 self.ranks = ranks;
                 placed
+            }
+        }
+    }
+
+    /// Appends to `out` the rank of each of the distinct `cols` among them (its position once
+    /// sorted).
+    pub(crate) fn ranks(&mut self, cols: &[u32], out: &mut Vec<i32>) {
+        let n = cols.len();
+        let mut push = |r: &[i32]| out.extend_from_slice(&r[..n]);
+        match n.div_ceil(8) {
+            0 => {}
+            1 => push(self.rank::<1>(cols, cols).as_flattened()),
+            2 => push(self.rank::<2>(cols, cols).as_flattened()),
+            3 => push(self.rank::<3>(cols, cols).as_flattened()),
+            4 => push(self.rank::<4>(cols, cols).as_flattened()),
+            _ => {
+                for part in cols.chunks(48) {
+                    out.extend_from_slice(&self.rank::<6>(part, cols).as_flattened()[..part.len()]);
+                }
             }
         }
     }

@@ -1,0 +1,296 @@
+//! The symbolic half of the two-ring operators Δᴬ and Δᴸ: each vertex's two-ring ball as a sorted
+//! row pattern, and where each entry of its neighbours' one-rings lands in that row.
+//!
+//! Row `i` of Δ = D·G sums, over the neighbours `j_k` of `i`, a weight times each entry of the
+//! gradient at `j_k`, whose columns are `j_k`'s one-ring and `j_k` itself. Which column each of those
+//! entries adds to depends on the connectivity alone, so it is worked out once per [`Topology`]
+//! ([`Topology::two_ring`]) and every later assembly on it (a flow reassembles at each step) only
+//! does arithmetic: no column map, no sort. This is the split of sparse factorisations into a
+//! symbolic and a numeric phase.
+//!
+//! The pattern covers the rows that are interior with interior neighbours; the others are empty,
+//! as those operators leave them.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::mesh::Topology;
+use crate::operator::sparse::{Ranker, Structure};
+
+/// A position within a row. Two bytes keep the scatter half the size of the column indices, which
+/// limits rows to 65,536 entries (a vertex two edges away from that many others).
+pub(crate) type Position = u16;
+
+/// Sorted two-ring rows and, per row, the position of every neighbour's one-ring entry.
+#[derive(Debug, Clone)]
+pub(crate) struct TwoRing {
+    /// The rows, shared by the matrices assembled on them.
+    structure: Arc<Structure>,
+    blocks: Vec<TwoRingBlock>,
+}
+
+/// The rows `lo..lo + BLOCK` of a [`TwoRing`].
+#[derive(Debug, Clone)]
+pub(crate) struct TwoRingBlock {
+    /// For each row, for each neighbour `j_k` in ring order: the positions in the row of the
+    /// columns of `j_k`'s one-ring, in its ring order, then of `j_k` itself; nothing for an empty
+    /// row.
+    pub scatter: Vec<Position>,
+    /// Row `i`'s positions are `scatter[scatter_offsets[i − lo]..scatter_offsets[i − lo + 1]]`.
+    pub scatter_offsets: Vec<usize>,
+}
+
+/// A block's rows while they are built: their columns, one row after another, and where each
+/// starts.
+struct BlockRows {
+    cols: Vec<u32>,
+    offsets: Vec<usize>,
+}
+
+impl TwoRing {
+    /// Rows per block: what the numeric phase takes at a time.
+    pub(crate) const BLOCK: usize = 8192;
+
+    /// Builds the pattern of every vertex, blocks in parallel; `None` when some row is longer than
+    /// a [`Position`] can index.
+    pub(crate) fn new(topology: &Topology) -> Option<Self> {
+        Self::with_limit(topology, usize::MAX)
+    }
+
+    /// [`TwoRing::new`] for rows of at most `limit` entries (and no more than a [`Position`] indexes).
+    pub(crate) fn with_limit(topology: &Topology, limit: usize) -> Option<Self> {
+        let limit = limit.min(usize::from(Position::MAX) + 1);
+        let n = topology.vertex_count();
+        let (blocks, rows): (Vec<_>, Vec<_>) = (0..n.div_ceil(Self::BLOCK))
+            .into_par_iter()
+            .map_init(Vec::new, |column_slot, b| {
+                let (lo, hi) = (b * Self::BLOCK, ((b + 1) * Self::BLOCK).min(n));
+                build_block(topology, lo, hi, limit, column_slot)
+            })
+            .collect::<Option<Vec<_>>>()?
+            .into_iter()
+            .unzip();
+        let mut row_offsets = Vec::with_capacity(n + 1);
+        row_offsets.push(0);
+        for block in &rows {
+            let base = row_offsets[row_offsets.len() - 1];
+            row_offsets.extend(block.offsets[1..].iter().map(|&o| base + o));
+        }
+        let mut col_indices = vec![0u32; row_offsets[n]];
+        crate::memory::advise_huge_pages(&col_indices);
+        let mut rest = &mut col_indices[..];
+        let mut pieces = Vec::with_capacity(rows.len());
+        for block in &rows {
+            let (piece, r) = std::mem::take(&mut rest).split_at_mut(block.cols.len());
+            pieces.push((piece, &block.cols));
+            rest = r;
+        }
+        pieces
+            .into_par_iter()
+            .for_each(|(piece, cols)| piece.copy_from_slice(cols));
+        let structure = Arc::new(Structure {
+            row_offsets,
+            col_indices,
+        });
+        Some(Self { structure, blocks })
+    }
+
+    /// The rows: row `i` is `col_indices[row_offsets[i]..row_offsets[i + 1]]`.
+    pub(crate) fn structure(&self) -> &Arc<Structure> {
+        &self.structure
+    }
+
+    /// The blocks of [`TwoRing::BLOCK`] rows, in order.
+    pub(crate) fn blocks(&self) -> &[TwoRingBlock] {
+        &self.blocks
+    }
+
+    /// Bytes held.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.structure.row_offsets.len() * std::mem::size_of::<usize>()
+            + self.structure.col_indices.len() * 4
+            + self
+                .blocks
+                .iter()
+                .map(|b| {
+                    b.scatter.len() * std::mem::size_of::<Position>()
+                        + b.scatter_offsets.len() * std::mem::size_of::<usize>()
+                })
+                .sum::<usize>()
+    }
+}
+
+/// Whether row `i` has a two-ring pattern: it is interior, and so are its neighbours.
+fn has_pattern(topology: &Topology, i: usize) -> bool {
+    let boundary = topology.boundary_flags();
+    let ring = topology.one_ring(i);
+    !ring.is_empty() && !boundary[i] && ring.iter().all(|&j| !boundary[j as usize])
+}
+
+/// The rows `lo..hi`, with `column_slot` (per vertex, `u32::MAX` when not in the row; left so) as
+/// the column map; `None` when a row is longer than `limit`.
+fn build_block(
+    topology: &Topology,
+    lo: usize,
+    hi: usize,
+    limit: usize,
+    column_slot: &mut Vec<u32>,
+) -> Option<(TwoRingBlock, BlockRows)> {
+    let n = topology.vertex_count();
+    if column_slot.len() < n {
+        column_slot.resize(n, u32::MAX);
+    }
+    // One position per neighbour's neighbour, and one per neighbour.
+    let entries: usize = (lo..hi)
+        .map(|i| {
+            let ring = topology.one_ring(i);
+            ring.len()
+                + ring
+                    .iter()
+                    .map(|&j| topology.valence(j as usize))
+                    .sum::<usize>()
+        })
+        .sum();
+    let mut block = TwoRingBlock {
+        scatter: Vec::with_capacity(entries),
+        scatter_offsets: Vec::with_capacity(hi - lo + 1),
+    };
+    let mut rows = BlockRows {
+        // About 19 columns a row at valence 6.
+        cols: Vec::with_capacity((hi - lo) * 20),
+        offsets: Vec::with_capacity(hi - lo + 1),
+    };
+    block.scatter_offsets.push(0);
+    rows.offsets.push(0);
+    let (offsets, ring) = topology.ring_arrays();
+    let one_ring = |j: usize| &ring[offsets[j] as usize..offsets[j + 1] as usize];
+    let mut ranker = Ranker::default();
+    // Per row: its distinct columns in order of first appearance, each entry's index among them,
+    // and their ranks.
+    let (mut distinct, mut entry_slot, mut ranks) = (Vec::new(), Vec::new(), Vec::new());
+    for i in lo..hi {
+        if has_pattern(topology, i) {
+            let neighbours = one_ring(i);
+            let most = neighbours.len()
+                + neighbours
+                    .iter()
+                    .map(|&j| one_ring(j as usize).len())
+                    .sum::<usize>();
+            distinct.resize(most, 0);
+            entry_slot.clear();
+            let mut len = 0;
+            for &j in neighbours {
+                for &c in one_ring(j as usize).iter().chain([&j]) {
+                    // Without a branch on whether `c` is new, which no predictor guesses.
+                    let slot = &mut column_slot[c as usize];
+                    let new = *slot == u32::MAX;
+                    if new {
+                        *slot = len as u32;
+                    }
+                    entry_slot.push(*slot);
+                    distinct[len] = c;
+                    len += usize::from(new);
+                }
+            }
+            let distinct = &distinct[..len];
+            for &c in distinct {
+                column_slot[c as usize] = u32::MAX;
+            }
+            if len > limit {
+                return None;
+            }
+            ranks.clear();
+            ranker.ranks(distinct, &mut ranks);
+            // A rank is below `len ≤ limit`, which a `Position` holds.
+            block
+                .scatter
+                .extend(entry_slot.iter().map(|&s| ranks[s as usize] as Position));
+            let at = rows.cols.len();
+            rows.cols.resize(at + len, 0);
+            for (&c, &r) in distinct.iter().zip(&ranks) {
+                rows.cols[at + r as usize] = c;
+            }
+        }
+        block.scatter_offsets.push(block.scatter.len());
+        rows.offsets.push(rows.cols.len());
+    }
+    Some((block, rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    /// Checks each row against the two-ring ball from [`Topology::k_ring`], and each position
+    /// against the column it should name.
+    fn check(topology: &Topology, pattern: &TwoRing) -> usize {
+        let n = topology.vertex_count();
+        let Structure {
+            row_offsets,
+            col_indices,
+        } = &**pattern.structure();
+        assert_eq!(row_offsets.len(), n + 1);
+        let (mut scratch, mut ball) = (vec![false; n], Vec::new());
+        let mut rows = 0;
+        for i in 0..n {
+            let row = &col_indices[row_offsets[i]..row_offsets[i + 1]];
+            let block = &pattern.blocks()[i / TwoRing::BLOCK];
+            let r = i % TwoRing::BLOCK;
+            let positions = &block.scatter[block.scatter_offsets[r]..block.scatter_offsets[r + 1]];
+            if !has_pattern(topology, i) {
+                assert!(row.is_empty() && positions.is_empty(), "row {i}");
+                continue;
+            }
+            rows += 1;
+            topology.k_ring(i, 2, &mut scratch, &mut ball);
+            ball.push(i as u32);
+            ball.sort_unstable();
+            assert_eq!(row, &ball[..], "row {i}");
+            let named = topology
+                .one_ring(i)
+                .iter()
+                .flat_map(|&j| topology.one_ring(j as usize).iter().copied().chain([j]));
+            let mut count = 0;
+            for (c, &p) in named.zip(positions) {
+                assert_eq!(row[usize::from(p)], c, "row {i}");
+                count += 1;
+            }
+            assert_eq!(count, positions.len(), "row {i}");
+        }
+        rows
+    }
+
+    #[test]
+    fn rows_are_the_sorted_two_ring_balls_and_positions_name_their_columns() {
+        // The large torus spans several blocks; the grid's rows near its boundary are empty.
+        for mesh in [
+            shapes::jittered_torus(1.0, 0.4, 160, 128, 0.3, 5),
+            shapes::jittered_grid(12, 9, 0.3, 1),
+            shapes::icosahedron(1.0),
+        ] {
+            let topology = Topology::new(&mesh).unwrap();
+            let pattern = TwoRing::new(&topology).expect("rows fit");
+            let rows = check(&topology, &pattern);
+            assert!(rows > 0 && rows < topology.vertex_count() + 1);
+        }
+    }
+
+    #[test]
+    fn rows_longer_than_the_limit_leave_no_pattern() {
+        let topology = Topology::new(&shapes::torus(1.0, 0.4, 24, 12)).unwrap();
+        // At valence 6 a two-ring ball has 19 vertices.
+        assert!(TwoRing::with_limit(&topology, 18).is_none());
+        assert!(TwoRing::with_limit(&topology, 19).is_some());
+    }
+
+    #[test]
+    fn the_pattern_is_built_on_the_second_use() {
+        let topology = Topology::new(&shapes::torus(1.0, 0.4, 24, 12)).unwrap();
+        assert!(topology.two_ring_on_reuse().is_none());
+        let pattern = topology.two_ring_on_reuse().expect("built");
+        assert!(pattern.heap_bytes() > 24 * 12 * 19 * 4);
+        assert!(topology.two_ring_on_reuse().is_some());
+    }
+}
