@@ -851,7 +851,8 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
     // collapsed torus), rows of zero length on the open grid, and by its fallback where the bound is
     // too small (the octahedron, whose far vertex is across all four edges of each link). Later
     // assemblies share the two-ring pattern's rows, and copy and close them up where a row is
-    // empty (the collapsed torus). The large jittered torus
+    // empty (the collapsed torus); rows longer than 256 entries (the bipyramid's) take two-byte
+    // positions. The large jittered torus
     // spans several blocks of rows, so rows near block ends take neighbours' gradients from outside
     // their block.
     let torus = shapes::torus(1.0, 0.4, 24, 12);
@@ -872,6 +873,7 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
         ),
         ("icosahedron", shapes::icosahedron(1.0)),
         ("octahedron", octahedron()),
+        ("bipyramid", bipyramid(300)),
     ];
     for (name, mesh) in &meshes {
         let t = Topology::new(mesh).unwrap();
@@ -908,6 +910,25 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
             );
         }
     }
+}
+
+/// Two apexes over a circle of `m` vertices: every row's two-ring holds all `m + 2`.
+fn bipyramid(m: usize) -> TriMesh {
+    let mut positions: Vec<[f64; 3]> = (0..m)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / m as f64;
+            [t.cos(), t.sin(), 0.0]
+        })
+        .collect();
+    positions.extend([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]);
+    let (top, bottom) = (m as u32, m as u32 + 1);
+    let faces = (0..m as u32)
+        .flat_map(|k| {
+            let next = (k + 1) % m as u32;
+            [[k, next, top], [next, k, bottom]]
+        })
+        .collect();
+    TriMesh::new(positions, faces).unwrap()
 }
 
 fn octahedron() -> TriMesh {

@@ -18,9 +18,27 @@ use rayon::prelude::*;
 use crate::mesh::Topology;
 use crate::operator::sparse::{Ranker, Structure};
 
-/// A position within a row. Two bytes keep the scatter half the size of the column indices, which
-/// limits rows to 65,536 entries (a vertex two edges away from that many others).
+/// A position within a row, at most two bytes (half the size of a column index), which limits rows
+/// to 65,536 entries (a vertex two edges away from that many others).
 pub(crate) type Position = u16;
+
+/// A block's positions, one byte each where every row of the block has at most 256 entries (on
+/// common meshes every block: a two-ring ball is about 19 vertices), else two. Assembly reads them
+/// all each time, so their size is memory traffic.
+#[derive(Debug, Clone)]
+pub(crate) enum Positions {
+    Narrow(Vec<u8>),
+    Wide(Vec<u16>),
+}
+
+impl Positions {
+    fn bytes(&self) -> usize {
+        match self {
+            Self::Narrow(p) => p.len(),
+            Self::Wide(p) => 2 * p.len(),
+        }
+    }
+}
 
 /// Sorted two-ring rows and, per row, the position of every neighbour's one-ring entry.
 #[derive(Debug, Clone)]
@@ -36,7 +54,7 @@ pub(crate) struct TwoRingBlock {
     /// For each row, for each neighbour `j_k` in ring order: the positions in the row of the
     /// columns of `j_k`'s one-ring, in its ring order, then of `j_k` itself; nothing for an empty
     /// row.
-    pub scatter: Vec<Position>,
+    pub scatter: Positions,
     /// Row `i`'s positions are `scatter[scatter_offsets[i − lo]..scatter_offsets[i − lo + 1]]`.
     pub scatter_offsets: Vec<usize>,
 }
@@ -113,10 +131,7 @@ impl TwoRing {
             + self
                 .blocks
                 .iter()
-                .map(|b| {
-                    b.scatter.len() * std::mem::size_of::<Position>()
-                        + b.scatter_offsets.len() * std::mem::size_of::<usize>()
-                })
+                .map(|b| b.scatter.bytes() + b.scatter_offsets.len() * std::mem::size_of::<usize>())
                 .sum::<usize>()
     }
 }
@@ -152,17 +167,16 @@ fn build_block(
                     .sum::<usize>()
         })
         .sum();
-    let mut block = TwoRingBlock {
-        scatter: Vec::with_capacity(entries),
-        scatter_offsets: Vec::with_capacity(hi - lo + 1),
-    };
+    let mut scatter: Vec<Position> = Vec::with_capacity(entries);
+    let mut scatter_offsets = Vec::with_capacity(hi - lo + 1);
     let mut rows = BlockRows {
         // About 19 columns a row at valence 6.
         cols: Vec::with_capacity((hi - lo) * 20),
         offsets: Vec::with_capacity(hi - lo + 1),
     };
-    block.scatter_offsets.push(0);
+    scatter_offsets.push(0);
     rows.offsets.push(0);
+    let mut longest = 0;
     let (offsets, ring) = topology.ring_arrays();
     let one_ring = |j: usize| &ring[offsets[j] as usize..offsets[j + 1] as usize];
     let mut ranker = Ranker::default();
@@ -203,18 +217,26 @@ fn build_block(
             ranks.clear();
             ranker.ranks(distinct, &mut ranks);
             // A rank is below `len ≤ limit`, which a `Position` holds.
-            block
-                .scatter
-                .extend(entry_slot.iter().map(|&s| ranks[s as usize] as Position));
+            scatter.extend(entry_slot.iter().map(|&s| ranks[s as usize] as Position));
+            longest = longest.max(len);
             let at = rows.cols.len();
             rows.cols.resize(at + len, 0);
             for (&c, &r) in distinct.iter().zip(&ranks) {
                 rows.cols[at + r as usize] = c;
             }
         }
-        block.scatter_offsets.push(block.scatter.len());
+        scatter_offsets.push(scatter.len());
         rows.offsets.push(rows.cols.len());
     }
+    let scatter = if longest <= 256 {
+        Positions::Narrow(scatter.iter().map(|&p| p as u8).collect())
+    } else {
+        Positions::Wide(scatter)
+    };
+    let block = TwoRingBlock {
+        scatter,
+        scatter_offsets,
+    };
     Some((block, rows))
 }
 
@@ -238,7 +260,11 @@ mod tests {
             let row = &col_indices[row_offsets[i]..row_offsets[i + 1]];
             let block = &pattern.blocks()[i / TwoRing::BLOCK];
             let r = i % TwoRing::BLOCK;
-            let positions = &block.scatter[block.scatter_offsets[r]..block.scatter_offsets[r + 1]];
+            let span = block.scatter_offsets[r]..block.scatter_offsets[r + 1];
+            let positions: Vec<usize> = match &block.scatter {
+                Positions::Narrow(p) => p[span].iter().map(|&p| usize::from(p)).collect(),
+                Positions::Wide(p) => p[span].iter().map(|&p| usize::from(p)).collect(),
+            };
             if !has_pattern(topology, i) {
                 assert!(row.is_empty() && positions.is_empty(), "row {i}");
                 continue;
@@ -253,8 +279,8 @@ mod tests {
                 .iter()
                 .flat_map(|&j| topology.one_ring(j as usize).iter().copied().chain([j]));
             let mut count = 0;
-            for (c, &p) in named.zip(positions) {
-                assert_eq!(row[usize::from(p)], c, "row {i}");
+            for (c, &p) in named.zip(&positions) {
+                assert_eq!(row[p], c, "row {i}");
                 count += 1;
             }
             assert_eq!(count, positions.len(), "row {i}");
@@ -274,7 +300,33 @@ mod tests {
             let pattern = TwoRing::new(&topology).expect("rows fit");
             let rows = check(&topology, &pattern);
             assert!(rows > 0 && rows < topology.vertex_count() + 1);
+            assert!(matches!(pattern.blocks()[0].scatter, Positions::Narrow(_)));
         }
+    }
+
+    #[test]
+    fn rows_longer_than_a_byte_indexes_get_two_byte_positions() {
+        // A bipyramid over 300 equator vertices: the apexes' rows hold all 302 vertices.
+        let m = 300;
+        let mut positions: Vec<[f64; 3]> = (0..m)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / m as f64;
+                [t.cos(), t.sin(), 0.0]
+            })
+            .collect();
+        positions.extend([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]);
+        let (top, bottom) = (m as u32, m as u32 + 1);
+        let faces = (0..m as u32)
+            .flat_map(|k| {
+                let next = (k + 1) % m as u32;
+                [[k, next, top], [next, k, bottom]]
+            })
+            .collect();
+        let mesh = crate::TriMesh::new(positions, faces).unwrap();
+        let topology = Topology::new(&mesh).unwrap();
+        let pattern = TwoRing::new(&topology).expect("rows fit");
+        assert_eq!(check(&topology, &pattern), m + 2);
+        assert!(matches!(pattern.blocks()[0].scatter, Positions::Wide(_)));
     }
 
     #[test]

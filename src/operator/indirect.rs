@@ -32,7 +32,7 @@ use std::sync::Arc;
 
 use crate::error::Result;
 use crate::geometry::{add, scale, sub};
-use crate::mesh::two_ring::{Position, TwoRing};
+use crate::mesh::two_ring::{Positions, TwoRing};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
     averaged_fan, averaged_row_with, fan_face_crosses, loop_row_and_normals, loop_row_with,
@@ -379,26 +379,20 @@ fn compose_on_pattern(
             FUSED.with(|cell| {
                 let Fused { block, merge } = &mut *cell.borrow_mut();
                 begin_block(mesh, topology, averaged, degenerate, lo, hi, block);
-                let mut full = true;
-                for i in lo..hi {
-                    let r = i - lo;
-                    let span = starts[i] - starts[lo]..starts[i + 1] - starts[lo];
-                    let positions =
-                        &part.scatter[part.scatter_offsets[r]..part.scatter_offsets[r + 1]];
-                    let s = scattered_row(
-                        mesh,
-                        topology,
-                        averaged,
-                        degenerate,
-                        i,
-                        block,
-                        &mut merge.spans,
-                        positions,
-                        &mut vals[span.clone()],
-                    );
-                    full &= s.is_valid() || span.is_empty();
-                    status[r] = s;
-                }
+                let rows = PatternRows {
+                    lo,
+                    hi,
+                    starts,
+                    offsets: &part.scatter_offsets,
+                };
+                let full = match &part.scatter {
+                    Positions::Narrow(p) => rows.fill(
+                        mesh, topology, averaged, degenerate, block, merge, p, vals, status,
+                    ),
+                    Positions::Wide(p) => rows.fill(
+                        mesh, topology, averaged, degenerate, block, merge, p, vals, status,
+                    ),
+                };
                 end_block(block);
                 full
             })
@@ -421,6 +415,56 @@ fn compose_on_pattern(
         SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals)
     };
     Operator::new(scheme, matrix, status)
+}
+
+/// A block's rows `lo..hi` on the two-ring pattern: row `i`'s values at
+/// `starts[i] − starts[lo]..` of the block's, its positions at `offsets[i − lo]..offsets[i − lo + 1]`.
+struct PatternRows<'a> {
+    lo: usize,
+    hi: usize,
+    starts: &'a [usize],
+    offsets: &'a [usize],
+}
+
+impl PatternRows<'_> {
+    /// Writes the block's values and statuses; whether every non-empty row is valid.
+    #[allow(clippy::too_many_arguments)]
+    fn fill<P: Copy>(
+        &self,
+        mesh: &TriMesh,
+        topology: &Topology,
+        averaged: bool,
+        degenerate: &[bool],
+        block: &mut Block,
+        merge: &mut Merge,
+        positions: &[P],
+        vals: &mut [f64],
+        status: &mut [VertexStatus],
+    ) -> bool
+    where
+        usize: From<P>,
+    {
+        let (lo, starts) = (self.lo, self.starts);
+        let mut full = true;
+        for i in lo..self.hi {
+            let r = i - lo;
+            let span = starts[i] - starts[lo]..starts[i + 1] - starts[lo];
+            let s = scattered_row(
+                mesh,
+                topology,
+                averaged,
+                degenerate,
+                i,
+                block,
+                &mut merge.spans,
+                &positions[self.offsets[r]..self.offsets[r + 1]],
+                &mut vals[span.clone()],
+            );
+            full &= s.is_valid() || span.is_empty();
+            status[r] = s;
+        }
+        full
+    }
 }
 
 /// Per face, whether it is degenerate: each face is in three fans, and each fan is checked as a
@@ -796,7 +840,7 @@ fn merged_row(
 /// sums in the same order as merging (adding to zero changes no value). Not valid (then `out` is
 /// left non-zero) when the row is empty or not finite.
 #[allow(clippy::too_many_arguments)]
-fn scattered_row(
+fn scattered_row<P: Copy>(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
@@ -804,13 +848,16 @@ fn scattered_row(
     i: usize,
     block: &mut Block,
     spans: &mut Vec<(u32, u32, u32)>,
-    positions: &[Position],
+    positions: &[P],
     out: &mut [f64],
-) -> VertexStatus {
+) -> VertexStatus
+where
+    usize: From<P>,
+{
     if let Some(s) = gather_neighbours(mesh, topology, averaged, degenerate, i, block, spans) {
         return s;
     }
-    let c = usize::from(averaged);
+    let c = averaged as usize;
     let (offsets, _) = topology.ring_arrays();
     let m = topology.valence(i);
     let r0 = offsets[i] as usize - block.base;
