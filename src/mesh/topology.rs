@@ -10,7 +10,8 @@
 //! # Cost
 //! Built once in O(F) by a counting sort of face corners per vertex (no hashing); each vertex's fan is
 //! then ordered and checked independently, in parallel. The vertices across the ring edges are
-//! read off the ordered rings on first use (only Δᴰ asks for them).
+//! read off the ordered rings on first use (only Δᴰ asks for them), and the two-ring pattern
+//! ([`super::two_ring`]) at the second assembly of Δᴬ or Δᴸ.
 
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::OnceLock;
@@ -203,7 +204,7 @@ impl Topology {
 
     /// Memory held, in bytes, including what was built on first use ([`Topology::opposite`], and
     /// the two-ring pattern Δᴬ and Δᴸ build at their second assembly on this topology, about
-    /// 160 bytes a vertex).
+    /// 160 bytes a vertex on common meshes).
     pub fn heap_bytes(&self) -> usize {
         let u32s = self.offsets.len()
             + self.ring.len()
@@ -245,8 +246,8 @@ impl Topology {
     /// Every vertex's two-ring pattern ([`TwoRing`]) from the second call on, which builds it (in
     /// parallel); `None` on the first call, and when some two-ring ball is too large for it.
     ///
-    /// Building it costs about one assembly of Δᴬ and saves a third of every later one, so a
-    /// topology assembled on once never pays for it.
+    /// Building it costs about one assembly of Δᴬ and saves about a quarter of every later one, so
+    /// a topology assembled on once never pays for it.
     pub(crate) fn two_ring_on_reuse(&self) -> Option<&TwoRing> {
         if self.two_ring.get().is_none() && self.two_ring_used.set(()).is_ok() {
             return None;

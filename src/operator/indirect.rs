@@ -22,7 +22,9 @@
 //!
 //! Cost: O(Σ_j valence(j)) per vertex (two-ring support, about 19 columns at valence 6). Δᴬ and
 //! Δᴸ never build the gradient matrix: each block of rows computes the gradients it needs once and
-//! merges its rows straight from them ([`divergence_of`] composes with an assembled one).
+//! writes its rows straight from them ([`divergence_of`] composes with an assembled one). From the
+//! second assembly on a topology, the rows' columns and where each gradient entry adds come from
+//! the topology's two-ring pattern (`mesh::two_ring`).
 // Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
 // also rejects NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
