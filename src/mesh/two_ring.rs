@@ -136,6 +136,39 @@ impl TwoRing {
     }
 }
 
+/// A row being built: its distinct columns in order of first appearance, and each entry's index
+/// among them.
+struct Row<'a> {
+    /// Per vertex, its index in `distinct` (`u32::MAX` when not in the row).
+    column_slot: &'a mut [u32],
+    /// Room for every entry of the row.
+    distinct: &'a mut [u32],
+    entry_slot: &'a mut [u32],
+    len: usize,
+    entries: usize,
+}
+
+impl Row<'_> {
+    /// Adds entry column `c`, without a branch on whether it is new (which no predictor guesses).
+    #[inline(always)]
+    fn put(&mut self, c: u32) {
+        let (e, len) = (self.entries, self.len);
+        debug_assert!((c as usize) < self.column_slot.len() && e < self.entry_slot.len());
+        // SAFETY: `c` is a vertex, and `column_slot` has one slot per vertex; `distinct` and
+        // `entry_slot` have room for every entry of the row, and `len ≤ e`.
+        unsafe {
+            let slot = self.column_slot.get_unchecked_mut(c as usize);
+            let new = *slot == u32::MAX;
+            let s = if new { len as u32 } else { *slot };
+            *slot = s;
+            *self.entry_slot.get_unchecked_mut(e) = s;
+            *self.distinct.get_unchecked_mut(len) = c;
+            self.len = len + usize::from(new);
+        }
+        self.entries = e + 1;
+    }
+}
+
 /// Whether row `i` has a two-ring pattern: it is interior, and so are its neighbours.
 fn has_pattern(topology: &Topology, i: usize) -> bool {
     let boundary = topology.boundary_flags();
@@ -191,22 +224,24 @@ fn build_block(
                     .iter()
                     .map(|&j| one_ring(j as usize).len())
                     .sum::<usize>();
-            distinct.resize(most, 0);
-            entry_slot.clear();
-            let mut len = 0;
-            for &j in neighbours {
-                for &c in one_ring(j as usize).iter().chain([&j]) {
-                    // Without a branch on whether `c` is new, which no predictor guesses.
-                    let slot = &mut column_slot[c as usize];
-                    let new = *slot == u32::MAX;
-                    if new {
-                        *slot = len as u32;
-                    }
-                    entry_slot.push(*slot);
-                    distinct[len] = c;
-                    len += usize::from(new);
-                }
+            if distinct.len() < most {
+                distinct.resize(most, 0);
+                entry_slot.resize(most, 0);
             }
+            let mut row = Row {
+                column_slot: &mut column_slot[..n],
+                distinct: &mut distinct[..most],
+                entry_slot: &mut entry_slot[..most],
+                len: 0,
+                entries: 0,
+            };
+            for &j in neighbours {
+                for &c in one_ring(j as usize) {
+                    row.put(c);
+                }
+                row.put(j);
+            }
+            let (len, entries) = (row.len, row.entries);
             let distinct = &distinct[..len];
             for &c in distinct {
                 column_slot[c as usize] = u32::MAX;
@@ -216,13 +251,20 @@ fn build_block(
             }
             ranks.clear();
             ranker.ranks(distinct, &mut ranks);
-            // A rank is below `len ≤ limit`, which a `Position` holds.
-            scatter.extend(entry_slot.iter().map(|&s| ranks[s as usize] as Position));
+            debug_assert!(entry_slot[..entries].iter().all(|&s| (s as usize) < len));
+            // A rank is below `len ≤ limit`, which a `Position` holds. SAFETY: an entry's slot is
+            // below `len`, the number of ranks.
+            scatter.extend(
+                entry_slot[..entries]
+                    .iter()
+                    .map(|&s| unsafe { *ranks.get_unchecked(s as usize) } as Position),
+            );
             longest = longest.max(len);
             let at = rows.cols.len();
             rows.cols.resize(at + len, 0);
+            let sorted = &mut rows.cols[at..];
             for (&c, &r) in distinct.iter().zip(&ranks) {
-                rows.cols[at + r as usize] = c;
+                sorted[r as usize] = c;
             }
         }
         scatter_offsets.push(scatter.len());
