@@ -38,7 +38,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::error::Result;
-use crate::geometry::{add, cross, dot, is_degenerate, norm, scale, sub};
+use crate::geometry::{add, cross, dot, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh, NO_VERTEX};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
@@ -349,7 +349,7 @@ pub(crate) fn loop_row_and_normals(
             area2 += l;
             dj = dn;
         }
-        let st = match loop_frame_finish(p, t1, t2, n) {
+        let st = match loop_frame_finish(t1, t2, n) {
             Ok((t1, t2)) => loop_weights(t1, t2, trig, w),
             Err(s) => s,
         };
@@ -472,14 +472,13 @@ fn loop_frame_trig(
         t1 = add(t1, scale(d, c));
         t2 = add(t2, scale(d, s));
     }
-    loop_frame_finish(p, t1, t2, n)
+    loop_frame_finish(t1, t2, n)
 }
 
-/// The tangents from the mask sums `Σ_k cos·(p_{j_k} − p)`, `Σ_k sin·(p_{j_k} − p)` at `p` of
+/// The tangents from the mask sums `Σ_k cos·(p_{j_k} − p)`, `Σ_k sin·(p_{j_k} − p)` at a vertex of
 /// valence `n`: scaled by `2/n`, and rejected when (nearly) parallel.
 #[inline(always)]
 fn loop_frame_finish(
-    p: [f64; 3],
     t1: [f64; 3],
     t2: [f64; 3],
     n: usize,
@@ -488,7 +487,10 @@ fn loop_frame_finish(
     let (t1, t2) = (scale(t1, c), scale(t2, c));
     let (g11, g12, g22) = (dot(t1, t1), dot(t1, t2), dot(t2, t2));
     let det = g11 * g22 - g12 * g12;
-    if !(det > 1e-12 * g11 * g22) || is_degenerate(p, add(p, t1), add(p, t2)) {
+    // `geometry::is_degenerate` on the triangle `(p, p + t1, p + t2)`, from the Gram entries: its
+    // doubled area is `√det` (Lagrange's identity) and its third edge `t1 − t2`.
+    let longest = g11.max(g22).max(g11 + g22 - 2.0 * g12);
+    if !(det > 1e-12 * g11 * g22) || !(det.sqrt() > 1e-14 * longest) {
         return Err(VertexStatus::Degenerate);
     }
     Ok((t1, t2))
