@@ -54,7 +54,10 @@ pub fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 #[inline]
 pub fn is_degenerate(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> bool {
     let (ab, bc, ca) = (sub(b, a), sub(c, b), sub(a, c));
-    let longest = dot(ab, ab).max(dot(bc, bc)).max(dot(ca, ca));
+    // Plain comparisons, not `f64::max`: a squared length is never NaN (finite coordinates differ
+    // by at most infinity), so `max`'s NaN handling would only cost instructions.
+    let larger = |x: f64, y: f64| if x > y { x } else { y };
+    let longest = larger(larger(dot(ab, ab), dot(bc, bc)), dot(ca, ca));
     let doubled = norm(cross(ab, sub(c, a)));
     !(doubled > 1e-14 * longest) // also true for NaN
 }

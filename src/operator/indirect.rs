@@ -473,10 +473,19 @@ impl PatternRows<'_> {
 /// row's and as a gradient's.
 fn degenerate_faces(mesh: &TriMesh) -> Vec<bool> {
     use rayon::prelude::*;
-    (0..mesh.face_count())
-        .into_par_iter()
-        .map(|t| mesh.is_degenerate(t))
-        .collect()
+    const CHUNK: usize = 4096;
+    let (pos, faces) = (mesh.positions(), mesh.faces());
+    let mut flags = vec![false; faces.len()];
+    flags
+        .par_chunks_mut(CHUNK)
+        .zip(faces.par_chunks(CHUNK))
+        .for_each(|(flags, faces)| {
+            for (flag, f) in flags.iter_mut().zip(faces) {
+                let [a, b, c] = f.map(|v| pos[v as usize]);
+                *flag = crate::geometry::is_degenerate(a, b, c);
+            }
+        });
+    flags
 }
 
 /// An upper bound of the length of vertex `i`'s row: its two-ring ball, counted from valences.
