@@ -246,8 +246,8 @@ impl Topology {
     /// Every vertex's two-ring pattern ([`TwoRing`]) from the second call on, which builds it (in
     /// parallel); `None` on the first call, and when some two-ring ball is too large for it.
     ///
-    /// Building it costs about one assembly of Δᴬ and saves about a quarter of every later one, so
-    /// a topology assembled on once never pays for it.
+    /// Building it costs about two thirds of a first assembly of Δᴬ and saves over a quarter of
+    /// every later one, so a topology assembled on once never pays for it.
     pub(crate) fn two_ring_on_reuse(&self) -> Option<&TwoRing> {
         if self.two_ring.get().is_none() && self.two_ring_used.set(()).is_ok() {
             return None;
