@@ -288,6 +288,27 @@ pub fn fan(valence: usize, height: f64) -> TriMesh {
     mesh(positions, faces)
 }
 
+/// A closed bipyramid: `segments ≥ 3` vertices on the unit circle at z = 0 (vertices `0..segments`),
+/// then the apexes `[0, 0, 1]` and `[0, 0, −1]`. Every vertex's two-ring is the whole mesh, so rows of
+/// two-ring operators are `segments + 2` long.
+pub fn bipyramid(segments: usize) -> TriMesh {
+    let mut positions: Vec<[f64; 3]> = (0..segments)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / segments as f64;
+            [a.cos(), a.sin(), 0.0]
+        })
+        .collect();
+    positions.extend([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]);
+    let (m, top, bottom) = (segments as u32, segments as u32, segments as u32 + 1);
+    let faces = (0..m)
+        .flat_map(|k| {
+            let next = (k + 1) % m;
+            [[k, next, top], [next, k, bottom]]
+        })
+        .collect();
+    mesh(positions, faces)
+}
+
 /// An open cone: apex at height `height` over a ring of `segments` vertices, with `rings` bands.
 pub fn cone(segments: usize, rings: usize, height: f64) -> TriMesh {
     let mut positions = vec![[0.0, 0.0, height]];

@@ -873,7 +873,7 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
         ),
         ("icosahedron", shapes::icosahedron(1.0)),
         ("octahedron", octahedron()),
-        ("bipyramid", bipyramid(300)),
+        ("bipyramid", shapes::bipyramid(300)),
     ];
     for (name, mesh) in &meshes {
         let t = Topology::new(mesh).unwrap();
@@ -910,25 +910,6 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
             );
         }
     }
-}
-
-/// Two apexes over a circle of `m` vertices: every row's two-ring holds all `m + 2`.
-fn bipyramid(m: usize) -> TriMesh {
-    let mut positions: Vec<[f64; 3]> = (0..m)
-        .map(|k| {
-            let t = std::f64::consts::TAU * k as f64 / m as f64;
-            [t.cos(), t.sin(), 0.0]
-        })
-        .collect();
-    positions.extend([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]);
-    let (top, bottom) = (m as u32, m as u32 + 1);
-    let faces = (0..m as u32)
-        .flat_map(|k| {
-            let next = (k + 1) % m as u32;
-            [[k, next, top], [next, k, bottom]]
-        })
-        .collect();
-    TriMesh::new(positions, faces).unwrap()
 }
 
 fn octahedron() -> TriMesh {

@@ -348,23 +348,9 @@ mod tests {
 
     #[test]
     fn rows_longer_than_a_byte_indexes_get_two_byte_positions() {
-        // A bipyramid over 300 equator vertices: the apexes' rows hold all 302 vertices.
+        // A bipyramid over 300 equator vertices: every row holds all 302 vertices.
         let m = 300;
-        let mut positions: Vec<[f64; 3]> = (0..m)
-            .map(|k| {
-                let t = std::f64::consts::TAU * k as f64 / m as f64;
-                [t.cos(), t.sin(), 0.0]
-            })
-            .collect();
-        positions.extend([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]);
-        let (top, bottom) = (m as u32, m as u32 + 1);
-        let faces = (0..m as u32)
-            .flat_map(|k| {
-                let next = (k + 1) % m as u32;
-                [[k, next, top], [next, k, bottom]]
-            })
-            .collect();
-        let mesh = crate::TriMesh::new(positions, faces).unwrap();
+        let mesh = shapes::bipyramid(m);
         let topology = Topology::new(&mesh).unwrap();
         let pattern = TwoRing::new(&topology).expect("rows fit");
         assert_eq!(check(&topology, &pattern), m + 2);
