@@ -292,17 +292,7 @@ fn compose_merged(
     // Measured best among 4096–32768 rows on the 1M-face benchmark mesh (alternating A/B runs).
     const BLOCK: usize = 8192;
     let n = mesh.vertex_count();
-    let bounds: Vec<usize> = (0..n)
-        .into_par_iter()
-        .map(|i| two_ball_bound(topology, i))
-        .collect();
-    let mut starts = Vec::with_capacity(n + 1);
-    starts.push(0usize);
-    for (i, b) in bounds.iter().enumerate() {
-        starts.push(starts[i] + b);
-    }
-    drop(bounds);
-    let mut rows = BoundedRows::new(starts);
+    let mut rows = BoundedRows::with_bounds(n, |i| two_ball_bound(topology, i));
     let (starts, blocks) = rows.blocks(BLOCK);
     let (exact, overflow) = blocks
         .into_par_iter()

@@ -419,15 +419,7 @@ where
     F: Fn(usize, &mut [u32], &mut [f64]) -> VertexStatus + Sync,
 {
     const BLOCK: usize = 4096;
-    // The bounds read the mesh, so they are taken in parallel; only the running sum is sequential.
-    let bounds: Vec<u32> = (0..n).into_par_iter().map(|i| bound(i) as u32).collect();
-    let mut starts = Vec::with_capacity(n + 1);
-    starts.push(0usize);
-    for (i, &b) in bounds.iter().enumerate() {
-        starts.push(starts[i] + b as usize);
-    }
-    drop(bounds);
-    let mut rows = BoundedRows::new(starts);
+    let mut rows = BoundedRows::with_bounds(n, bound);
     let (starts, blocks) = rows.blocks(BLOCK);
     let all_full = blocks
         .into_par_iter()
@@ -492,8 +484,43 @@ pub(crate) struct RowSlots<'a> {
 }
 
 impl BoundedRows {
+    /// Room for `bound(i)` entries in row `i` of `n`. The bounds read the mesh, so they are summed in
+    /// parallel: each chunk of rows its own running sum, then shifted by the chunks before it. A
+    /// sequential running sum was a tenth of Δᴬ's first assembly.
+    pub(crate) fn with_bounds<B>(n: usize, bound: B) -> Self
+    where
+        B: Fn(usize) -> usize + Sync,
+    {
+        const CHUNK: usize = 16384;
+        let mut starts = vec![0usize; n + 1];
+        let totals: Vec<usize> = starts[1..]
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, out)| {
+                let mut sum = 0;
+                for (i, start) in (c * CHUNK..).zip(out.iter_mut()) {
+                    sum += bound(i);
+                    *start = sum;
+                }
+                sum
+            })
+            .collect();
+        let mut before = Vec::with_capacity(totals.len());
+        let mut sum = 0;
+        for t in totals {
+            before.push(sum);
+            sum += t;
+        }
+        starts[1..]
+            .par_chunks_mut(CHUNK)
+            .zip(before)
+            .filter(|&(_, b)| b != 0)
+            .for_each(|(out, b)| out.iter_mut().for_each(|s| *s += b));
+        Self::new(starts)
+    }
+
     /// Room for row `i` at `starts[i]..starts[i + 1]` (`starts` has one entry per row and one more).
-    pub(crate) fn new(starts: Vec<usize>) -> Self {
+    fn new(starts: Vec<usize>) -> Self {
         let n = starts.len() - 1;
         let cols = vec![0u32; starts[n]];
         crate::memory::advise_huge_pages(&cols);
