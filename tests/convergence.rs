@@ -285,12 +285,29 @@ fn xu_table_5_3_pattern() {
     }
 }
 
-/// `auto` converges on all three domains. On (a) and (b) its order is only asserted above 1.5:
-/// it switches from Δᶠ to Δ⁴ at some points between h = 2⁻⁷ and 2⁻⁸, which bends the tail.
+/// `auto` converges on all three domains, at order 2 on (a) and (b). There, on the meshes the law is
+/// fitted on, it makes one choice at every point: Δ⁴ on (a), where Theorem 2.1 holds, and Δᴬ on (b),
+/// where (4.4) does. A symmetry test that changed its answer with h (as a test of each valence-4
+/// centre's own defects did) would mix two operators' constants and bend the fitted order.
 #[test]
 fn xu_auto_converges_on_every_domain() {
-    for d in [Domain::ThreeDirectional, Domain::FourDirectional] {
-        assert_order(&xu_laws(d, Scheme::Auto), d, Scheme::Auto, 1.5, 2.3);
+    for (d, chosen) in [
+        (Domain::ThreeDirectional, Scheme::Meyer),
+        (Domain::FourDirectional, Scheme::AveragedGradient),
+    ] {
+        let laws = xu_laws(d, Scheme::Auto);
+        assert_order(&laws, d, Scheme::Auto, 1.8, 2.2);
+        let theirs = match chosen {
+            Scheme::Meyer => classic_laws(d, chosen),
+            _ => xu_laws(d, chosen),
+        };
+        for f in TestFunction::ALL {
+            let (ours, theirs) = (laws[&f], theirs[&f]);
+            assert!(
+                (ours.constant() / theirs.constant() - 1.0).abs() < 1e-12,
+                "({d}) {f}: auto {ours} is not {chosen}'s {theirs}"
+            );
+        }
     }
     let d = Domain::Unstructured;
     assert_first_order(&xu_laws(d, Scheme::Auto), d, Scheme::Auto);

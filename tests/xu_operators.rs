@@ -843,6 +843,44 @@ fn auto_picks_the_operator_whose_theorem_applies() {
     assert!(one_ring > 40 && two_ring > 0, "{one_ring} {two_ring}");
 }
 
+/// The symmetry (4.4) at a four-directional grid's valence-4 centres is judged from the two-ring,
+/// so `auto`'s answer holds across the spacings the paper's experiment fits its laws on (h = 2⁻⁷ …
+/// 2⁻⁹): Δᴬ at the valence-8 vertex next to the steep ridge of F2 = tanh(9(y − x)), where the
+/// centres' own defects are mostly tangential, and never Δᴬ once one neighbouring centre is moved off
+/// centre in the parameter domain (a first-order violation of (4.4)). Testing each centre's defects
+/// alone gave Fitting at 2⁻⁷ and 2⁻⁸ and Δᴬ at 2⁻⁹.
+#[test]
+fn auto_judges_the_symmetry_alike_at_every_mesh_size() {
+    let f = |x: f64, y: f64| (9.0 * (y - x)).tanh();
+    let q = (0.45, 0.5);
+    for h in [2f64.powi(-7), 2f64.powi(-8), 2f64.powi(-9)] {
+        let (mesh, c) = patch(q, h, 3, true, &f);
+        let t = Topology::new(&mesh).unwrap();
+        let auto = assemble(&mesh, &t, Scheme::Auto).unwrap();
+        assert_eq!(
+            auto.status()[c],
+            VertexStatus::AutoAveragedGradient,
+            "h = {h}"
+        );
+        // The centre of the square up and to the right of c, moved by 0.15 h along x.
+        let &moved = t
+            .one_ring(c)
+            .iter()
+            .find(|&&j| {
+                let [x, y, _] = mesh.positions()[j as usize];
+                (x - q.0 - 0.5 * h).abs() < 1e-12 && (y - q.1 - 0.5 * h).abs() < 1e-12
+            })
+            .expect("the centre next to c");
+        let mut pos = mesh.positions().to_vec();
+        let (x, y) = (q.0 + 0.65 * h, q.1 + 0.5 * h);
+        pos[moved as usize] = [x, y, f(x, y)];
+        let skewed = TriMesh::new(pos, mesh.faces().to_vec()).unwrap();
+        let t = Topology::new(&skewed).unwrap();
+        let auto = assemble(&skewed, &t, Scheme::Auto).unwrap();
+        assert_eq!(auto.status()[c], VertexStatus::AutoFitting, "h = {h}");
+    }
+}
+
 #[test]
 fn fused_indirect_assembly_equals_the_composition_on_every_path() {
     use beltrami::operator::indirect;

@@ -2,19 +2,22 @@
 //! (the paper's Section 4.3 advice, applied vertex by vertex).
 //!
 //! The theorems' conditions are on a parameter domain the mesh does not carry; they are tested on the
-//! mesh through their first-order image. For a smooth parameterisation, a parameter-domain identity
-//! `Σ c_k q_k = 0` (with `Σ c_k = 0`) gives `Σ c_k p_k = O(h²)`, and the `O(h²)` part of a smooth
-//! surface is dominated by its curvature, i.e. normal to the surface; a violated identity shows up
-//! first-order and tangentially. So a defect `d` passes when its component tangent to the fan's
-//! area-weighted normal is at most [`AUTO_TOLERANCE`] `= 0.05` times the mean one-ring edge length
-//! (and `‖d‖` itself at most half of it, which rules out creases).
+//! mesh through their image. For a smooth parameterisation, a parameter-domain identity
+//! `Σ c_k q_k = 0` (with `Σ c_k = 0`) gives a defect `Σ c_k p_k = O(h²)`, where a violated identity
+//! gives `O(h)`. On a curved, stretched surface an `O(h²)` defect can still be large next to the
+//! edge length `h` (on a steep graph it is mostly tangential), so a defect is never judged by its own
+//! size: each test compares defects that share their `O(h²)` part, which makes its answer the same
+//! at every mesh size. Tolerances are [`AUTO_TOLERANCE`] `= 0.05` times the mean one-ring edge length;
+//! a defect over half of it rules a vertex out (a crease, or a surface not resolved at all).
 //!
 //! In order:
 //! 1. **Δ⁴** ([`VertexStatus::AutoMeyer`]): valence 6 and Theorem 2.1's `q_j = q_{j−} + q_{j₊} − q_i`,
-//!    tested as `d_j = p_j + p_i − p_{j−} − p_{j₊}` for every neighbour.
+//!    tested through `d_j = p_j + p_i − p_{j−} − p_{j₊}`: opposite neighbours' defects must agree.
 //! 2. **Δᴬ** ([`VertexStatus::AutoAveragedGradient`]): Corollary 3.1 needs `O(h²)` gradients at every
 //!    neighbour, which Theorem 4.1 gives under (4.4); so `i` and each neighbour must be interior with
-//!    even valence `2m` and `d_k = p_{k+m} + p_k − 2p_i` passing for `k = 1 … m`.
+//!    even valence `2m` and the defects `d_k = p_{k+m} + p_k − 2p_i` must be explained by one
+//!    quadratic form in the chords: the fan's own at valence ≥ 8, one varying linearly over the
+//!    two-ring at valence 4 and 6.
 //! 3. **Δᶠ** on the one-ring ([`VertexStatus::AutoFitting`]) at valence ≥ 5. When its normal equations
 //!    are singular, the two-ring fit if valid ([`VertexStatus::AutoFitting2Ring`]), else the
 //!    minimum-norm row ([`VertexStatus::MinimumNorm`]).
@@ -149,13 +152,6 @@ fn frame(mesh: &TriMesh, topology: &Topology, i: usize) -> ([f64; 3], f64) {
     (scale(nn, 1.0 / norm(nn)), len / m as f64)
 }
 
-/// Whether defect `d` passes the test of the module docs.
-#[inline]
-fn passes(d: [f64; 3], normal: [f64; 3], h: f64) -> bool {
-    let tangential = sub(d, scale(normal, dot(d, normal)));
-    norm(tangential) <= AUTO_TOLERANCE * h && norm(d) <= 0.5 * h
-}
-
 fn meets_theorem_2_1(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {
     let pos = mesh.positions();
     let ring = topology.one_ring(i);
@@ -191,60 +187,132 @@ fn loosely_second_order(d: [f64; 3], normal: [f64; 3], h: f64) -> bool {
 ///
 /// Under (4.4) on a smooth parameterisation, `d_k = p_{k+m} + p_k − 2p_i = Q(a_k, a_k) + O(h⁴)` for
 /// one vector-valued quadratic form `Q` and the half-chords `a_k ≈ (p_k − p_{k+m})/2`; a violated
-/// symmetry adds a first-order term that no such `Q` explains. With `m ≥ 4` chords `Q` is
-/// over-determined, so the least-squares residual is sharp at every mesh size. With `m = 3`
-/// (valence 6) it is not, and the defects themselves are tested.
+/// symmetry adds a first-order term that no such `Q` explains. `Q` has three coefficients, so with
+/// `m ≥ 4` chords it is over-determined and the least-squares residual (relative to the edge length:
+/// `O(h²)` against `O(1)`) separates the two at every mesh size.
+///
+/// At valence 4 and 6 (`m` = 2, 3) the fan alone cannot: its defects are `O(h²)` whether or not it is
+/// symmetric. So the chords of its even-valence neighbours join the fit, with `Q` varying linearly
+/// over the two-ring (it is the surface's second derivative), which keeps a symmetric two-ring's
+/// residual `O(h²)` and leaves a violation at `i`, whose chords are centred where the variation
+/// vanishes, at `O(1)`.
 fn is_symmetric(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {
-    let pos = mesh.positions();
     let ring = topology.one_ring(i);
     let m = ring.len();
     if m % 2 != 0 || m < 4 {
         return false;
     }
     let (normal, h) = frame(mesh, topology, i);
-    let half = m / 2;
-    let defect = |k: usize| {
-        sub(
-            add(pos[ring[k] as usize], pos[ring[k + half] as usize]),
-            scale(pos[i], 2.0),
-        )
-    };
-    if half < 4 {
-        return (0..half).all(|k| passes(defect(k), normal, h));
-    }
-    if !(0..half).all(|k| loosely_second_order(defect(k), normal, h)) {
+    let mut fit = ChordFit::new(mesh.positions()[i], normal, h);
+    if !fit.add_fan(mesh, topology, i) {
         return false;
     }
-    // Tangent frame for the chords' coordinates.
-    let seed = if normal[0].abs() < 0.9 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    let t1 = {
-        let t = sub(seed, scale(normal, dot(seed, normal)));
-        scale(t, 1.0 / norm(t))
-    };
-    let t2 = cross(normal, t1);
-    let mut ata = nalgebra::Matrix3::<f64>::zeros();
-    let mut atd = nalgebra::Matrix3::<f64>::zeros();
-    let mut rows = Vec::with_capacity(half);
-    for k in 0..half {
-        let chord = scale(
-            sub(pos[ring[k] as usize], pos[ring[k + half] as usize]),
-            0.5 / h,
-        );
-        let (u, v) = (dot(chord, t1), dot(chord, t2));
-        let basis = nalgebra::Vector3::new(u * u, 2.0 * u * v, v * v);
-        let d = nalgebra::Vector3::from(scale(defect(k), 1.0 / h));
-        ata += basis * basis.transpose();
-        atd += basis * d.transpose();
-        rows.push((basis, d));
+    if m >= 8 {
+        return fit.explains_all::<3>();
     }
-    let Some(inverse) = ata.try_inverse() else {
-        return false;
-    };
-    let q = inverse * atd;
-    rows.iter()
-        .all(|(basis, d)| (q.transpose() * basis - d).norm() <= AUTO_TOLERANCE)
+    for &j in ring {
+        let j = j as usize;
+        let v = topology.valence(j);
+        // Only a closed fan of even valence has chords; a neighbour without them blocks every row
+        // that could use `i`'s answer anyway (see [`auto`]'s rule 2).
+        if v % 2 == 0 && v >= 4 && !topology.is_boundary(j) && !fit.add_fan(mesh, topology, j) {
+            return false;
+        }
+    }
+    fit.explains_all::<9>()
+}
+
+/// A least-squares fit of `d = Q_x(u, v)` over chords in the tangent frame of one vertex `p`, in
+/// units of its mean edge length `h`: each half-chord's tangent coordinates `(u, v)`, its centre `x`
+/// (the fan's centre vertex) relative to `p`, and its defect, all over `h`.
+struct ChordFit {
+    p: [f64; 3],
+    normal: [f64; 3],
+    t1: [f64; 3],
+    t2: [f64; 3],
+    h: f64,
+    /// `(u², 2uv, v²)`, the centre's tangent coordinates and the defect.
+    rows: Vec<([f64; 3], [f64; 2], [f64; 3])>,
+}
+
+impl ChordFit {
+    fn new(p: [f64; 3], normal: [f64; 3], h: f64) -> Self {
+        let seed = if normal[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        let t1 = {
+            let t = sub(seed, scale(normal, dot(seed, normal)));
+            scale(t, 1.0 / norm(t))
+        };
+        let t2 = cross(normal, t1);
+        Self {
+            p,
+            normal,
+            t1,
+            t2,
+            h,
+            rows: Vec::with_capacity(24),
+        }
+    }
+
+    /// Adds the chords of `j`'s fan (even valence); `false` when a defect is too large to be a
+    /// second-order term at all.
+    fn add_fan(&mut self, mesh: &TriMesh, topology: &Topology, j: usize) -> bool {
+        let pos = mesh.positions();
+        let ring = topology.one_ring(j);
+        let half = ring.len() / 2;
+        let at = scale(sub(pos[j], self.p), 1.0 / self.h);
+        let centre = [dot(at, self.t1), dot(at, self.t2)];
+        for k in 0..half {
+            let (a, b) = (pos[ring[k] as usize], pos[ring[k + half] as usize]);
+            let defect = sub(add(a, b), scale(pos[j], 2.0));
+            if !loosely_second_order(defect, self.normal, self.h) {
+                return false;
+            }
+            let chord = scale(sub(a, b), 0.5 / self.h);
+            let (u, v) = (dot(chord, self.t1), dot(chord, self.t2));
+            self.rows.push((
+                [u * u, 2.0 * u * v, v * v],
+                centre,
+                scale(defect, 1.0 / self.h),
+            ));
+        }
+        true
+    }
+
+    /// Whether one `Q` explains every chord to [`AUTO_TOLERANCE`], with more chords than the model
+    /// has coefficients: `Q` alone (`K = 3`), or `Q` varying linearly with the centre (`K = 9`;
+    /// too few chords for it fall back to `Q` alone).
+    fn explains_all<const K: usize>(&self) -> bool {
+        let model = |(basis, centre, _): &([f64; 3], [f64; 2], [f64; 3])| {
+            let mut row = nalgebra::SVector::<f64, K>::zeros();
+            for (k, b) in basis.iter().enumerate() {
+                row[k] = *b;
+                if K == 9 {
+                    row[3 + k] = b * centre[0];
+                    row[6 + k] = b * centre[1];
+                }
+            }
+            row
+        };
+        if self.rows.len() <= K {
+            return K == 9 && self.explains_all::<3>();
+        }
+        let mut ata = nalgebra::SMatrix::<f64, K, K>::zeros();
+        let mut atd = nalgebra::SMatrix::<f64, K, 3>::zeros();
+        for r in &self.rows {
+            let x = model(r);
+            ata += x * x.transpose();
+            atd += x * nalgebra::RowVector3::from(r.2);
+        }
+        let Some(inverse) = ata.try_inverse() else {
+            return K == 9 && self.explains_all::<3>();
+        };
+        let q = inverse * atd;
+        self.rows.iter().all(|r| {
+            (q.transpose() * model(r) - nalgebra::Vector3::from(r.2)).norm() <= AUTO_TOLERANCE
+        })
+    }
 }
