@@ -40,7 +40,9 @@ use crate::operator::gradient::{
     averaged_fan, averaged_row_with, fan_face_crosses, loop_row_and_normals, loop_row_with,
     ring_status_with,
 };
-use crate::operator::sparse::{compact_rows, join_blocks, BoundedRows, Ranker, RowBlock};
+use crate::operator::sparse::{
+    all_finite, compact_rows, join_blocks, BoundedRows, Ranker, RowBlock,
+};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 use crate::SparseMatrix;
 
@@ -891,7 +893,7 @@ where
             };
         }
     }
-    if out.iter().all(|v| v.is_finite()) {
+    if all_finite(out) {
         VertexStatus::Valid
     } else {
         VertexStatus::Degenerate

@@ -295,6 +295,13 @@ impl SparseMatrix {
     }
 }
 
+/// Whether every value is finite: a fold without early exit, which the compiler vectorises (rows
+/// are checked after they are written, and almost always pass).
+#[inline]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |finite, v| finite & v.is_finite())
+}
+
 fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
     if expected == found {
         Ok(())
@@ -354,7 +361,7 @@ where
                 let m = nbrs.len() + 1;
                 let (rc, rv) = (&mut c[at..at + m], &mut v[at..at + m]);
                 let mut st = row(i, rv);
-                if st.is_valid() && !rv.iter().all(|x| x.is_finite()) {
+                if st.is_valid() && !all_finite(rv) {
                     st = VertexStatus::Degenerate;
                 }
                 if !st.is_valid() {
@@ -437,7 +444,7 @@ where
                 in_vals.resize(rc.len(), 0.0);
                 let (ic, iv) = (&mut in_cols[..rc.len()], &mut in_vals[..rc.len()]);
                 let mut s = row(i, ic, iv);
-                if s.is_valid() && !iv.iter().all(|x| x.is_finite()) {
+                if s.is_valid() && !all_finite(iv) {
                     s = VertexStatus::Degenerate;
                 }
                 let len = if s.is_valid() {
