@@ -1,8 +1,9 @@
 //! Criterion benchmarks on `shapes::benchmark_mesh(1_000_000)` (~1M faces): topology construction,
 //! assembly of every scheme (`Scheme::ALL`; schemes that report `Unsupported` are skipped), and
 //! applying an assembled operator to the positions. Δᴬ and Δᴸ on the shared topology assemble on its
-//! two-ring pattern (built by the warm-up call); `assemble-first-call` times them on a fresh topology
-//! each iteration, where they merge their rows. Sample counts are kept small so `cargo bench`
+//! two-ring pattern (built by the warm-up call), and Δᴰ on the vertices across the ring edges (also
+//! kept by the topology); `assemble-first-call` times them and Δ⁴ on a fresh topology each iteration,
+//! where Δᴬ and Δᴸ merge their rows and Δᴰ finds the vertices across. Sample counts are kept small so `cargo bench`
 //! finishes in a few minutes; the side-by-side comparison with libigl is `scripts/bench-vs-libigl`.
 
 use beltrami::{assemble, shapes, Error, Scheme, Topology};
@@ -42,7 +43,12 @@ fn operators(c: &mut Criterion) {
     let mut group = c.benchmark_group("assemble-first-call");
     group.sample_size(10);
     group.throughput(Throughput::Elements(mesh.vertex_count() as u64));
-    for scheme in [Scheme::AveragedGradient, Scheme::LoopGradient] {
+    for scheme in [
+        Scheme::Meyer,
+        Scheme::Direct,
+        Scheme::AveragedGradient,
+        Scheme::LoopGradient,
+    ] {
         group.bench_function(scheme.name(), |b| {
             b.iter_batched(
                 || Topology::new(&mesh).unwrap(),

@@ -6,7 +6,9 @@
 //! fused assembly `assemble` uses. Δᴬ and Δᴸ merge their rows at their first call on a topology,
 //! build its two-ring pattern at the second and reuse it from then on: the plain rows time calls on
 //! one topology (the pattern built), "1st call" and "2nd call" that call on a topology built
-//! afresh (untimed) for each round.
+//! afresh (untimed) for each round. First calls are also compared with Δ⁴'s first call on a fresh
+//! topology: every operator's first call reads a topology just written, and Δᴰ's also builds the
+//! vertices across the ring edges, which the topology keeps.
 //!
 //! ```text
 //! cargo run --release --example bench_xu -- [--faces N] [--repeat K] [--consecutive]
@@ -70,6 +72,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         ("Δᴬ", timed(scheme(Scheme::AveragedGradient))),
         ("Δᴸ", timed(scheme(Scheme::LoopGradient))),
+        ("Δ⁴, 1st call", Box::new(nth_call(Scheme::Meyer, 1))),
+        ("Δᴰ, 1st call", Box::new(nth_call(Scheme::Direct, 1))),
         (
             "Δᴬ, 1st call",
             Box::new(nth_call(Scheme::AveragedGradient, 1)),
@@ -142,8 +146,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         topology.heap_bytes() as f64 / 1e6
     );
     let base = rows[0].1;
+    let first = rows
+        .iter()
+        .find(|(name, _)| *name == "Δ⁴, 1st call")
+        .map_or(base, |r| r.1);
     for (name, t) in &rows {
-        println!("{name:22} {t:8.4} s  {:5.2}× Δ⁴", t / base);
+        print!("{name:22} {t:8.4} s  {:5.2}× Δ⁴", t / base);
+        if name.ends_with("1st call") {
+            print!("  {:5.2}× Δ⁴'s 1st call", t / first);
+        }
+        println!();
     }
     Ok(())
 }
