@@ -189,7 +189,7 @@ fn loosely_second_order(d: [f64; 3], normal: [f64; 3], h: f64) -> bool {
 /// one vector-valued quadratic form `Q` and the half-chords `a_k ≈ (p_k − p_{k+m})/2`; a violated
 /// symmetry adds a first-order term that no such `Q` explains. `Q` has three coefficients, so with
 /// `m ≥ 4` chords it is over-determined and the least-squares residual (relative to the edge length:
-/// `O(h²)` against `O(1)`) separates the two at every mesh size.
+/// at most `O(h²)` against `O(1)`) separates the two at every mesh size.
 ///
 /// At valence 4 and 6 (`m` = 2, 3) the fan alone cannot: its defects are `O(h²)` whether or not it is
 /// symmetric. So the chords of its even-valence neighbours join the fit, with `Q` varying linearly
@@ -213,8 +213,7 @@ fn is_symmetric(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {
     for &j in ring {
         let j = j as usize;
         let v = topology.valence(j);
-        // Only a closed fan of even valence has chords; a neighbour without them blocks every row
-        // that could use `i`'s answer anyway (see [`auto`]'s rule 2).
+        // Only a closed fan of even valence has chords; other neighbours add none.
         if v % 2 == 0 && v >= 4 && !topology.is_boundary(j) && !fit.add_fan(mesh, topology, j) {
             return false;
         }
