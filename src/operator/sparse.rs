@@ -492,8 +492,8 @@ pub(crate) struct RowSlots<'a> {
 
 impl BoundedRows {
     /// Room for `bound(i)` entries in row `i` of `n`. The bounds read the mesh, so they are summed in
-    /// parallel: each chunk of rows its own running sum, then shifted by the chunks before it. A
-    /// sequential running sum was a tenth of Δᴬ's first assembly.
+    /// parallel: each chunk of rows its own running sum, then shifted by the chunks before it. With a
+    /// sequential running sum, the bounds took a tenth of Δᴬ's first assembly; now about half that.
     pub(crate) fn with_bounds<B>(n: usize, bound: B) -> Self
     where
         B: Fn(usize) -> usize + Sync,
