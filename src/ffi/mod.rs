@@ -13,7 +13,7 @@
 //! - Every buffer is a pointer followed by its length in elements; lengths must be exact.
 //! - Results of variable size are read in two calls: pass NULL buffers to learn the sizes, then
 //!   buffers of those sizes.
-//! - Every entry point runs inside one `catch_unwind` boundary ([`boundary`]): a Rust panic comes out
+//! - Every entry point runs inside one `catch_unwind` boundary (`boundary`): a Rust panic comes out
 //!   as `BELTRAMI_PANIC` with its message, never as an abort or an unwind into C.
 //! - Enumerations taken as arguments are checked: a value outside the enumeration gives
 //!   `BELTRAMI_INVALID_OPTION`, not undefined behaviour (they travel as 32-bit integers).

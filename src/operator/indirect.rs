@@ -4,7 +4,7 @@
 //!
 //! with `n̄_j` the outward normal of the edge `[p_j p_{j₊}]` in the face `(i, j, j₊)`, of length
 //! `‖p_j − p_{j₊}‖` ((3.6); computed as `e × n`, `e = p_{j₊} − p_j`, `n` the unit face normal, from
-//! the two cross products ∇ᴬ is made of, [`super::gradient::fan_face_crosses`]), and
+//! the two cross products ∇ᴬ is made of, `gradient::fan_face_crosses`), and
 //! `𝒜(p_i)` the total area of the fan. The gradient is ∇ᴬ (4.2) for Δᴬ, ∇ᴸ (Section 4.2) for Δᴸ
 //! ([`super::gradient`]); the row is composed from the gradient operator's rows, so
 //! `Δ = D·G` exactly, with `D` the `N × 3N` edge-flux matrix. Neighbour `j_k` receives
