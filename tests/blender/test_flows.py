@@ -202,4 +202,40 @@ def fill_holes_closes_a_sphere():
     return "%d vertices added, patch radius error %.4f" % (len(p1) - len(p0), np.abs(r - 1.0).max())
 
 
+
+@test
+def fill_holes_writes_the_library_result_vertex_by_vertex():
+    # A quad among the faces, so that the add-on's keeping Blender's own faces is exercised too.
+    obj = ico_sphere(1.0, 4)
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bmesh.ops.delete(bm, geom=[v for v in bm.verts if v.co.z > 0.8], context="VERTS")
+    bm.faces.ensure_lookup_table()
+    low = sorted(bm.faces, key=lambda f: f.calc_center_median().z)
+    bmesh.ops.dissolve_edges(bm, edges=[low[0].edges[0]])
+    bm.to_mesh(obj.data)
+    bm.free()
+    obj.data.update()
+    check(any(len(f.vertices) == 4 for f in obj.data.polygons), "no quad among the faces")
+    mod = addon()
+    from importlib import import_module
+
+    meshdata = import_module(mod.__name__ + ".meshdata")
+    p0, t0 = meshdata.positions(obj.data), meshdata.triangles(obj.data)
+    # An explicit dt, so that both sides take the same steps.
+    options = dict(flow="sdf", continuity="g1", scheme="meyer", steps=20, dt=1e-2)
+    want_p, want_t = native().fill_holes(p0, t0, **options)
+    result = bpy.ops.mesh.beltrami_fill_holes(**options)
+    check(result == {"FINISHED"}, "operator returned %s" % result)
+    p1 = positions(obj)
+    check(p1.shape == want_p.shape, "%d vertices, the library returned %d" % (len(p1), len(want_p)))
+    # Blender keeps float32 coordinates: each must be the float32 rounding of the library's.
+    want32 = want_p.astype(np.float32).astype(np.float64)
+    bad = np.flatnonzero((p1 != want32).any(axis=1))
+    check(len(bad) == 0, "%d vertices differ, first %s" % (len(bad), bad[:5]))
+    got_t = sorted(tuple(sorted(t)) for t in triangles(obj).tolist())
+    lib_t = sorted(tuple(sorted(t)) for t in want_t.tolist())
+    check(got_t == lib_t, "the triangles differ from the library's")
+    return "%d vertices and %d triangles as the library returned them" % (len(p1), len(lib_t))
+
 main(__file__)
