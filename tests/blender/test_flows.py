@@ -179,15 +179,26 @@ def boundary_edge_count(obj):
     return n
 
 
-@test
-def fill_holes_closes_a_sphere():
+def holed_sphere(with_quad=False):
+    """A unit icosphere with its cap above z = 0.8 removed; `with_quad` merges its lowest triangle
+    with a neighbour into a quad."""
     obj = ico_sphere(1.0, 4)
     bm = bmesh.new()
     bm.from_mesh(obj.data)
     bmesh.ops.delete(bm, geom=[v for v in bm.verts if v.co.z > 0.8], context="VERTS")
+    if with_quad:
+        bm.faces.ensure_lookup_table()
+        low = min(bm.faces, key=lambda f: f.calc_center_median().z)
+        bmesh.ops.dissolve_edges(bm, edges=[low.edges[0]])
     bm.to_mesh(obj.data)
     bm.free()
     obj.data.update()
+    return obj
+
+
+@test
+def fill_holes_closes_a_sphere():
+    obj = holed_sphere()
     addon()
     p0 = positions(obj)
     check(boundary_edge_count(obj) > 0, "no hole to fill")
@@ -202,20 +213,10 @@ def fill_holes_closes_a_sphere():
     return "%d vertices added, patch radius error %.4f" % (len(p1) - len(p0), np.abs(r - 1.0).max())
 
 
-
 @test
 def fill_holes_writes_the_library_result_vertex_by_vertex():
     # A quad among the faces, so that the add-on's keeping Blender's own faces is exercised too.
-    obj = ico_sphere(1.0, 4)
-    bm = bmesh.new()
-    bm.from_mesh(obj.data)
-    bmesh.ops.delete(bm, geom=[v for v in bm.verts if v.co.z > 0.8], context="VERTS")
-    bm.faces.ensure_lookup_table()
-    low = sorted(bm.faces, key=lambda f: f.calc_center_median().z)
-    bmesh.ops.dissolve_edges(bm, edges=[low[0].edges[0]])
-    bm.to_mesh(obj.data)
-    bm.free()
-    obj.data.update()
+    obj = holed_sphere(with_quad=True)
     check(any(len(f.vertices) == 4 for f in obj.data.polygons), "no quad among the faces")
     mod = addon()
     from importlib import import_module
