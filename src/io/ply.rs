@@ -523,7 +523,12 @@ fn skip_list(
     Ok(())
 }
 
-fn skip_element(body: &mut Body, element: &Element) -> Result<()> {
+/// Reads past an element's records; returns how many it walked. A record without properties takes
+/// no data, so an element of them is skipped without walking its announced count.
+fn skip_element(body: &mut Body, element: &Element) -> Result<usize> {
+    if element.properties.is_empty() {
+        return Ok(0);
+    }
     for r in 0..element.count {
         for p in &element.properties {
             match p.kind {
@@ -536,7 +541,7 @@ fn skip_element(body: &mut Body, element: &Element) -> Result<()> {
             }
         }
     }
-    Ok(())
+    Ok(element.count)
 }
 
 /// Writes a PLY file: positions as `double` x, y, z, then one `double` property per entry of
@@ -669,4 +674,33 @@ pub fn write_ply_file(
     let path = path.as_ref();
     let file = create_file(path)?;
     with_path(write_ply(file, mesh, scalars, colors, encoding), path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An element with no properties announcing 10¹¹ records (issue: the reader walked them all).
+    const ZERO_PROPERTY: &[u8] = b"ply\nformat ascii 1.0\nelement junk 100000000000\n\
+        element vertex 3\nproperty double x\nproperty double y\nproperty double z\n\
+        element face 1\nproperty list uchar int vertex_indices\nend_header\n\
+        0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+
+    #[test]
+    fn records_without_data_are_not_walked() {
+        let header = parse_header(ZERO_PROPERTY).unwrap();
+        let junk = &header.elements[0];
+        assert_eq!((junk.name.as_str(), junk.count), ("junk", 100_000_000_000));
+        // A million records, few enough to walk if the reader still did, are not walked.
+        let million = Element {
+            count: 1_000_000,
+            name: junk.name.clone(),
+            properties: Vec::new(),
+            line: junk.line,
+        };
+        let mut body = Body::Text(text::Tokens::new(&ZERO_PROPERTY[header.body..], 1));
+        assert_eq!(skip_element(&mut body, &million).unwrap(), 0);
+        // And the whole file reads as its one triangle.
+        assert_eq!(parse(ZERO_PROPERTY).unwrap().mesh.face_count(), 1);
+    }
 }
