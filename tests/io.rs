@@ -334,6 +334,54 @@ fn obj_hand_written_with_groups_polygons_w_and_missing_material() {
 }
 
 #[test]
+fn obj_reads_seventeen_digit_coordinates_exactly() {
+    // Values of every magnitude written with 17 significant digits (not the shortest form),
+    // including subnormals and neighbours of powers of two, must come back bit for bit.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut values: Vec<f64> = (0..3000)
+        .map(|_| f64::from_bits(next() & !(0x7ff << 52) | ((next() % 2046 + 1) << 52)))
+        .collect();
+    values.extend([
+        f64::MIN_POSITIVE,
+        5e-324,
+        f64::from_bits(0x000f_ffff_ffff_ffff), // the largest subnormal
+        1.0 - f64::EPSILON / 2.0,
+        1.0 + f64::EPSILON,
+        9007199254740992.0,
+        0.1,
+        1.7976931348623157e308,
+        8.98846567431158e307,
+    ]);
+    values.truncate(values.len() / 3 * 3);
+    let mut text = String::new();
+    for p in values.chunks(3) {
+        text += &format!("v {:.16e} {:.16e} {:.16e}\n", p[0], p[1], p[2]);
+    }
+    let n = values.len() / 3;
+    for k in 0..n - 2 {
+        text += &format!("f {} {} {}\n", k + 1, k + 2, k + 3);
+    }
+    let mesh = match io::read_obj(text.as_bytes()) {
+        Ok(mesh) => mesh,
+        // Random points may make a zero-area face; the positions are what is tested.
+        Err(e) => panic!("{e}"),
+    };
+    let read: Vec<f64> = mesh.positions().iter().flatten().copied().collect();
+    let wrong = read
+        .iter()
+        .zip(&values)
+        .filter(|(a, b)| a.to_bits() != b.to_bits())
+        .count();
+    assert_eq!(wrong, 0, "{wrong} of {} coordinates changed", values.len());
+}
+
+#[test]
 fn obj_keeps_the_file_vertex_order() {
     // The first face uses the vertices backwards and vertex 4 is never used: numbering stays.
     let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 9 9 9\nf 3 2 1\n";
@@ -558,13 +606,58 @@ fn off_hand_written_with_comments_colours_and_polygons() {
 }
 
 #[test]
+fn off_is_a_token_stream_after_the_counts() {
+    let expected = tri(&SQUARE_AND_ROOF, &SQUARE_AND_ROOF_FACES);
+    // Faces and a vertex over several lines, comments between and inside tokens, face colours.
+    let spread = "OFF\n5 2\n0 0 0\n1 0 0\n1\n  1 # the rest of vertex 2 follows\n 0\n0 1 0#x\n\
+                  0.5 2 0\n4\n0 1\n2 3 255 0 0\n3 3 # corners go on\n2 4 0.1 0.2 0.3 1\n";
+    assert_eq!(io::read_off(spread.as_bytes()).unwrap(), expected);
+    // The header variants: colours, normals, texture coordinates, homogeneous coordinates.
+    let body = "5 2 0\n0 0 0 A\n1 0 0 A\n1 1 0 A\n0 1 0 A\n0.5 2 0 A\n4 0 1 2 3\n3 3 2 4\n";
+    for (keyword, extra) in [
+        ("OFF", ""),
+        ("COFF", "0.5 0.5 0.5 1"),
+        ("NOFF", "0 0 1"),
+        ("CNOFF", "0 0 1 255 0 0 255"),
+        ("STCNOFF", "0 0 1 255 0 0 255 0.25 0.75"),
+        ("STOFF", "0.25 0.75"),
+    ] {
+        let text = format!("{keyword}\n{}", body.replace('A', extra));
+        assert_eq!(
+            io::read_off(text.as_bytes()).unwrap(),
+            expected,
+            "{keyword}"
+        );
+    }
+    let homogeneous = "4OFF 5 2\n0 0 0 2\n2 0 0 2\n2 2 0 2\n0 1 0 1\n1 4 0 2\n4 0 1 2 3\n3 3 2 4\n";
+    assert_eq!(io::read_off(homogeneous.as_bytes()).unwrap(), expected);
+    for (text, reason) in [
+        ("nOFF\n3\n3 1 0\n", "nOFF"),
+        ("CNnOFF\n3\n3 1 0\n", "nOFF"),
+        ("NCOFF\n3 1 0\n", "order"),
+        ("OFF BINARY\n3 1 0\n", "binary"),
+        ("PLY\n3 1 0\n", "expected an OFF header"),
+    ] {
+        match io::read_off(text.as_bytes()) {
+            Err(Error::Parse {
+                location, message, ..
+            }) => {
+                assert_eq!(location, "line 1", "{text}");
+                assert!(message.contains(reason), "{text}: {message}");
+            }
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+}
+
+#[test]
 fn off_errors_name_the_line() {
     let replace = |from: &str, to: &str| OFF_FILE.replacen(from, to, 1);
     let cases = [
         (replace("COFF", "OFX"), "line 2"),
         (replace("5 2 0 #", "5 #"), "line 4"),
         (replace("5 2 0 #", "5 -2 0 #"), "line 4"),
-        (replace("1 1 0 0 255 0 255", "1 1"), "line 8"),
+        (replace("1 1 0 0 255 0 255", "1 1 x"), "line 8"),
         (replace("1 0 0 255", "1 x 0 255"), "line 7"),
         (replace("3 3 2 4", "2 3 2"), "line 12"),
         (replace("3 3 2 4", "3 3 2"), "line 12"),

@@ -2,7 +2,6 @@
 //! (Tables 5.1–5.3), or with `--noise` the noisy errors at h = 2⁻⁶ and their timings (Tables 5.4,
 //! 5.5); optionally writes every measurement as CSV and a log–log plot of error against h.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -34,7 +33,7 @@ pub struct Args {
     pub plot: Option<PathBuf>,
     /// Table 5.4 mode: perturb the function values by this relative amount (0.001 = 0.1%) at
     /// h = 2⁻⁶ and report the errors and the time each operator took (Table 5.5).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::non_negative)]
     pub noise: Option<f64>,
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
@@ -46,6 +45,12 @@ pub struct Args {
 
 /// Runs `beltrami convergence`.
 pub fn run(args: Args) -> Result<()> {
+    if let Some(csv) = &args.csv {
+        super::check_output("--csv", csv, super::Output::Any)?;
+    }
+    if let Some(plot) = &args.plot {
+        super::check_output("--plot", plot, super::Output::Png)?;
+    }
     let domain = Domain::from_name(&args.domain)?;
     let functions = args
         .functions
@@ -140,23 +145,23 @@ pub fn run(args: Args) -> Result<()> {
                     .map(|m| m.max_error)
             },
         );
-        println!("{}", errors.to_markdown(|v| format!("{v:.3}")));
+        super::say!("{}", errors.to_markdown(|v| format!("{v:.3}")));
         let times = value_table(
             "Seconds spent per entry of the table above (Table 5.5)".into(),
             &functions,
             &schemes,
             |f, s| seconds.iter().find(|t| t.0 == f && t.1 == s).map(|t| t.2),
         );
-        println!("{}", times.to_markdown(|v| format!("{v:.3}")));
+        super::say!("{}", times.to_markdown(|v| format!("{v:.3}")));
     } else {
         let table = law_table(domain, &functions, &schemes, &measurements)?;
         if args.brief {
-            println!("{}", table.to_paper_markdown());
+            super::say!("{}", table.to_paper_markdown());
         } else {
-            println!("{}", table.to_detailed_markdown());
+            super::say!("{}", table.to_detailed_markdown());
         }
         if domain == Domain::Unstructured {
-            println!(
+            super::say!(
                 "h0 = {:.4}; Δᶠ (fitting) leaves out centres of valence 3 and 4.",
                 steps[0]
             );
@@ -212,9 +217,7 @@ fn io_error(path: &Path, e: impl std::fmt::Display) -> Error {
 }
 
 fn write_csv(path: &Path, measurements: &[Measurement]) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| io_error(path, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    let mut write = || -> std::io::Result<()> {
+    super::write_output(path, |w| {
         writeln!(w, "domain,function,operator,h,max_error")?;
         for m in measurements {
             writeln!(
@@ -227,9 +230,8 @@ fn write_csv(path: &Path, measurements: &[Measurement]) -> Result<()> {
                 m.max_error
             )?;
         }
-        w.flush()
-    };
-    write().map_err(|e| io_error(path, e))
+        Ok(())
+    })
 }
 
 fn plot(
@@ -243,86 +245,92 @@ fn plot(
     let err = |e: &dyn std::fmt::Display| io_error(path, e);
     let cols = if functions.len() > 1 { 2 } else { 1 };
     let rows = functions.len().div_ceil(cols);
-    let root = BitMapBackend::new(path, (640 * cols as u32, 480 * rows as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root
-        .titled(
-            &format!(
-                "Maximal error of ‖Δx‖ against h, domain ({}): {}",
-                domain.name(),
-                domain.description()
-            ),
-            ("sans-serif", 26),
-        )
-        .map_err(|e| err(&e))?;
-    let panels = root.split_evenly((rows, cols));
-    for (&f, area) in functions.iter().zip(panels.iter()) {
-        let ms: Vec<&Measurement> = measurements.iter().filter(|m| m.function == f).collect();
-        if ms.is_empty() {
-            continue;
-        }
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        let (mut h_lo, mut h_hi, mut e_lo, mut e_hi) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
-        for m in ms.iter().filter(|m| positive(m.max_error)) {
-            h_lo = h_lo.min(m.h);
-            h_hi = h_hi.max(m.h);
-            e_lo = e_lo.min(m.max_error);
-            e_hi = e_hi.max(m.max_error);
-        }
-        if h_lo >= h_hi {
-            continue;
-        }
-        let mut chart = ChartBuilder::on(area)
-            .caption(f.name(), ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            // x is log₂ h so that the ticks fall on the powers of two the paper uses.
-            .build_cartesian_2d(
-                h_lo.log2() - 0.25..h_hi.log2() + 0.25,
-                (e_lo / 2.0..e_hi * 2.0).log_scale(),
+    let (width, height) = (640 * cols, 480 * rows);
+    // Drawn into memory and written all or nothing, as every output.
+    let mut rgb = vec![0u8; width * height * 3];
+    {
+        let root =
+            BitMapBackend::with_buffer(&mut rgb, (width as u32, height as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let root = root
+            .titled(
+                &format!(
+                    "Maximal error of ‖Δx‖ against h, domain ({}): {}",
+                    domain.name(),
+                    domain.description()
+                ),
+                ("sans-serif", 26),
             )
             .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("h")
-            .y_desc("max error")
-            .x_labels((h_hi.log2() - h_lo.log2()).ceil() as usize + 2)
-            .x_label_formatter(&|v| format!("2^{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| err(&e))?;
-        for (i, &s) in schemes.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = ms
-                .iter()
-                .filter(|m| m.scheme == s && positive(m.max_error))
-                .map(|m| (m.h.log2(), m.max_error))
-                .collect();
-            if pts.is_empty() {
+        let panels = root.split_evenly((rows, cols));
+        for (&f, area) in functions.iter().zip(panels.iter()) {
+            let ms: Vec<&Measurement> = measurements.iter().filter(|m| m.function == f).collect();
+            if ms.is_empty() {
                 continue;
             }
-            let color = Palette99::pick(i).to_rgba();
+            let positive = |v: f64| v.is_finite() && v > 0.0;
+            let (mut h_lo, mut h_hi, mut e_lo, mut e_hi) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
+            for m in ms.iter().filter(|m| positive(m.max_error)) {
+                h_lo = h_lo.min(m.h);
+                h_hi = h_hi.max(m.h);
+                e_lo = e_lo.min(m.max_error);
+                e_hi = e_hi.max(m.max_error);
+            }
+            if h_lo >= h_hi {
+                continue;
+            }
+            let mut chart = ChartBuilder::on(area)
+                .caption(f.name(), ("sans-serif", 22))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                // x is log₂ h so that the ticks fall on the powers of two the paper uses.
+                .build_cartesian_2d(
+                    h_lo.log2() - 0.25..h_hi.log2() + 0.25,
+                    (e_lo / 2.0..e_hi * 2.0).log_scale(),
+                )
+                .map_err(|e| err(&e))?;
             chart
-                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(|e| err(&e))?
-                .label(s.name())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .configure_mesh()
+                .x_desc("h")
+                .y_desc("max error")
+                .x_labels((h_hi.log2() - h_lo.log2()).ceil() as usize + 2)
+                .x_label_formatter(&|v| format!("2^{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| err(&e))?;
+            for (i, &s) in schemes.iter().enumerate() {
+                let pts: Vec<(f64, f64)> = ms
+                    .iter()
+                    .filter(|m| m.scheme == s && positive(m.max_error))
+                    .map(|m| (m.h.log2(), m.max_error))
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let color = Palette99::pick(i).to_rgba();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                    .map_err(|e| err(&e))?
+                    .label(s.name())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                    .map_err(|e| err(&e))?;
+            }
             chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .label_font(("sans-serif", 13))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
                 .map_err(|e| err(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
     }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+    super::render::write_png(path, &super::render::Picture { width, height, rgb })
 }

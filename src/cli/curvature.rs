@@ -1,9 +1,9 @@
 //! `beltrami curvature`: mean and Gaussian curvature at every vertex, as CSV, PLY or a picture.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use beltrami::io::Format;
 use beltrami::{assemble, curvature, Error, Result, Scheme, Topology};
 
 use super::render;
@@ -17,9 +17,11 @@ pub struct Args {
     #[arg(long, default_value = super::DEFAULT_SCHEME)]
     pub scheme: String,
     /// Exponent α of the `umbrella-edge` weights ‖p_i − p_j‖^α (Fujiwara: −1).
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true, value_parser = super::finite)]
     pub alpha: f64,
-    /// Write the mesh as PLY with per-vertex `mean_curvature`, `gaussian_curvature`, `valid` and colours.
+    /// Write the mesh in the format its extension names: PLY with per-vertex `mean_curvature`,
+    /// `gaussian_curvature`, `valid` and colours; OBJ (`v x y z r g b`) or OFF (`COFF`) with the
+    /// colours only. STL, which has no vertex data, is refused.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Write one CSV row per vertex: vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature
@@ -36,6 +38,30 @@ pub struct Args {
 
 /// Runs `beltrami curvature`.
 pub fn run(args: Args) -> Result<()> {
+    let output_format = args
+        .output
+        .as_deref()
+        .map(|path| {
+            super::check_output("--output", path, super::Output::Mesh)?;
+            match Format::from_path(path)? {
+                Format::Stl => Err(Error::InvalidOption {
+                    name: "--output",
+                    message: format!(
+                        "{}: STL has no per-vertex data to hold the curvature; use .ply (values \
+                         and colours), .obj or .off (colours), or --csv",
+                        path.display()
+                    ),
+                }),
+                format => Ok(format),
+            }
+        })
+        .transpose()?;
+    if let Some(csv) = &args.csv {
+        super::check_output("--csv", csv, super::Output::Any)?;
+    }
+    if let Some(png) = &args.png {
+        super::check_output("--png", png, super::Output::Png)?;
+    }
     let scheme = super::parse_scheme(&args.scheme, args.alpha)?;
     let t0 = Instant::now();
     let mesh = super::load_mesh(args.mesh.as_deref())?;
@@ -72,7 +98,7 @@ pub fn run(args: Args) -> Result<()> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         });
-    println!(
+    super::say!(
         "{} vertices, {} faces, scheme {}: {} valid rows",
         mesh.vertex_count(),
         mesh.face_count(),
@@ -80,7 +106,7 @@ pub fn run(args: Args) -> Result<()> {
         valid_count
     );
     if valid_count > 0 {
-        println!("mean curvature H = (k1+k2)/2: min {lo:.6}, mean {mean:.6}, max {hi:.6}");
+        super::say!("mean curvature H = (k1+k2)/2: min {lo:.6}, mean {mean:.6}, max {hi:.6}");
     }
     if args.mesh.is_none() {
         // The built-in torus has a closed form: show how close the scheme comes.
@@ -94,7 +120,7 @@ pub fn run(args: Args) -> Result<()> {
             .collect();
         errors.sort_by(f64::total_cmp);
         if let (Some(max), false) = (errors.last(), errors.is_empty()) {
-            println!(
+            super::say!(
                 "error against the exact H of the torus: max {max:.3e}, median {:.3e}",
                 errors[errors.len() / 2]
             );
@@ -104,7 +130,7 @@ pub fn run(args: Args) -> Result<()> {
     for s in op.status() {
         *status_counts.entry(s.name()).or_insert(0usize) += 1;
     }
-    println!(
+    super::say!(
         "vertex status: {}",
         status_counts
             .iter()
@@ -114,48 +140,52 @@ pub fn run(args: Args) -> Result<()> {
     );
 
     if let Some(path) = &args.csv {
-        let io_err = |e: std::io::Error| Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        };
-        let file = std::fs::File::create(path).map_err(io_err)?;
-        let mut out = std::io::BufWriter::new(file);
-        writeln!(
-            out,
-            "vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature"
-        )
-        .map_err(io_err)?;
-        for i in 0..mesh.vertex_count() {
-            let kg = if k_valid[i] { k[i] } else { 0.0 };
+        super::write_output(path, |out| {
             writeln!(
                 out,
-                "{i},{},{:e},{:e},{:e},{:e},{:e}",
-                valid[i] as u8, hn[i][0], hn[i][1], hn[i][2], h[i], kg
-            )
-            .map_err(io_err)?;
-        }
-        out.flush().map_err(io_err)?;
-        println!("wrote {}", path.display());
+                "vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature"
+            )?;
+            for i in 0..mesh.vertex_count() {
+                let kg = if k_valid[i] { k[i] } else { 0.0 };
+                writeln!(
+                    out,
+                    "{i},{},{:e},{:e},{:e},{:e},{:e}",
+                    valid[i] as u8, hn[i][0], hn[i][1], hn[i][2], h[i], kg
+                )?;
+            }
+            Ok(())
+        })?;
+        super::say!("wrote {}", path.display());
     }
     let (colors, range) = render::diverging_colors(&h, &valid);
-    if let Some(path) = &args.output {
-        let valid_f: Vec<f64> = valid.iter().map(|&v| v as u8 as f64).collect();
-        super::write_ply_with(
-            path,
-            &mesh,
-            &[
-                ("mean_curvature", &h[..]),
-                ("gaussian_curvature", &k[..]),
-                ("valid", &valid_f[..]),
-            ],
-            Some(&colors),
-        )?;
-        println!("wrote {}", path.display());
+    if let (Some(path), Some(format)) = (&args.output, output_format) {
+        match format {
+            Format::Obj => beltrami::io::write_file(path, |file| {
+                beltrami::io::write_obj_with_colors(file, &mesh, &colors)
+            })?,
+            Format::Off => beltrami::io::write_file(path, |file| {
+                beltrami::io::write_off_with_colors(file, &mesh, &colors)
+            })?,
+            _ => {
+                let valid_f: Vec<f64> = valid.iter().map(|&v| v as u8 as f64).collect();
+                super::write_ply_with(
+                    path,
+                    &mesh,
+                    &[
+                        ("mean_curvature", &h[..]),
+                        ("gaussian_curvature", &k[..]),
+                        ("valid", &valid_f[..]),
+                    ],
+                    Some(&colors),
+                )?;
+            }
+        }
+        super::say!("wrote {}", path.display());
     }
     if let Some(path) = &args.png {
         let picture = render::render(&mesh, &colors, &mesh, render::View::default());
         render::write_png(path, &picture)?;
-        println!(
+        super::say!(
             "wrote {} (colour range ±{range:.4}: blue H < 0, red H > 0, grey invalid)",
             path.display()
         );

@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long, default_value_t = 20)]
     pub steps: usize,
     /// Time step (default: chosen from the size of the holes).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::positive)]
     pub dt: Option<f64>,
     /// Write a before/after picture (PNG).
     #[arg(long)]
@@ -40,6 +40,7 @@ pub struct Args {
 
 /// Runs `beltrami fair`.
 pub fn run(args: Args) -> Result<()> {
+    super::check_outputs(&args.output, args.png.as_deref())?;
     let mut options = FairOptions::default();
     options.flow = Flow::from_name(&args.flow)?;
     options.continuity = Continuity::from_name(&args.continuity)?;
@@ -63,7 +64,7 @@ pub fn run(args: Args) -> Result<()> {
         result?;
     }
     beltrami::io::write(&args.output, &filled)?;
-    println!(
+    super::say!(
         "filled {holes} hole(s) with {} new vertices and {} new faces ({}, {:?}); wrote {}",
         filled.vertex_count() - original,
         filled.face_count() - mesh.face_count(),

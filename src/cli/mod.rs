@@ -8,9 +8,57 @@ pub mod render;
 pub mod smooth;
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use beltrami::{Error, Result, Scheme, TriMesh};
 use clap::{Parser, Subcommand};
+
+/// Prints a line of the program's report to stdout, like `println!`, but a closed stdout (the
+/// reader of a pipe, such as `head`, went away) is no error: the rest of the report is dropped and
+/// the work, with its output files, goes on.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::cli::say_line(format_args!($($arg)*))
+    };
+}
+pub(crate) use say;
+
+/// Set once stdout has refused a line.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// The body of [`say!`].
+pub fn say_line(line: std::fmt::Arguments) {
+    use std::io::Write;
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        STDOUT_CLOSED.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("note: stdout failed ({e}); the report is not printed further");
+        }
+    }
+}
+
+/// Makes a `println!` that meets a closed pipe end the program quietly, with the status a shell
+/// reports for a pipe's writer killed by SIGPIPE (141), instead of panicking with a stack trace.
+/// A safety net behind [`say!`] for reports printed with `println!`.
+pub fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or_default();
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
 
 /// The scheme used when `--scheme` is not given.
 pub const DEFAULT_SCHEME: &str = "fitting";
@@ -61,12 +109,138 @@ pub fn parse_scheme(name: &str, alpha: f64) -> Result<Scheme> {
     Scheme::from_name(name, alpha)
 }
 
+/// `--flag` values that must be a positive finite number (a time step).
+pub fn positive(value: &str) -> std::result::Result<f64, String> {
+    let x = number(value)?;
+    if x > 0.0 && x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{x} is not a positive finite number"))
+    }
+}
+
+/// `--flag` values that must be finite and not negative (a noise level).
+pub fn non_negative(value: &str) -> std::result::Result<f64, String> {
+    let x = number(value)?;
+    if x >= 0.0 && x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{x} is not a finite number ≥ 0"))
+    }
+}
+
+/// `--flag` values that must be finite (an exponent).
+pub fn finite(value: &str) -> std::result::Result<f64, String> {
+    let x = number(value)?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{x} is not a finite number"))
+    }
+}
+
+/// `--flag` values that count something and must be at least 1 (steps).
+pub fn at_least_one(value: &str) -> std::result::Result<usize, String> {
+    match value.parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{value:?} is not a count: {e}")),
+    }
+}
+
+fn number(value: &str) -> std::result::Result<f64, String> {
+    value
+        .parse::<f64>()
+        .map_err(|e| format!("{value:?} is not a number: {e}"))
+}
+
+/// What an output path is for, and so which extensions it may have.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// A mesh file: `.obj`, `.ply`, `.off` or `.stl`.
+    Mesh,
+    /// A picture: `.png`.
+    Png,
+    /// A table or anything else written as it is named.
+    Any,
+}
+
+/// Checks an output path before any work: its extension fits what is written, its directory
+/// exists, and it is not itself a directory.
+///
+/// # Errors
+/// [`Error::InvalidOption`] naming the flag and saying what is wrong with the path.
+pub fn check_output(flag: &'static str, path: &Path, kind: Output) -> Result<()> {
+    let refuse = |message: String| Error::InvalidOption {
+        name: flag,
+        message: format!("{}: {message}", path.display()),
+    };
+    match kind {
+        Output::Mesh => {
+            beltrami::io::Format::from_path(path).map_err(|_| {
+                refuse("the extension names no mesh format (use .obj, .ply, .off or .stl)".into())
+            })?;
+        }
+        Output::Png => {
+            let png = path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+            if !png {
+                return Err(refuse(
+                    "pictures are written as PNG: use a .png name".into(),
+                ));
+            }
+        }
+        Output::Any => {}
+    }
+    if path.is_dir() {
+        return Err(refuse("is a directory".into()));
+    }
+    let directory = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !directory.is_dir() {
+        return Err(refuse(format!(
+            "the directory {} does not exist",
+            directory.display()
+        )));
+    }
+    Ok(())
+}
+
+/// [`check_output`] for a command's mesh `--output` and optional `--png`.
+///
+/// # Errors
+/// As [`check_output`].
+pub fn check_outputs(mesh: &Path, png: Option<&Path>) -> Result<()> {
+    check_output("--output", mesh, Output::Mesh)?;
+    png.map_or(Ok(()), |p| check_output("--png", p, Output::Png))
+}
+
 /// Reads a mesh file, or gives the built-in default mesh when no path is given.
 pub fn load_mesh(path: Option<&Path>) -> Result<TriMesh> {
     match path {
         None => Ok(beltrami::shapes::default_mesh()),
         Some(p) => beltrami::io::read(p),
     }
+}
+
+/// Writes a CLI output file all or nothing ([`beltrami::io::write_file`]) through a buffered
+/// writer: the old file, if any, survives any failure.
+pub fn write_output(
+    path: &Path,
+    body: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<()> {
+    beltrami::io::write_file(path, |file| {
+        let mut w = std::io::BufWriter::new(file);
+        body(&mut w)
+            .and_then(|()| std::io::Write::flush(&mut w))
+            .map_err(|e| Error::Io {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })
+    })
 }
 
 /// Writes `mesh` as binary PLY with per-vertex scalars and optional colours.

@@ -155,19 +155,20 @@ pub fn write_png(path: &Path, picture: &Picture) -> Result<()> {
         path: path.display().to_string(),
         message: m,
     };
-    let file = std::fs::File::create(path).map_err(|e| io_err(e.to_string()))?;
-    let mut encoder = png::Encoder::new(
-        std::io::BufWriter::new(file),
-        picture.width as u32,
-        picture.height as u32,
-    );
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    let mut writer = encoder.write_header().map_err(|e| io_err(e.to_string()))?;
-    writer
-        .write_image_data(&picture.rgb)
-        .map_err(|e| io_err(e.to_string()))?;
-    Ok(())
+    beltrami::io::write_file(path, |file| {
+        let mut encoder = png::Encoder::new(
+            std::io::BufWriter::new(file),
+            picture.width as u32,
+            picture.height as u32,
+        );
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(|e| io_err(e.to_string()))?;
+        writer
+            .write_image_data(&picture.rgb)
+            .map_err(|e| io_err(e.to_string()))?;
+        writer.finish().map_err(|e| io_err(e.to_string()))
+    })
 }
 
 /// Moreland's cool–warm diverging map at `t ∈ [−1, 1]` (blue, through light grey, to red).

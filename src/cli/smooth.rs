@@ -24,13 +24,13 @@ pub struct Args {
     #[arg(long, default_value = super::DEFAULT_SCHEME)]
     pub scheme: String,
     /// Exponent α of the `umbrella-edge` weights.
-    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true, value_parser = super::finite)]
     pub alpha: f64,
     /// Number of time steps.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = super::at_least_one)]
     pub steps: usize,
     /// Time step. Default: half the explicit stability bound (explicit), or five times it (--implicit).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::positive)]
     pub dt: Option<f64>,
     /// Semi-implicit steps (sparse Cholesky or LU) instead of explicit Euler.
     #[arg(long)]
@@ -87,12 +87,13 @@ pub(super) fn before_after_png(
         render::render(after, &grey(after), before, view),
     ];
     render::write_png(path, &render::side_by_side(&pictures))?;
-    println!("wrote {} (left: before, right: after)", path.display());
+    super::say!("wrote {} (left: before, right: after)", path.display());
     Ok(())
 }
 
 /// Runs `beltrami smooth`.
 pub fn run(args: Args) -> Result<()> {
+    super::check_outputs(&args.output, args.png.as_deref())?;
     let mut options = FlowOptions::default();
     options.flow = Flow::from_name(&args.flow)?;
     options.scheme = super::parse_scheme(&args.scheme, args.alpha)?;
@@ -148,7 +149,7 @@ pub fn run(args: Args) -> Result<()> {
         report.volume[0],
         *report.volume.last().expect("initial volume"),
     );
-    println!(
+    super::say!(
         "{} steps of {} ({}, dt {:.3e}{}): energy {e0:.6e} -> {e1:.6e}, volume {v0:.6e} -> {v1:.6e} ({:+.3}%), {} vertices held",
         report.steps_taken,
         options.flow.name(),
@@ -160,7 +161,7 @@ pub fn run(args: Args) -> Result<()> {
         100.0 * (v1 - v0) / v0.abs().max(f64::MIN_POSITIVE),
         report.held_fixed
     );
-    println!("wrote {}", args.output.display());
+    super::say!("wrote {}", args.output.display());
     if let Some(path) = &args.png {
         before_after_png(path, &before, &mesh)?;
     }

@@ -1,4 +1,4 @@
-//! Mesh files: OBJ (parsed by `tobj`), PLY (ASCII, binary little- and big-endian), OFF and STL
+//! Mesh files: OBJ, PLY (ASCII, binary little- and big-endian), OFF and STL
 //! (ASCII and binary).
 //!
 //! Every reader takes any [`std::io::Read`] (a `File`, a byte slice `&[u8]`, …), reads it whole and
@@ -42,8 +42,8 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 
-pub use obj::{read_obj, write_obj};
-pub use off::{read_off, write_off};
+pub use obj::{read_obj, write_obj, write_obj_with_colors};
+pub use off::{read_off, write_off, write_off_with_colors};
 pub use ply::{read_ply, read_ply_with_properties, write_ply, write_ply_file, PlyMesh};
 pub use stl::{read_stl, write_stl};
 
@@ -151,14 +151,100 @@ fn parse(bytes: &[u8], format: Format) -> Result<TriMesh> {
 pub fn write(path: impl AsRef<Path>, mesh: &TriMesh) -> Result<()> {
     let path = path.as_ref();
     let format = Format::from_path(path)?;
-    let file = create_file(path)?;
-    let result = match format {
+    write_file(path, |file| match format {
         Format::Obj => write_obj(file, mesh),
         Format::Ply => write_ply(file, mesh, &[], None, Encoding::BinaryLittleEndian),
         Format::Off => write_off(file, mesh),
         Format::Stl => write_stl(file, mesh, Encoding::BinaryLittleEndian),
+    })
+}
+
+/// Writes a file all or nothing: `body` writes into a new temporary file in the same directory,
+/// which is synced and renamed over `path` only when `body` succeeds. On any failure the temporary
+/// file is removed and whatever was at `path` before is left as it was, so a full disk or an error
+/// halfway never leaves a truncated file. An existing file's permissions are kept.
+///
+/// Every file writer of this crate and of the `beltrami` program goes through here.
+///
+/// # Errors
+/// [`Error::Io`] naming `path` when the temporary file cannot be made, written, synced or renamed
+/// (for example when `path` is a directory), and any error of `body` (an [`Error::Io`] of it names
+/// `path`).
+///
+/// # Examples
+/// ```no_run
+/// use std::io::Write;
+/// beltrami::io::write_file("notes.txt", |file| {
+///     writeln!(file, "hello").map_err(|e| beltrami::Error::Io {
+///         path: "notes.txt".into(),
+///         message: e.to_string(),
+///     })
+/// })?;
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn write_file(
+    path: impl AsRef<Path>,
+    body: impl FnOnce(&mut File) -> Result<()>,
+) -> Result<()> {
+    let path = path.as_ref();
+    let (temporary, mut file) = create_temporary(path)?;
+    let result = with_path(body(&mut file), path).and_then(|()| {
+        file.sync_all()
+            .and_then(|()| {
+                drop(file);
+                std::fs::rename(&temporary, path)
+            })
+            .map_err(|e| io_error(&path.display().to_string(), &e))
+    });
+    if result.is_err() {
+        // Best effort: the error being reported matters more than a failed clean-up.
+        let _ = std::fs::remove_file(&temporary);
+    }
+    result
+}
+
+/// A new file beside `path` (same directory, so the rename is atomic), with a name no other
+/// writer uses: `.NAME.PID-N.tmp`.
+fn create_temporary(path: &Path) -> Result<(std::path::PathBuf, File)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static SERIAL: AtomicU64 = AtomicU64::new(0);
+    let fail = |e: &std::io::Error| io_error(&path.display().to_string(), e);
+    let name = path.file_name().ok_or_else(|| Error::Io {
+        path: path.display().to_string(),
+        message: "the path names no file".into(),
+    })?;
+    let directory = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
     };
-    with_path(result, path)
+    let permissions = std::fs::metadata(path)
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.permissions());
+    loop {
+        let serial = SERIAL.fetch_add(1, Ordering::Relaxed);
+        let mut temporary_name = std::ffi::OsString::from(".");
+        temporary_name.push(name);
+        temporary_name.push(format!(".{}-{serial}.tmp", std::process::id()));
+        let temporary = directory.join(temporary_name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temporary)
+        {
+            Ok(file) => {
+                if let Some(p) = permissions {
+                    file.set_permissions(p).map_err(|e| {
+                        let _ = std::fs::remove_file(&temporary);
+                        fail(&e)
+                    })?;
+                }
+                return Ok((temporary, file));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(fail(&e)),
+        }
+    }
 }
 
 // ---- shared plumbing -------------------------------------------------------------------------
@@ -169,10 +255,6 @@ const OUTPUT: &str = "<output>";
 
 fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| io_error(&path.display().to_string(), &e))
-}
-
-fn create_file(path: &Path) -> Result<File> {
-    File::create(path).map_err(|e| io_error(&path.display().to_string(), &e))
 }
 
 /// Replaces the placeholder path of a writer's error by the file's.
@@ -225,6 +307,19 @@ pub(crate) fn at_byte(format: &'static str, byte: usize, message: impl Into<Stri
         format,
         location: format!("byte {byte}"),
         message: message.into(),
+    }
+}
+
+/// One colour per vertex, or the mismatch.
+pub(crate) fn check_colors(mesh: &TriMesh, colors: &[[u8; 3]]) -> Result<()> {
+    if colors.len() == mesh.vertex_count() {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch {
+            what: "vertex colours",
+            expected: mesh.vertex_count(),
+            found: colors.len(),
+        })
     }
 }
 

@@ -1,10 +1,15 @@
 //! OFF (Object File Format), text only.
 //!
-//! Layout: a header keyword (`OFF`, or with the prefixes `ST`, `C`, `N` as in `COFF`, `NOFF`,
-//! `STCNOFF`), the counts `vertices faces [edges]` (on the header line or the next), one vertex per
-//! line (`x y z`, anything after — normals, colours, texture coordinates — ignored), one face per line
-//! (`n i_1 … i_n`, 0-based, a trailing colour ignored). `#` starts a comment; blank lines are skipped.
-//! Binary OFF and the `4OFF`/`nOFF` variants are not supported.
+//! Layout: a header keyword, the counts `vertices faces [edges]` (on the header line or the next),
+//! then the vertices and the faces. After the counts the file is a stream of whitespace-separated
+//! tokens, so a record may run over several lines. A vertex is `x y z` (`x y z w` under `4OFF`,
+//! divided by `w`), a face `n i_1 … i_n` (0-based). Whatever follows a record on the line its
+//! last number is on (normals, colours, texture coordinates of a vertex; a face's colour) is
+//! ignored: OFF's trailing values have no fixed count, so only the line tells where they end.
+//! `#` starts a comment anywhere, even inside a token.
+//!
+//! The keyword is `OFF` with any of the prefixes `ST`, `C`, `N`, `4` (`COFF`, `NOFF`, `STCNOFF`,
+//! `4OFF`, …). `nOFF` (vertices of any dimension) and binary OFF are refused with that reason.
 
 use std::io::{Read, Write};
 
@@ -23,43 +28,64 @@ pub fn read_off(reader: impl Read) -> Result<TriMesh> {
     parse(&read_all(reader)?)
 }
 
-fn is_header(word: &[u8]) -> bool {
-    word.strip_suffix(b"OFF")
-        .is_some_and(|prefix| prefix.iter().all(|b| b"STCN".contains(b)))
-}
-
-pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
-    let total_lines = text::line_count(bytes).max(1);
-    // Content lines: comments cut, blank lines dropped.
-    let mut lines = text::lines(bytes).filter_map(|(n, raw)| {
-        let content = raw.split(|&b| b == b'#').next().unwrap_or_default();
-        let words: Vec<&[u8]> = content
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty())
-            .collect();
-        (!words.is_empty()).then_some((n, words))
-    });
-    let end = |what: &str| at_line(FORMAT, total_lines, format!("the file ends before {what}"));
-
-    let (n, header) = lines.next().ok_or_else(|| end("the OFF header"))?;
-    if !is_header(header[0]) {
-        return Err(at_line(
-            FORMAT,
-            n,
-            format!(
-                "expected an OFF header (OFF, COFF, NOFF, …), found {:?}",
-                text::show(header[0])
-            ),
+/// What the header keyword says about the vertices, or why it cannot be read.
+fn header(word: &[u8]) -> std::result::Result<Homogeneous, String> {
+    let prefix = word.strip_suffix(b"OFF").ok_or_else(|| {
+        format!(
+            "expected an OFF header (OFF, COFF, NOFF, STCNOFF, 4OFF, …), found {:?}",
+            text::show(word)
+        )
+    })?;
+    let mut rest = prefix.strip_prefix(b"ST").unwrap_or(prefix);
+    for marker in [b'C', b'N', b'4', b'n'] {
+        if let Some(r) = rest.strip_prefix(&[marker]) {
+            if marker == b'n' {
+                return Err(format!(
+                    "{:?}: nOFF (vertices of a dimension given in the file) is not supported",
+                    text::show(word)
+                ));
+            }
+            rest = r;
+        }
+    }
+    if !rest.is_empty() {
+        return Err(format!(
+            "{:?} is not an OFF header: the keyword is OFF with the prefixes ST, C, N, 4 in that \
+             order",
+            text::show(word)
         ));
     }
-    let mut counts_words: Vec<&[u8]> = header[1..].to_vec();
+    Ok(Homogeneous(prefix.contains(&b'4')))
+}
+
+/// Whether vertices carry a fourth, homogeneous coordinate (`4OFF`).
+struct Homogeneous(bool);
+
+pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
+    let mut tokens = text::Tokens::with_comments(bytes, 1, b'#');
+    let end = |tokens: &text::Tokens, what: &str| {
+        at_line(
+            FORMAT,
+            tokens.line(),
+            format!("the file ends before {what}"),
+        )
+    };
+
+    let (keyword, n) = tokens
+        .next_token()
+        .ok_or_else(|| end(&tokens, "the OFF header"))?;
+    let Homogeneous(homogeneous) = header(keyword).map_err(|m| at_line(FORMAT, n, m))?;
+    let mut counts_words = tokens.rest_of_line();
     let mut counts_line = n;
     if counts_words.first() == Some(&&b"BINARY"[..]) {
         return Err(at_line(FORMAT, n, "binary OFF is not supported"));
     }
     if counts_words.is_empty() {
-        let (n, words) = lines.next().ok_or_else(|| end("the element counts"))?;
-        counts_words = words;
+        let (first, n) = tokens
+            .next_token()
+            .ok_or_else(|| end(&tokens, "the element counts"))?;
+        counts_words = vec![first];
+        counts_words.extend(tokens.rest_of_line());
         counts_line = n;
     }
     if !(2..=3).contains(&counts_words.len()) {
@@ -83,19 +109,15 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
     }
     let [vertex_count, face_count, _edges] = counts;
 
-    // A vertex line takes at least six bytes ("0 0 0\n"), a face line at least eight.
+    // A vertex takes at least six bytes ("0 0 0\n"), a face at least eight.
     let mut positions = Vec::with_capacity(capped(vertex_count, 6, bytes.len()));
+    let dimension = if homogeneous { 4 } else { 3 };
     for v in 0..vertex_count {
-        let (n, words) = lines.next().ok_or_else(|| end(&format!("vertex {v}")))?;
-        if words.len() < 3 {
-            return Err(at_line(
-                FORMAT,
-                n,
-                format!("vertex {v} needs three coordinates"),
-            ));
-        }
-        let mut p = [0.0; 3];
-        for (x, word) in p.iter_mut().zip(&words) {
+        let mut p = [0.0; 4];
+        for x in &mut p[..dimension] {
+            let (word, n) = tokens
+                .next_token()
+                .ok_or_else(|| end(&tokens, &format!("the end of vertex {v}")))?;
             *x = text::parse_f64(word).ok_or_else(|| {
                 at_line(
                     FORMAT,
@@ -104,19 +126,26 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
                 )
             })?;
         }
-        positions.push(p);
+        tokens.skip_line();
+        positions.push(if homogeneous {
+            [p[0] / p[3], p[1] / p[3], p[2] / p[3]]
+        } else {
+            [p[0], p[1], p[2]]
+        });
     }
     let mut faces = Vec::with_capacity(capped(face_count, 8, bytes.len()));
     let mut polygon = Vec::new();
     for f in 0..face_count {
-        let (n, words) = lines.next().ok_or_else(|| end(&format!("face {f}")))?;
-        let corners = text::parse_i64(words[0])
+        let (word, n) = tokens
+            .next_token()
+            .ok_or_else(|| end(&tokens, &format!("face {f}")))?;
+        let corners = text::parse_i64(word)
             .and_then(|c| usize::try_from(c).ok())
             .ok_or_else(|| {
                 at_line(
                     FORMAT,
                     n,
-                    format!("bad corner count {:?} of face {f}", text::show(words[0])),
+                    format!("bad corner count {:?} of face {f}", text::show(word)),
                 )
             })?;
         if corners < 3 {
@@ -126,18 +155,14 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
                 format!("face {f} has {corners} corners, at least 3 are needed"),
             ));
         }
-        if words.len() - 1 < corners {
-            return Err(at_line(
-                FORMAT,
-                n,
-                format!(
-                    "face {f} announces {corners} corners but lists {}",
-                    words.len() - 1
-                ),
-            ));
-        }
         polygon.clear();
-        for word in &words[1..=corners] {
+        for c in 0..corners {
+            let (word, n) = tokens.next_token().ok_or_else(|| {
+                end(
+                    &tokens,
+                    &format!("the end of face {f} ({corners} corners announced, {c} given)"),
+                )
+            })?;
             let index = text::parse_i64(word)
                 .and_then(|i| u32::try_from(i).ok())
                 .filter(|&i| i < u32::MAX)
@@ -150,6 +175,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
                 })?;
             polygon.push(index);
         }
+        tokens.skip_line();
         fan(&polygon, &mut faces);
     }
     TriMesh::new(positions, faces)
@@ -166,6 +192,30 @@ pub fn write_off(writer: impl Write, mesh: &TriMesh) -> Result<()> {
         writeln!(w, "{} {} 0", mesh.vertex_count(), mesh.face_count())?;
         for p in mesh.positions() {
             writeln!(w, "{:?} {:?} {:?}", p[0], p[1], p[2])?;
+        }
+        for f in mesh.faces() {
+            writeln!(w, "3 {} {} {}", f[0], f[1], f[2])?;
+        }
+        Ok(())
+    })
+}
+
+/// [`write_off`] with a colour per vertex: a `COFF` file whose vertices end in `r g b 255`.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] unless there is one colour per vertex, [`crate::Error::Io`]
+/// when writing fails.
+pub fn write_off_with_colors(writer: impl Write, mesh: &TriMesh, colors: &[[u8; 3]]) -> Result<()> {
+    super::check_colors(mesh, colors)?;
+    buffered(writer, |w| {
+        writeln!(w, "COFF")?;
+        writeln!(w, "{} {} 0", mesh.vertex_count(), mesh.face_count())?;
+        for (p, c) in mesh.positions().iter().zip(colors) {
+            writeln!(
+                w,
+                "{:?} {:?} {:?} {} {} {} 255",
+                p[0], p[1], p[2], c[0], c[1], c[2]
+            )?;
         }
         for f in mesh.faces() {
             writeln!(w, "3 {} {} {}", f[0], f[1], f[2])?;

@@ -10,7 +10,7 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 use super::Encoding;
-use super::{at_byte, at_line, buffered, capped, create_file, fan, read_all, text, with_path};
+use super::{at_byte, at_line, buffered, capped, fan, read_all, text, write_file};
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 
@@ -663,7 +663,8 @@ pub fn write_ply(
 /// [`write_ply`] to a file.
 ///
 /// # Errors
-/// As [`write_ply`], with the file's path in [`Error::Io`].
+/// As [`write_ply`], with the file's path in [`Error::Io`]. Written all or nothing, as
+/// [`super::write_file`] says.
 pub fn write_ply_file(
     path: impl AsRef<Path>,
     mesh: &TriMesh,
@@ -671,9 +672,9 @@ pub fn write_ply_file(
     colors: Option<&[[u8; 3]]>,
     encoding: Encoding,
 ) -> Result<()> {
-    let path = path.as_ref();
-    let file = create_file(path)?;
-    with_path(write_ply(file, mesh, scalars, colors, encoding), path)
+    write_file(path, |file| {
+        write_ply(file, mesh, scalars, colors, encoding)
+    })
 }
 
 #[cfg(test)]

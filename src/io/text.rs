@@ -7,6 +7,8 @@ pub(crate) struct Tokens<'a> {
     data: &'a [u8],
     pos: usize,
     line: usize,
+    /// The byte that starts a comment running to the end of its line, if the format has one.
+    comment: Option<u8>,
 }
 
 impl<'a> Tokens<'a> {
@@ -16,12 +18,30 @@ impl<'a> Tokens<'a> {
             data,
             pos: 0,
             line: first_line,
+            comment: None,
         }
+    }
+
+    /// The same, with `marker` starting a comment to the end of its line, also inside a token
+    /// (`0#red` is the token `0`).
+    pub(crate) fn with_comments(data: &'a [u8], first_line: usize, marker: u8) -> Self {
+        Self {
+            comment: Some(marker),
+            ..Self::new(data, first_line)
+        }
+    }
+
+    fn is_separator(&self, b: u8) -> bool {
+        b.is_ascii_whitespace() || Some(b) == self.comment
     }
 
     /// The next token and its line, or `None` at the end of the data.
     pub(crate) fn next_token(&mut self) -> Option<(&'a [u8], usize)> {
         while let Some(&b) = self.data.get(self.pos) {
+            if Some(b) == self.comment {
+                self.skip_comment();
+                continue;
+            }
             if !b.is_ascii_whitespace() {
                 break;
             }
@@ -35,11 +55,55 @@ impl<'a> Tokens<'a> {
         while self
             .data
             .get(self.pos)
-            .is_some_and(|b| !b.is_ascii_whitespace())
+            .is_some_and(|&b| !self.is_separator(b))
         {
             self.pos += 1;
         }
         Some((&self.data[start..self.pos], self.line))
+    }
+
+    /// Moves to the newline that ends the current comment (not past it).
+    fn skip_comment(&mut self) {
+        while self.data.get(self.pos).is_some_and(|&b| b != b'\n') {
+            self.pos += 1;
+        }
+    }
+
+    /// The tokens left on the current line, then moves past its end: the rest of a record whose
+    /// trailing values (colours, normals) the reader does not use.
+    pub(crate) fn rest_of_line(&mut self) -> Vec<&'a [u8]> {
+        let mut rest = Vec::new();
+        loop {
+            while let Some(&b) = self.data.get(self.pos) {
+                if b == b'\n' || !(b.is_ascii_whitespace() || Some(b) == self.comment) {
+                    break;
+                }
+                if Some(b) == self.comment {
+                    self.skip_comment();
+                } else {
+                    self.pos += 1;
+                }
+            }
+            match self.data.get(self.pos) {
+                None => return rest,
+                Some(b'\n') => {
+                    self.newline(b'\n');
+                    self.pos += 1;
+                    return rest;
+                }
+                Some(_) => {
+                    let start = self.pos;
+                    while self
+                        .data
+                        .get(self.pos)
+                        .is_some_and(|&b| !self.is_separator(b))
+                    {
+                        self.pos += 1;
+                    }
+                    rest.push(&self.data[start..self.pos]);
+                }
+            }
+        }
     }
 
     /// Skips the rest of the current line (used for free text such as an STL solid's name).
@@ -81,12 +145,6 @@ pub(crate) fn lines(data: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
         let line = all.next().unwrap_or_default();
         (n, line.strip_suffix(b"\r").unwrap_or(line))
     })
-}
-
-/// Number of lines in `data` (a last line without a newline counts).
-pub(crate) fn line_count(data: &[u8]) -> usize {
-    let newlines = data.iter().filter(|&&b| b == b'\n').count();
-    newlines + usize::from(data.last().is_some_and(|&b| b != b'\n'))
 }
 
 /// Parses a token as a finite-or-not `f64` (the mesh checks finiteness and names the vertex).
@@ -139,8 +197,5 @@ mod tests {
             ]
         );
         assert_eq!(lines(b"x\n").count(), 1);
-        assert_eq!(line_count(b"x\n"), 1);
-        assert_eq!(line_count(b"x\ny"), 2);
-        assert_eq!(line_count(b""), 0);
     }
 }
