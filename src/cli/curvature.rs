@@ -183,7 +183,7 @@ pub fn run(args: Args) -> Result<()> {
         super::say!("wrote {}", path.display());
     }
     if let Some(path) = &args.png {
-        let picture = render::render(&mesh, &colors, &mesh, render::View::default());
+        let picture = render::render(&mesh, &colors, &mesh, render::View::for_mesh(&mesh));
         render::write_png(path, &picture)?;
         super::say!(
             "wrote {} (colour range ±{range:.4}: blue H < 0, red H > 0, grey invalid)",

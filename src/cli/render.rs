@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use beltrami::geometry::{cross, dot, norm, scale, sub};
+use beltrami::geometry::{add, cross, dot, norm, scale, sub};
 use beltrami::{Error, Result, TriMesh};
 
 /// Picture size and view.
@@ -15,6 +15,8 @@ pub struct View {
     pub height: usize,
     /// Direction from the object towards the eye.
     pub eye: [f64; 3],
+    /// The world direction shown upwards on the screen (need not be orthogonal to `eye`).
+    pub up: [f64; 3],
 }
 
 impl Default for View {
@@ -23,8 +25,89 @@ impl Default for View {
             width: 900,
             height: 700,
             eye: [1.2, -2.0, 1.5],
+            up: [0.0, 0.0, 1.0],
         }
     }
+}
+
+impl View {
+    /// A view chosen from the mesh itself, so that it shows the mesh's largest extent from the
+    /// front and above, never from below:
+    /// - *up* is +y, the convention of scanned and modelled meshes in OBJ, PLY and OFF, except for
+    ///   a mesh lying on z: flat (its smallest principal variance under a third of the middle
+    ///   one), thinnest along z, and not standing tall in y (variance in y under twice that in x),
+    ///   like the built-in torus or a terrain; that one has z up;
+    /// - the eye looks along the thinnest principal axis (of the vertex covariance), made
+    ///   horizontal and taken on the front side (+z, or +y when up is z), so the two larger extents
+    ///   face it; when that axis is nearly vertical (a flat mesh lying down), along the middle one;
+    /// - the eye is then raised above the horizon (30°, 50° for a flat mesh) and turned 20° to the
+    ///   side, so the relief shows.
+    pub fn for_mesh(mesh: &TriMesh) -> Self {
+        let (axes, variances) = principal_axes(mesh);
+        let thinnest = axes[2];
+        let flat = variances[2] < variances[1] / 3.0;
+        let spread = |k: usize| {
+            let n = mesh.vertex_count().max(1) as f64;
+            let mean = mesh.positions().iter().map(|p| p[k]).sum::<f64>() / n;
+            mesh.positions()
+                .iter()
+                .map(|p| (p[k] - mean).powi(2))
+                .sum::<f64>()
+        };
+        // Flat across z and not standing tall in y (a y-up plate facing +z): lying on z.
+        let lying = flat && thinnest[2].abs() > 0.9 && spread(1) < 2.0 * spread(0);
+        let (up, front) = if lying {
+            ([0.0, 0.0, 1.0], [0.0, -1.0, 0.0])
+        } else {
+            ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+        };
+        let horizontal = |v: [f64; 3]| sub(v, scale(up, dot(v, up)));
+        let mut look = horizontal(thinnest);
+        if norm(look) < 0.3 {
+            look = horizontal(axes[1]);
+        }
+        let mut look = normalize(look);
+        if dot(look, front) < 0.0 {
+            look = scale(look, -1.0);
+        }
+        let side = normalize(cross(up, look));
+        let raise = if lying { 50f64 } else { 30.0 }.to_radians();
+        let turn = 20f64.to_radians();
+        let level = add(scale(look, turn.cos()), scale(side, turn.sin()));
+        let eye = add(scale(level, raise.cos()), scale(up, raise.sin()));
+        Self {
+            eye,
+            up,
+            ..Self::default()
+        }
+    }
+}
+
+/// The unit eigenvectors of the vertex positions' covariance and their variances, largest first.
+fn principal_axes(mesh: &TriMesh) -> ([[f64; 3]; 3], [f64; 3]) {
+    let positions = mesh.positions();
+    let n = positions.len().max(1) as f64;
+    let mean = positions
+        .iter()
+        .fold([0.0; 3], |m, &p| add(m, scale(p, 1.0 / n)));
+    let mut covariance = nalgebra::Matrix3::<f64>::zeros();
+    for &p in positions {
+        let d = nalgebra::Vector3::from(sub(p, mean));
+        covariance += d * d.transpose();
+    }
+    let eigen = covariance.symmetric_eigen();
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+    let axes = order.map(|k| {
+        let v = eigen.eigenvectors.column(k);
+        let v = [v[0], v[1], v[2]];
+        if v.iter().all(|x| x.is_finite()) && norm(v) > 0.0 {
+            normalize(v)
+        } else {
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]][k]
+        }
+    });
+    (axes, order.map(|k| eigen.eigenvalues[k]))
 }
 
 /// An RGB picture, row-major, 3 bytes a pixel.
@@ -56,10 +139,16 @@ pub fn render(mesh: &TriMesh, colors: &[[u8; 3]], frame: &TriMesh, view: View) -
     let center = scale([lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]], 0.5);
     let radius = (0.5 * norm(sub(hi, lo))).max(f64::MIN_POSITIVE);
     let eye = normalize(view.eye);
-    let world_up = if eye[2].abs() > 0.99 {
-        [0.0, 1.0, 0.0]
+    let up = normalize(view.up);
+    let world_up = if dot(eye, up).abs() > 0.99 {
+        // Looking straight along `up`: any other direction will do.
+        if up[2].abs() > 0.9 {
+            [0.0, 1.0, 0.0]
+        } else {
+            [0.0, 0.0, 1.0]
+        }
     } else {
-        [0.0, 0.0, 1.0]
+        up
     };
     let right = normalize(cross(scale(eye, -1.0), world_up));
     let up = cross(right, scale(eye, -1.0));
@@ -189,8 +278,13 @@ pub fn diverging(t: f64) -> [u8; 3] {
     [0, 1, 2].map(|k| (from[k] + (to[k] - from[k]) * u).round() as u8)
 }
 
-/// Colours for a signed field: symmetric range at the 98th percentile of |value| over the valid vertices
-/// (robust to a few spikes); invalid vertices are dark grey. Returns the colours and the range used.
+/// The quantile of |value| over the valid vertices that sets the colour range.
+pub const COLOR_QUANTILE: f64 = 0.9;
+
+/// Colours for a signed field: a symmetric range at the [`COLOR_QUANTILE`] (90%) quantile of |value|
+/// over the valid, finite vertices, so that the sharp vertices of a scan (creases, noise, a cut
+/// border) saturate instead of setting the scale for all others; invalid vertices are dark grey.
+/// Returns the colours and the range used.
 pub fn diverging_colors(values: &[f64], valid: &[bool]) -> (Vec<[u8; 3]>, f64) {
     let mut mags: Vec<f64> = values
         .iter()
@@ -202,7 +296,7 @@ pub fn diverging_colors(values: &[f64], valid: &[bool]) -> (Vec<[u8; 3]>, f64) {
     let range = if mags.is_empty() {
         1.0
     } else {
-        mags[((mags.len() - 1) as f64 * 0.98) as usize]
+        mags[((mags.len() - 1) as f64 * COLOR_QUANTILE) as usize]
     };
     let range = if range > 0.0 { range } else { 1.0 };
     let colors = values
@@ -217,4 +311,42 @@ pub fn diverging_colors(values: &[f64], valid: &[bool]) -> (Vec<[u8; 3]>, f64) {
         })
         .collect();
     (colors, range)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An ellipsoid with half-axes `r`.
+    fn ellipsoid(r: [f64; 3]) -> TriMesh {
+        let sphere = beltrami::shapes::icosphere(1.0, 3);
+        let positions = sphere
+            .positions()
+            .iter()
+            .map(|p| [p[0] * r[0], p[1] * r[1], p[2] * r[2]])
+            .collect();
+        TriMesh::new(positions, sphere.faces().to_vec()).unwrap()
+    }
+
+    #[test]
+    fn the_view_shows_the_largest_extent_from_above() {
+        // Standing along y, thinnest along z: seen from the front (+z) and above (+y), y up.
+        let view = View::for_mesh(&ellipsoid([1.0, 3.0, 0.4]));
+        assert_eq!(view.up, [0.0, 1.0, 0.0]);
+        assert!(view.eye[1] > 0.4 && view.eye[2] > 0.7, "{:?}", view.eye);
+        // Lying flat on z (a disc): z up, seen from above.
+        let view = View::for_mesh(&ellipsoid([2.0, 1.8, 0.1]));
+        assert_eq!(view.up, [0.0, 0.0, 1.0]);
+        assert!(view.eye[2] > 0.7, "{:?}", view.eye);
+    }
+
+    #[test]
+    fn a_few_sharp_vertices_do_not_set_the_colour_range() {
+        // 95 vertices at |H| ≤ 1 and 5 spikes at 1000: the range stays at the bulk's scale.
+        let mut values: Vec<f64> = (0..95).map(|k| f64::from(k) / 94.0).collect();
+        values.extend([1000.0; 5]);
+        let valid = vec![true; values.len()];
+        let (_, range) = diverging_colors(&values, &valid);
+        assert!(range <= 1.0, "range {range}");
+    }
 }

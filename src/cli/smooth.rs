@@ -80,7 +80,7 @@ pub(super) fn before_after_png(
     let view = render::View {
         width: 700,
         height: 600,
-        ..render::View::default()
+        ..render::View::for_mesh(before)
     };
     let pictures = [
         render::render(before, &grey(before), before, view),
