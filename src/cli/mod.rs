@@ -4,6 +4,7 @@ pub mod convergence;
 pub mod curvature;
 pub mod fair;
 pub mod info;
+pub mod operator;
 pub mod render;
 pub mod smooth;
 
@@ -37,6 +38,8 @@ enum Command {
     Smooth(smooth::Args),
     /// Fill the holes of a mesh with a fair patch.
     Fair(fair::Args),
+    /// Write a scheme's stiffness C, mass M and Δ = M⁻¹C as Matrix Market files.
+    Operator(operator::Args),
 }
 
 /// Runs the parsed command.
@@ -47,6 +50,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Convergence(a) => convergence::run(a),
         Command::Smooth(a) => smooth::run(a),
         Command::Fair(a) => fair::run(a),
+        Command::Operator(a) => operator::run(a),
     }
 }
 

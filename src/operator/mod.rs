@@ -29,16 +29,22 @@
 //! | `auto` | [`auto`] | per-vertex choice by the convergence theorems |
 
 pub mod auto;
+pub mod cotan_pair;
 pub mod desbrun;
 pub mod direct;
+pub mod face_gradient;
 pub mod fitting;
 pub mod gradient;
 pub mod indirect;
+pub mod intrinsic_delaunay;
+pub mod mass;
 pub mod mayer;
 pub mod meyer;
+pub mod robust;
 pub(crate) mod sparse;
 pub mod umbrella;
 
+pub use mass::{MassKind, MassMatrix};
 pub use sparse::SparseMatrix;
 
 use rayon::prelude::*;
@@ -81,6 +87,12 @@ pub enum Scheme {
     Fitting2Ring,
     /// Per vertex, an operator whose convergence theorem's conditions hold there: `auto`.
     Auto,
+    /// Sharp and Crane's Laplacian of the intrinsic Delaunay tufted cover, for any triangle soup:
+    /// `robust` ([`robust`]).
+    Robust,
+    /// Bobenko and Springborn's intrinsic Delaunay cotangent Laplacian of a manifold mesh:
+    /// `intrinsic-delaunay` ([`intrinsic_delaunay`]).
+    IntrinsicDelaunay,
 }
 
 impl Scheme {
@@ -102,6 +114,10 @@ impl Scheme {
         Scheme::Auto,
     ];
 
+    /// The intrinsic schemes, which assemble a stiffness/mass pair on an intrinsic triangulation.
+    /// (Kept apart from [`Scheme::ALL`], whose order is the C ABI's scheme numbering.)
+    pub const INTRINSIC: [Scheme; 2] = [Scheme::Robust, Scheme::IntrinsicDelaunay];
+
     /// The CLI name (`--scheme`).
     pub fn name(&self) -> &'static str {
         match self {
@@ -119,6 +135,8 @@ impl Scheme {
             Scheme::Fitting => "fitting",
             Scheme::Fitting2Ring => "fitting-2ring",
             Scheme::Auto => "auto",
+            Scheme::Robust => "robust",
+            Scheme::IntrinsicDelaunay => "intrinsic-delaunay",
         }
     }
 
@@ -129,6 +147,7 @@ impl Scheme {
     pub fn from_name(name: &str, alpha: f64) -> Result<Self> {
         let scheme = Self::ALL
             .iter()
+            .chain(&Self::INTRINSIC)
             .copied()
             .find(|s| s.name() == name)
             .ok_or_else(|| Error::InvalidOption {
@@ -137,6 +156,7 @@ impl Scheme {
                     "unknown scheme '{name}'; known: {}",
                     Self::ALL
                         .iter()
+                        .chain(&Self::INTRINSIC)
                         .map(|s| s.name())
                         .collect::<Vec<_>>()
                         .join(", ")
@@ -237,12 +257,15 @@ impl VertexStatus {
     }
 }
 
-/// An assembled operator: its matrix and one status per vertex.
+/// An assembled operator: its matrix and one status per vertex, and for the schemes that have one
+/// the stiffness/mass pair `(C, M)` with `Δ = M⁻¹C` at the valid rows.
 #[derive(Debug, Clone)]
 pub struct Operator {
     scheme: Scheme,
     matrix: SparseMatrix,
     status: Vec<VertexStatus>,
+    stiffness: Option<SparseMatrix>,
+    mass: Option<MassMatrix>,
 }
 
 impl Operator {
@@ -252,7 +275,26 @@ impl Operator {
             scheme,
             matrix,
             status,
+            stiffness: None,
+            mass: None,
         }
+    }
+
+    /// Attaches the stiffness matrix `C` and mass matrix `M` the matrix came from.
+    pub fn with_pair(mut self, stiffness: SparseMatrix, mass: MassMatrix) -> Self {
+        self.stiffness = Some(stiffness);
+        self.mass = Some(mass);
+        self
+    }
+
+    /// The symmetric negative semi-definite stiffness matrix `C` of the whole mesh, when kept.
+    pub fn stiffness(&self) -> Option<&SparseMatrix> {
+        self.stiffness.as_ref()
+    }
+
+    /// The mass matrix `M` of the whole mesh, when kept.
+    pub fn mass(&self) -> Option<&MassMatrix> {
+        self.mass.as_ref()
     }
 
     /// The scheme it was assembled from.
@@ -348,7 +390,67 @@ pub fn assemble(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<O
         Scheme::Fitting => fitting::fitting(mesh, topology),
         Scheme::Fitting2Ring => fitting::fitting_two_ring(mesh, topology),
         Scheme::Auto => auto::auto(mesh, topology),
+        Scheme::Robust | Scheme::IntrinsicDelaunay => {
+            assemble_pair(mesh, scheme, MassKind::Barycentric)
+        }
     }
+}
+
+/// Assembles `(C, M)` of `scheme` with a mass matrix of `kind`, and `Δ = M⁻¹C` (for a lumped `M`;
+/// for the Galerkin one the operator's matrix is `C`'s pattern with empty rows and only the pair is
+/// of use) — for the intrinsic schemes, which need no [`Topology`] and so take any triangle soup
+/// (`intrinsic-delaunay` needs a manifold, consistently oriented mesh). For the cotangent family use
+/// [`assemble_with_pair`].
+///
+/// # Errors
+/// [`Error::Unsupported`] for a scheme other than `robust` and `intrinsic-delaunay`; those of
+/// [`intrinsic_delaunay::intrinsic_delaunay`].
+pub fn assemble_pair(mesh: &TriMesh, scheme: Scheme, kind: MassKind) -> Result<Operator> {
+    let (c, m, mut status) = match scheme {
+        Scheme::Robust => robust::robust_laplacian(mesh, kind, robust::DEFAULT_MOLLIFY_FACTOR)?,
+        Scheme::IntrinsicDelaunay => intrinsic_delaunay::intrinsic_delaunay(mesh, kind, 0.0)?,
+        other => {
+            return Err(Error::Unsupported(format!(
+                "{other} is assembled on the mesh; use assemble_with_pair"
+            )))
+        }
+    };
+    let matrix = match &m {
+        MassMatrix::Lumped(_) => cotan_pair::lumped_inverse_times(&c, &m)?,
+        MassMatrix::Full(_) => SparseMatrix::from_parts_unchecked(
+            c.nrows(),
+            c.ncols(),
+            vec![0; c.nrows() + 1],
+            Vec::new(),
+            Vec::new(),
+        ),
+    };
+    for (r, s) in status.iter_mut().enumerate() {
+        if s.is_valid() && matrix.row(r).0.is_empty() && matches!(m, MassMatrix::Lumped(_)) {
+            *s = VertexStatus::Degenerate;
+        }
+    }
+    Ok(Operator::new(scheme, matrix, status).with_pair(c, m))
+}
+
+/// [`assemble`], with the stiffness/mass pair kept: for the cotangent family (`umbrella-cot`,
+/// `polthier`, `desbrun`, `meyer`) the scheme's own mass matrix, or the one of `kind` when given
+/// ([`cotan_pair::cotan_pair`]); for the intrinsic schemes [`assemble_pair`] (barycentric unless
+/// `kind` says otherwise).
+///
+/// # Errors
+/// Those of [`assemble`]; [`Error::Unsupported`] for a scheme without a pair.
+pub fn assemble_with_pair(
+    mesh: &TriMesh,
+    topology: &Topology,
+    scheme: Scheme,
+    kind: Option<MassKind>,
+) -> Result<Operator> {
+    if Scheme::INTRINSIC.contains(&scheme) {
+        return assemble_pair(mesh, scheme, kind.unwrap_or(MassKind::Barycentric));
+    }
+    let (c, m) = cotan_pair::cotan_pair(mesh, scheme, kind)?;
+    Ok(assemble(mesh, topology, scheme)?.with_pair(c, m))
 }
 
 pub(crate) fn check_topology(mesh: &TriMesh, topology: &Topology) -> Result<()> {

@@ -1,0 +1,134 @@
+//! The stiffness and mass matrices `(C, M)` of the cotangent family, apart, so that `Δ = M⁻¹C`:
+//!
+//! | scheme | `M` | `Δ = M⁻¹C` |
+//! |---|---|---|
+//! | `meyer` | [`MassKind::Mixed`] | Δ⁴ |
+//! | `desbrun` | [`MassKind::Barycentric`] | Δ³ (2.10) |
+//! | `polthier` | identity | `½(cot α + cot β)` |
+//! | `umbrella-cot` | `diag(Σ_j C_ij)`, the weight sums | Δ¹ with cotangent weights (2.7) |
+//!
+//! `C_ij = ½ Σ (cot α + cot β)` over the faces at edge `ij`, `C_ii = −Σ_j C_ij`: the finite-element
+//! stiffness of the whole mesh, assembled face by face from the raw triangles (any soup), boundary
+//! rows included (the natural Neumann condition), as libigl's `cotmatrix` and `massmatrix` give them.
+//! `C` is symmetric and negative semi-definite. At interior vertices with no degenerate face the rows
+//! of `M⁻¹C` are the scheme's own; where the operator's status is not valid (boundary, degenerate)
+//! they are not the paper's formula, and the status says so. A degenerate face (as in
+//! [`crate::geometry::is_degenerate`]) adds nothing to `C` and its (zero) area to `M`.
+
+use crate::error::{Error, Result};
+use crate::geometry::{cross, dot, is_degenerate, norm, sub};
+use crate::mesh::TriMesh;
+use crate::operator::intrinsic_delaunay::laplacian_from_edges;
+use crate::operator::mass::{mass_from_faces, MassKind, MassMatrix};
+use crate::operator::sparse::SparseMatrix;
+use crate::operator::Scheme;
+
+/// The cotangent stiffness matrix `C` of `mesh` (symmetric, negative semi-definite, `C·1 = 0`).
+pub fn cotan_stiffness(mesh: &TriMesh) -> SparseMatrix {
+    let p = mesh.positions();
+    let mut edges: Vec<(u32, u32, f64)> = Vec::with_capacity(3 * mesh.face_count());
+    for f in mesh.faces() {
+        let [a, b, c] = f.map(|v| p[v as usize]);
+        if is_degenerate(a, b, c) {
+            continue;
+        }
+        let twice_area = norm(cross(sub(b, a), sub(c, a)));
+        for k in 0..3 {
+            // The angle at corner k faces the edge (k+1, k+2).
+            let (pk, pi, pj) = (
+                p[f[k] as usize],
+                p[f[(k + 1) % 3] as usize],
+                p[f[(k + 2) % 3] as usize],
+            );
+            let cot = dot(sub(pi, pk), sub(pj, pk)) / twice_area;
+            edges.push((f[(k + 1) % 3], f[(k + 2) % 3], 0.5 * cot));
+        }
+    }
+    laplacian_from_edges(mesh.vertex_count(), &edges)
+}
+
+/// The mass matrix of `kind` on `mesh` (every face, whatever its connectivity).
+pub fn mass_matrix(mesh: &TriMesh, kind: MassKind) -> MassMatrix {
+    let p = mesh.positions();
+    let faces = mesh.faces().iter().map(|f| {
+        let q = f.map(|v| p[v as usize]);
+        let l2 = [0, 1, 2].map(|k| {
+            let e = sub(q[(k + 2) % 3], q[(k + 1) % 3]);
+            dot(e, e)
+        });
+        let area = 0.5 * norm(cross(sub(q[1], q[0]), sub(q[2], q[0])));
+        (*f, l2, area)
+    });
+    mass_from_faces(mesh.vertex_count(), faces, kind)
+}
+
+/// The scheme's own mass matrix (see the table above), or the mass of `kind` when one is given.
+///
+/// # Errors
+/// [`Error::Unsupported`] for a scheme outside the cotangent family.
+pub fn cotan_pair(
+    mesh: &TriMesh,
+    scheme: Scheme,
+    kind: Option<MassKind>,
+) -> Result<(SparseMatrix, MassMatrix)> {
+    let c = cotan_stiffness(mesh);
+    let m = match (kind, scheme) {
+        (Some(k), Scheme::UmbrellaCot | Scheme::Polthier | Scheme::Desbrun | Scheme::Meyer) => {
+            mass_matrix(mesh, k)
+        }
+        (None, Scheme::Meyer) => mass_matrix(mesh, MassKind::Mixed),
+        (None, Scheme::Desbrun) => mass_matrix(mesh, MassKind::Barycentric),
+        (None, Scheme::Polthier) => MassMatrix::Lumped(vec![1.0; mesh.vertex_count()]),
+        (None, Scheme::UmbrellaCot) => MassMatrix::Lumped(
+            (0..c.nrows())
+                .map(|i| {
+                    let d = -c.get(i, i);
+                    if d > 0.0 {
+                        d
+                    } else {
+                        // No weights (isolated, or only degenerate faces): its row is zero anyway.
+                        1.0
+                    }
+                })
+                .collect(),
+        ),
+        _ => {
+            return Err(Error::Unsupported(format!(
+                "{scheme} has no stiffness/mass pair; use umbrella-cot, polthier, desbrun, meyer, \
+                 robust or intrinsic-delaunay"
+            )))
+        }
+    };
+    Ok((c, m))
+}
+
+/// `Δ = M⁻¹C` for a lumped `M`; rows where `M_ii` is not positive are left empty.
+///
+/// # Errors
+/// [`Error::Unsupported`] for a Galerkin `M`, whose inverse is dense.
+pub fn lumped_inverse_times(c: &SparseMatrix, m: &MassMatrix) -> Result<SparseMatrix> {
+    let d = m.diagonal().ok_or_else(|| {
+        Error::Unsupported(
+            "M⁻¹C is dense for the Galerkin mass matrix; use C and M themselves".into(),
+        )
+    })?;
+    let mut offsets = Vec::with_capacity(c.nrows() + 1);
+    offsets.push(0usize);
+    let (mut cols, mut vals) = (Vec::with_capacity(c.nnz()), Vec::with_capacity(c.nnz()));
+    for r in 0..c.nrows() {
+        let (rc, rv) = c.row(r);
+        if d[r] > 0.0 && rv.iter().all(|v| v.is_finite()) {
+            let inv = 1.0 / d[r];
+            cols.extend_from_slice(rc);
+            vals.extend(rv.iter().map(|v| v * inv));
+        }
+        offsets.push(cols.len());
+    }
+    Ok(SparseMatrix::from_parts_unchecked(
+        c.nrows(),
+        c.ncols(),
+        offsets,
+        cols,
+        vals,
+    ))
+}

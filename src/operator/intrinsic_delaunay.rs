@@ -1,0 +1,429 @@
+//! The intrinsic Delaunay cotangent Laplacian of Bobenko and Springborn, "A discrete Laplace–Beltrami
+//! operator for simplicial surfaces" (Discrete Comput. Geom. 38, 2007): the edge lengths of the mesh
+//! define a flat metric with cone points at the vertices; edges are flipped intrinsically (only their
+//! lengths change, the vertices stay) until every edge is locally Delaunay, `cot α + cot β ≥ 0`, and
+//! the cotangent stiffness matrix `C` and a mass matrix `M` are assembled on that triangulation.
+//!
+//! Convention: the crate's. `C` is symmetric negative semi-definite with `C·1 = 0`, its
+//! off-diagonal entries are `½ Σ (cot α + cot β)` over the intrinsic edges joining the two vertices,
+//! and `Δ = M⁻¹C`. Every interior edge weight is non-negative (the discrete maximum principle);
+//! a boundary edge cannot be flipped, so its weight `½ cot α` is negative when the one angle facing it
+//! is obtuse. The [`crate::operator::robust`] scheme glues the mesh to its mirror image along the
+//! boundary (the tufted cover) and so flips there too: on a closed mesh the two agree.
+//!
+//! Written by hand (no Rust library offers intrinsic triangulations): a flat half-edge array where
+//! half-edge `h` belongs to face `h / 3`, so a flip only rewrites the six slots of its two faces.
+
+use std::collections::VecDeque;
+
+use crate::error::{Error, Result};
+use crate::geometry::{norm, sub};
+use crate::mesh::TriMesh;
+use crate::operator::mass::{MassKind, MassMatrix};
+use crate::operator::sparse::SparseMatrix;
+use crate::operator::VertexStatus;
+
+/// No twin: a boundary half-edge.
+pub(crate) const NO_TWIN: u32 = u32::MAX;
+
+/// An edge is flipped when its cotangent weight `½(cot α + cot β)` is below `−DELAUNAY_EPS`: the
+/// tolerance of geometry-central's `flipToDelaunay`, which `robust` must reproduce.
+pub const DELAUNAY_EPS: f64 = 1e-6;
+
+/// A triangulation known only by its connectivity and edge lengths.
+#[derive(Debug, Clone)]
+pub(crate) struct IntrinsicTriangulation {
+    /// Tail vertex of each half-edge; half-edge `3f + k` runs from corner `k` to corner `k + 1`.
+    pub tail: Vec<u32>,
+    /// The opposite half-edge, or [`NO_TWIN`].
+    pub twin: Vec<u32>,
+    /// Length of each half-edge's edge (the same in both halves).
+    pub length: Vec<f64>,
+    /// Number of vertices.
+    pub vertex_count: usize,
+}
+
+#[inline]
+fn next(h: usize) -> usize {
+    if h % 3 == 2 {
+        h - 2
+    } else {
+        h + 1
+    }
+}
+
+#[inline]
+fn prev(h: usize) -> usize {
+    if h % 3 == 0 {
+        h + 2
+    } else {
+        h - 1
+    }
+}
+
+/// Heron's formula in the form geometry-central uses (clamped at zero), so both sides round alike.
+#[inline]
+pub(crate) fn heron(a: f64, b: f64, c: f64) -> f64 {
+    let s = 0.5 * (a + b + c);
+    (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt()
+}
+
+impl IntrinsicTriangulation {
+    /// Number of faces.
+    pub fn face_count(&self) -> usize {
+        self.tail.len() / 3
+    }
+
+    /// Area of the face holding half-edge `h`.
+    #[inline]
+    fn face_area(&self, h: usize) -> f64 {
+        let f = h / 3 * 3;
+        heron(self.length[f], self.length[f + 1], self.length[f + 2])
+    }
+
+    /// `½ cot` of the angle facing half-edge `h` in its face.
+    #[inline]
+    pub fn half_cot(&self, h: usize) -> f64 {
+        let (lij, ljk, lki) = (self.length[h], self.length[next(h)], self.length[prev(h)]);
+        (-lij * lij + ljk * ljk + lki * lki) / (8.0 * self.face_area(h))
+    }
+
+    /// The edge weight `½(cot α + cot β)` of half-edge `h`'s edge (one term on the boundary).
+    #[inline]
+    pub fn edge_weight(&self, h: usize) -> f64 {
+        let t = self.twin[h];
+        let w = self.half_cot(h);
+        if t == NO_TWIN {
+            w
+        } else {
+            w + self.half_cot(t as usize)
+        }
+    }
+
+    /// Length of the other diagonal of the quadrilateral formed by the two faces at half-edge `h`,
+    /// from laying both triangles out in the plane with the edge on the x-axis.
+    fn flipped_length(&self, h: usize) -> f64 {
+        let t = self.twin[h] as usize;
+        // h runs a → b in (a, b, c); t runs b → a in (b, a, d).
+        let l_ab = self.length[h];
+        let (l_bc, l_ca) = (self.length[next(h)], self.length[prev(h)]);
+        let (l_ad, l_db) = (self.length[next(t)], self.length[prev(t)]);
+        // a at the origin, b at (l_ab, 0), c above the axis, d below.
+        let xc = (l_ab * l_ab + l_ca * l_ca - l_bc * l_bc) / (2.0 * l_ab);
+        let yc = 2.0 * heron(l_ab, l_bc, l_ca) / l_ab;
+        let xd = (l_ab * l_ab + l_ad * l_ad - l_db * l_db) / (2.0 * l_ab);
+        let yd = -2.0 * heron(l_ab, l_db, l_ad) / l_ab;
+        (xc - xd).hypot(yc - yd)
+    }
+
+    /// Flips the edge of half-edge `h` (interior, with its twin in another face). The two faces
+    /// `(a, b, c)` and `(b, a, d)` become `(c, d, b)` and `(d, c, a)`.
+    fn flip(&mut self, h: usize, new_length: f64) {
+        let t = self.twin[h] as usize;
+        let (a1, a2, b1, b2) = (next(h), prev(h), next(t), prev(t));
+        // Old slot → new slot of the four outer half-edges.
+        let moved = [(a1, prev(h)), (a2, next(t)), (b1, prev(t)), (b2, next(h))];
+        let old: Vec<(u32, u32, f64)> = moved
+            .iter()
+            .map(|&(s, _)| (self.tail[s], self.twin[s], self.length[s]))
+            .collect();
+        let relocate = |x: u32| -> u32 {
+            moved
+                .iter()
+                .find(|&&(s, _)| s as u32 == x)
+                .map_or(x, |&(_, d)| d as u32)
+        };
+        let (c, d) = (self.tail[a2], self.tail[b2]);
+        for (&(_, dst), &(tail, twin, length)) in moved.iter().zip(&old) {
+            let twin = if twin == NO_TWIN {
+                NO_TWIN
+            } else {
+                relocate(twin)
+            };
+            self.tail[dst] = tail;
+            self.twin[dst] = twin;
+            self.length[dst] = length;
+            if twin != NO_TWIN {
+                self.twin[twin as usize] = dst as u32;
+            }
+        }
+        self.tail[h] = c;
+        self.tail[t] = d;
+        self.length[h] = new_length;
+        self.length[t] = new_length;
+    }
+
+    /// Flips edges until every one is locally Delaunay, in geometry-central's order: a queue of all
+    /// edges, and the four outer edges of each flipped quadrilateral queued again. Returns the flips.
+    pub fn flip_to_delaunay(&mut self) -> usize {
+        let n = self.tail.len();
+        // An edge is named by its lower half-edge; a flip keeps both halves in place.
+        let edge_of = |tw: &[u32], h: usize| -> usize {
+            let t = tw[h];
+            if t == NO_TWIN {
+                h
+            } else {
+                h.min(t as usize)
+            }
+        };
+        let mut queued = vec![false; n];
+        let mut queue = VecDeque::new();
+        for h in 0..n {
+            if edge_of(&self.twin, h) == h {
+                queue.push_back(h);
+                queued[h] = true;
+            }
+        }
+        let mut flips = 0usize;
+        // Each flip lowers the Dirichlet energy; the cap only guards against rounding cycles.
+        let cap = 64 * n + 1024;
+        while let Some(e) = queue.pop_front() {
+            queued[e] = false;
+            let t = self.twin[e];
+            if t == NO_TWIN || t as usize / 3 == e / 3 {
+                continue;
+            }
+            let t = t as usize;
+            // A vertex of degree one (its only edge is this one) cannot be flipped away.
+            if next(e) == t || next(t) == e {
+                continue;
+            }
+            if !(self.edge_weight(e) < -DELAUNAY_EPS) {
+                continue;
+            }
+            let new_length = self.flipped_length(e);
+            if !new_length.is_finite() {
+                continue;
+            }
+            self.flip(e, new_length);
+            flips += 1;
+            if flips > cap {
+                break;
+            }
+            for s in [next(e), prev(e), next(t), prev(t)] {
+                let edge = edge_of(&self.twin, s);
+                if !queued[edge] {
+                    queued[edge] = true;
+                    queue.push_back(edge);
+                }
+            }
+        }
+        flips
+    }
+
+    /// The stiffness matrix `C` (scaled by `scale`) and the statuses: a vertex on no face is
+    /// [`VertexStatus::Isolated`] with an empty row; a face whose area is not positive, or whose
+    /// weights are not finite, adds nothing and makes its vertices [`VertexStatus::Degenerate`].
+    pub fn stiffness(&self, scale: f64) -> (SparseMatrix, Vec<VertexStatus>) {
+        let nv = self.vertex_count;
+        let mut status = vec![VertexStatus::Isolated; nv];
+        let mut triplets: Vec<(u32, u32, f64)> = Vec::with_capacity(self.tail.len());
+        for f in 0..self.face_count() {
+            let h0 = 3 * f;
+            let weights = [0, 1, 2].map(|k| self.half_cot(h0 + k));
+            let sound = self.face_area(h0) > 0.0 && weights.iter().all(|w| w.is_finite());
+            for k in 0..3 {
+                let v = self.tail[h0 + k] as usize;
+                if !sound {
+                    status[v] = VertexStatus::Degenerate;
+                } else if status[v] == VertexStatus::Isolated {
+                    status[v] = VertexStatus::Valid;
+                }
+            }
+            if !sound {
+                continue;
+            }
+            for k in 0..3 {
+                let (i, j) = (self.tail[h0 + k], self.tail[next(h0 + k)]);
+                if i != j {
+                    triplets.push((i, j, scale * weights[k]));
+                }
+            }
+        }
+        (laplacian_from_edges(nv, &triplets), status)
+    }
+
+    /// A mass matrix of `kind` on this triangulation, scaled by `scale`.
+    pub fn mass(&self, kind: MassKind, scale: f64) -> MassMatrix {
+        let faces = (0..self.face_count()).map(|f| {
+            let h = 3 * f;
+            let corners = [self.tail[h], self.tail[h + 1], self.tail[h + 2]];
+            // Length opposite corner k: the half-edge from corner k+1.
+            let lengths = [self.length[h + 1], self.length[h + 2], self.length[h]];
+            (corners, lengths)
+        });
+        crate::operator::mass::mass_from_lengths(self.vertex_count, faces, kind).scaled(scale)
+    }
+}
+
+/// The symmetric Laplacian with off-diagonal `C_ij = Σ w` over the listed edges `(i, j, w)` (each
+/// edge once, in either direction) and diagonal `C_ii = −Σ_j C_ij`: CSR with sorted columns, a
+/// diagonal entry in every row that has an edge.
+pub(crate) fn laplacian_from_edges(n: usize, edges: &[(u32, u32, f64)]) -> SparseMatrix {
+    use rayon::prelude::*;
+    let mut counts = vec![0usize; n + 1];
+    for &(i, j, _) in edges {
+        counts[i as usize + 1] += 1;
+        counts[j as usize + 1] += 1;
+    }
+    for r in 0..n {
+        counts[r + 1] += counts[r];
+    }
+    let mut fill = counts.clone();
+    let mut scattered = vec![(0u32, 0.0f64); counts[n]];
+    for &(i, j, w) in edges {
+        for (r, c) in [(i, j), (j, i)] {
+            let slot = &mut fill[r as usize];
+            scattered[*slot] = (c, w);
+            *slot += 1;
+        }
+    }
+    // Each row: sort by column, merge repeats, add the diagonal.
+    let rows: Vec<Vec<(u32, f64)>> = (0..n)
+        .into_par_iter()
+        .map(|r| {
+            let mut row: Vec<(u32, f64)> = scattered[counts[r]..counts[r + 1]].to_vec();
+            if row.is_empty() {
+                return row;
+            }
+            row.sort_unstable_by_key(|e| e.0);
+            let mut merged: Vec<(u32, f64)> = Vec::with_capacity(row.len() + 1);
+            let mut diagonal = 0.0;
+            for (c, w) in row {
+                diagonal -= w;
+                match merged.last_mut() {
+                    Some(last) if last.0 == c => last.1 += w,
+                    _ => merged.push((c, w)),
+                }
+            }
+            let at = merged.partition_point(|e| e.0 < r as u32);
+            merged.insert(at, (r as u32, diagonal));
+            merged
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0usize);
+    let total: usize = rows.iter().map(Vec::len).sum();
+    let mut cols = Vec::with_capacity(total);
+    let mut vals = Vec::with_capacity(total);
+    for row in rows {
+        for (c, v) in row {
+            cols.push(c);
+            vals.push(v);
+        }
+        offsets.push(cols.len());
+    }
+    SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals)
+}
+
+/// The Euclidean edge lengths of each face's half-edges (`3f + k` from corner `k` to `k + 1`).
+pub(crate) fn face_lengths(mesh: &TriMesh) -> Vec<f64> {
+    let p = mesh.positions();
+    mesh.faces()
+        .iter()
+        .flat_map(|f| [0, 1, 2].map(|k| norm(sub(p[f[(k + 1) % 3] as usize], p[f[k] as usize]))))
+        .collect()
+}
+
+/// Geometry-central's intrinsic mollification: with `δ = factor × mean edge length` (each distinct
+/// vertex pair counted once), every length grows by `ε = max(0, max over corners of l_c − l_a − l_b + δ)`,
+/// so every triangle satisfies the strict triangle inequality by at least `δ`.
+pub(crate) fn mollify(lengths: &mut [f64], faces: &[[u32; 3]], factor: f64) {
+    if !(factor > 0.0) || lengths.is_empty() {
+        return;
+    }
+    let mut keys: Vec<(u64, usize)> = faces
+        .iter()
+        .enumerate()
+        .flat_map(|(f, t)| {
+            [0, 1, 2].map(move |k| {
+                let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+                ((u64::from(a) << 32) | u64::from(b), 3 * f + k)
+            })
+        })
+        .collect();
+    keys.sort_unstable_by_key(|e| e.0);
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (i, &(key, h)) in keys.iter().enumerate() {
+        if i == 0 || keys[i - 1].0 != key {
+            sum += lengths[h];
+            count += 1;
+        }
+    }
+    let delta = factor * sum / count as f64;
+    let mut eps: f64 = 0.0;
+    for f in lengths.chunks_exact(3) {
+        for k in 0..3 {
+            eps = eps.max(f[k] - f[(k + 1) % 3] - f[(k + 2) % 3] + delta);
+        }
+    }
+    if eps > 0.0 {
+        for l in lengths.iter_mut() {
+            *l += eps;
+        }
+    }
+}
+
+/// The intrinsic Delaunay `(C, M)` of a manifold, consistently oriented mesh, and one status per
+/// vertex. `mollify_factor` (0 for none) is the intrinsic mollification of [`crate::operator::robust`],
+/// for meshes with near-degenerate faces.
+///
+/// # Errors
+/// [`Error::NonManifoldEdge`] for an edge with three or more faces, [`Error::InconsistentOrientation`]
+/// for two faces that run an edge the same way.
+pub fn intrinsic_delaunay(
+    mesh: &TriMesh,
+    mass_kind: MassKind,
+    mollify_factor: f64,
+) -> Result<(SparseMatrix, MassMatrix, Vec<VertexStatus>)> {
+    let faces = mesh.faces();
+    let mut length = face_lengths(mesh);
+    mollify(&mut length, faces, mollify_factor);
+    let tail: Vec<u32> = faces.iter().flat_map(|f| *f).collect();
+    let mut twin = vec![NO_TWIN; tail.len()];
+    let mut keys: Vec<(u64, u32)> = (0..tail.len())
+        .map(|h| {
+            let (a, b) = (tail[h], tail[next(h)]);
+            ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), h as u32)
+        })
+        .collect();
+    keys.sort_unstable();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
+        }
+        let (a, b) = (
+            (keys[i].0 >> 32) as usize,
+            (keys[i].0 & 0xFFFF_FFFF) as usize,
+        );
+        match j - i {
+            1 => {}
+            2 => {
+                let (h, g) = (keys[i].1 as usize, keys[i + 1].1 as usize);
+                if tail[h] == tail[g] {
+                    return Err(Error::InconsistentOrientation {
+                        a,
+                        b,
+                        face: h / 3,
+                        other: g / 3,
+                    });
+                }
+                twin[h] = g as u32;
+                twin[g] = h as u32;
+            }
+            _ => return Err(Error::NonManifoldEdge { a, b }),
+        }
+        i = j;
+    }
+    let mut tri = IntrinsicTriangulation {
+        tail,
+        twin,
+        length,
+        vertex_count: mesh.vertex_count(),
+    };
+    tri.flip_to_delaunay();
+    let (c, status) = tri.stiffness(1.0);
+    Ok((c, tri.mass(mass_kind, 1.0), status))
+}
