@@ -38,7 +38,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
     let mut faces: Vec<[u32; 3]> = Vec::new();
     let (mut texcoords, mut normals) = (0usize, 0usize);
     let mut polygon = Vec::new();
-    for (n, raw) in text::lines(bytes) {
+    for (raw, n) in bytes.split(|&b| b == b'\n').zip(1..) {
         let line = raw.split(|&b| b == b'#').next().unwrap_or_default();
         let mut words = words(line);
         match words.next() {
@@ -138,6 +138,15 @@ fn corner(
     texcoords: usize,
     normals: usize,
 ) -> Result<u32> {
+    // The common corner, a plain positive vertex index, without the general path.
+    if word.len() < 10 && word.iter().all(u8::is_ascii_digit) {
+        let index = word
+            .iter()
+            .fold(0usize, |n, &d| n * 10 + usize::from(d - b'0'));
+        if (1..=positions).contains(&index) {
+            return Ok((index - 1) as u32);
+        }
+    }
     let bad = || {
         at_line(
             FORMAT,

@@ -1,5 +1,5 @@
-//! Scanning helpers shared by the text formats: whitespace-separated tokens and physical lines, each
-//! with its 1-based line number so every error can say where it is.
+//! Scanning helpers shared by the text formats: whitespace-separated tokens, each with its 1-based
+//! line number so every error can say where it is.
 
 /// Whitespace-separated tokens of a byte buffer, tracking the line each token is on.
 #[derive(Clone)]
@@ -136,17 +136,6 @@ impl<'a> Tokens<'a> {
     }
 }
 
-/// Physical lines of `data` with their 1-based numbers, without the `\n` or `\r\n` ending.
-pub(crate) fn lines(data: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
-    let trailing_newline = data.last() == Some(&b'\n');
-    let mut all = data.split(|&b| b == b'\n');
-    let count = data.iter().filter(|&&b| b == b'\n').count() + usize::from(!trailing_newline);
-    (1..=count).map(move |n| {
-        let line = all.next().unwrap_or_default();
-        (n, line.strip_suffix(b"\r").unwrap_or(line))
-    })
-}
-
 /// Parses a token as a finite-or-not `f64` (the mesh checks finiteness and names the vertex).
 pub(crate) fn parse_f64(token: &[u8]) -> Option<f64> {
     std::str::from_utf8(token).ok()?.parse().ok()
@@ -182,20 +171,5 @@ mod tests {
             got,
             [("a", 1), ("b", 1), ("c", 3), ("d", 4)].map(|(s, l)| (s.to_string(), l))
         );
-    }
-
-    #[test]
-    fn lines_are_numbered_and_stripped() {
-        let got: Vec<_> = lines(b"x\r\ny\n\nz").collect();
-        assert_eq!(
-            got,
-            vec![
-                (1, &b"x"[..]),
-                (2, &b"y"[..]),
-                (3, &b""[..]),
-                (4, &b"z"[..])
-            ]
-        );
-        assert_eq!(lines(b"x\n").count(), 1);
     }
 }
