@@ -12,11 +12,11 @@
 //! rows included (the natural Neumann condition), as libigl's `cotmatrix` and `massmatrix` give them.
 //! `C` is symmetric and negative semi-definite. At interior vertices with no degenerate face the rows
 //! of `M⁻¹C` are the scheme's own; where the operator's status is not valid (boundary, degenerate)
-//! they are not the paper's formula, and the status says so. A degenerate face (as in
-//! [`crate::geometry::is_degenerate`]) adds nothing to `C` and its (zero) area to `M`.
+//! they are not the paper's formula, and the status says so. A face of zero area adds nothing to
+//! `C` (libigl's weights would be infinite there); a needle adds its large, finite weights.
 
 use crate::error::{Error, Result};
-use crate::geometry::{cross, dot, is_degenerate, norm, sub};
+use crate::geometry::{cross, dot, norm, sub};
 use crate::mesh::TriMesh;
 use crate::operator::intrinsic_delaunay::laplacian_from_edges;
 use crate::operator::mass::{mass_from_faces, MassKind, MassMatrix};
@@ -24,27 +24,36 @@ use crate::operator::sparse::SparseMatrix;
 use crate::operator::Scheme;
 
 /// The cotangent stiffness matrix `C` of `mesh` (symmetric, negative semi-definite, `C·1 = 0`).
+///
+/// Each face's weights are computed as libigl's `cotmatrix` computes them (squared edge lengths over
+/// the doubled area taken at the third corner), so the two agree to rounding even on needles.
 pub fn cotan_stiffness(mesh: &TriMesh) -> SparseMatrix {
     let p = mesh.positions();
     let mut edges: Vec<(u32, u32, f64)> = Vec::with_capacity(3 * mesh.face_count());
     for f in mesh.faces() {
-        let [a, b, c] = f.map(|v| p[v as usize]);
-        if is_degenerate(a, b, c) {
+        let Some(half_cot) = face_half_cotangents(f.map(|v| p[v as usize])) else {
             continue;
-        }
-        let twice_area = norm(cross(sub(b, a), sub(c, a)));
+        };
         for k in 0..3 {
-            // The angle at corner k faces the edge (k+1, k+2).
-            let (pk, pi, pj) = (
-                p[f[k] as usize],
-                p[f[(k + 1) % 3] as usize],
-                p[f[(k + 2) % 3] as usize],
-            );
-            let cot = dot(sub(pi, pk), sub(pj, pk)) / twice_area;
-            edges.push((f[(k + 1) % 3], f[(k + 2) % 3], 0.5 * cot));
+            edges.push((f[(k + 1) % 3], f[(k + 2) % 3], half_cot[k]));
         }
     }
     laplacian_from_edges(mesh.vertex_count(), &edges)
+}
+
+/// `½ cot` of each corner of a face, or `None` when its area is zero (or not finite).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as degenerate
+pub(crate) fn face_half_cotangents(q: [[f64; 3]; 3]) -> Option<[f64; 3]> {
+    let l2 = [0, 1, 2].map(|k| {
+        let e = sub(q[(k + 1) % 3], q[(k + 2) % 3]);
+        dot(e, e)
+    });
+    let (r, s) = (sub(q[0], q[2]), sub(q[1], q[2]));
+    let twice_area = norm(cross(r, s));
+    if !(twice_area > 0.0) || !twice_area.is_finite() {
+        return None;
+    }
+    Some([0, 1, 2].map(|k| (l2[(k + 1) % 3] + l2[(k + 2) % 3] - l2[k]) / twice_area / 4.0))
 }
 
 /// The mass matrix of `kind` on `mesh` (every face, whatever its connectivity).

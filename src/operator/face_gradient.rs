@@ -6,13 +6,12 @@
 //! x, y, z components on face `f`. `M_F` is the face-area mass, `A_f` on the three rows of face `f`,
 //! and `D = −Gᵀ·M_F` is `N × 3F`; then `D·G = −Gᵀ M_F G` is exactly the cotangent stiffness matrix
 //! `C` of [`crate::operator::cotan_pair::cotan_stiffness`] (the finite-element identity
-//! `∫ ∇φ_i · ∇φ_j = −C_ij`). A degenerate face ([`crate::geometry::is_degenerate`]) has zero rows,
-//! as it adds nothing to `C`.
+//! `∫ ∇φ_i · ∇φ_j = −C_ij`). A face of zero area has zero rows, as it adds nothing to `C`.
 //!
 //! Use (the heat method of Crane et al.): solve `(M − tC) u = δ`, take `X = −Gu/|Gu|` per face and
 //! solve `C φ = D X`; `φ` is the geodesic distance up to a constant (tested in `tests/laplacians.rs`).
 
-use crate::geometry::{cross, is_degenerate, norm, scale, sub};
+use crate::geometry::{cross, norm, scale, sub};
 use crate::mesh::TriMesh;
 use crate::operator::sparse::SparseMatrix;
 
@@ -34,7 +33,8 @@ pub fn face_gradient(mesh: &TriMesh) -> SparseMatrix {
         let normal = cross(sub(q[1], q[0]), sub(q[2], q[0]));
         let twice_area = norm(normal);
         let mut grads = [[0.0; 3]; 3];
-        let sound = !is_degenerate(q[0], q[1], q[2]);
+        let sound =
+            crate::operator::cotan_pair::face_half_cotangents(q).is_some() && twice_area > 0.0;
         if sound {
             let n = scale(normal, 1.0 / twice_area);
             for c in 0..3 {

@@ -39,6 +39,13 @@ pub(crate) struct IntrinsicTriangulation {
     pub twin: Vec<u32>,
     /// Length of each half-edge's edge (the same in both halves).
     pub length: Vec<f64>,
+    /// The edge of each half-edge. Edges are numbered as geometry-central numbers them (by first
+    /// appearance, then in order of creation), which fixes the order of the flips: with the flip
+    /// tolerance, near-cocircular configurations keep whichever diagonal the order leaves, and the
+    /// barycentric mass depends on it.
+    pub edge: Vec<u32>,
+    /// The half-edge slot that represents each edge (geometry-central's `e.halfedge()`).
+    pub canonical: Vec<u32>,
     /// Number of vertices.
     pub vertex_count: usize,
 }
@@ -66,6 +73,20 @@ fn prev(h: usize) -> usize {
 pub(crate) fn heron(a: f64, b: f64, c: f64) -> f64 {
     let s = 0.5 * (a + b + c);
     (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt()
+}
+
+/// The third corner `C` of triangle `(A, B, C)` with `|BC| = l_bc`, `|CA| = l_ca`, on the side that
+/// winds counter-clockwise.
+fn layout_triangle_vertex(pa: [f64; 2], pb: [f64; 2], l_bc: f64, l_ca: f64) -> [f64; 2] {
+    let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
+    let l_ab = (dx * dx + dy * dy).sqrt();
+    let height = 2.0 * heron(l_ab, l_bc, l_ca) / l_ab;
+    let width = (l_ab * l_ab - l_bc * l_bc + l_ca * l_ca) / (2.0 * l_ab);
+    let (ux, uy) = (dx / l_ab, dy / l_ab);
+    [
+        pa[0] + width * ux - height * uy,
+        pa[1] + width * uy + height * ux,
+    ]
 }
 
 impl IntrinsicTriangulation {
@@ -101,19 +122,19 @@ impl IntrinsicTriangulation {
     }
 
     /// Length of the other diagonal of the quadrilateral formed by the two faces at half-edge `h`,
-    /// from laying both triangles out in the plane with the edge on the x-axis.
+    /// from laying both triangles out in the plane the way geometry-central does (so both round
+    /// alike): `d` at the origin, `b` on the x-axis, then `a`, then `c`.
     fn flipped_length(&self, h: usize) -> f64 {
         let t = self.twin[h] as usize;
         // h runs a → b in (a, b, c); t runs b → a in (b, a, d).
         let l_ab = self.length[h];
         let (l_bc, l_ca) = (self.length[next(h)], self.length[prev(h)]);
         let (l_ad, l_db) = (self.length[next(t)], self.length[prev(t)]);
-        // a at the origin, b at (l_ab, 0), c above the axis, d below.
-        let xc = (l_ab * l_ab + l_ca * l_ca - l_bc * l_bc) / (2.0 * l_ab);
-        let yc = 2.0 * heron(l_ab, l_bc, l_ca) / l_ab;
-        let xd = (l_ab * l_ab + l_ad * l_ad - l_db * l_db) / (2.0 * l_ab);
-        let yd = -2.0 * heron(l_ab, l_db, l_ad) / l_ab;
-        (xc - xd).hypot(yc - yd)
+        let d = [0.0, 0.0];
+        let b = [l_db, 0.0];
+        let a = layout_triangle_vertex(d, b, l_ab, l_ad);
+        let c = layout_triangle_vertex(a, b, l_bc, l_ca);
+        (c[0] - d[0]).hypot(c[1] - d[1])
     }
 
     /// Flips the edge of half-edge `h` (interior, with its twin in another face). The two faces
@@ -123,9 +144,13 @@ impl IntrinsicTriangulation {
         let (a1, a2, b1, b2) = (next(h), prev(h), next(t), prev(t));
         // Old slot → new slot of the four outer half-edges.
         let moved = [(a1, prev(h)), (a2, next(t)), (b1, prev(t)), (b2, next(h))];
-        let old: Vec<(u32, u32, f64)> = moved
+        let old: Vec<(u32, u32, f64, u32)> = moved
             .iter()
-            .map(|&(s, _)| (self.tail[s], self.twin[s], self.length[s]))
+            .map(|&(s, _)| (self.tail[s], self.twin[s], self.length[s], self.edge[s]))
+            .collect();
+        let was_canonical: Vec<bool> = moved
+            .iter()
+            .map(|&(s, _)| self.canonical[self.edge[s] as usize] == s as u32)
             .collect();
         let relocate = |x: u32| -> u32 {
             moved
@@ -134,7 +159,7 @@ impl IntrinsicTriangulation {
                 .map_or(x, |&(_, d)| d as u32)
         };
         let (c, d) = (self.tail[a2], self.tail[b2]);
-        for (&(_, dst), &(tail, twin, length)) in moved.iter().zip(&old) {
+        for (k, (&(_, dst), &(tail, twin, length, edge))) in moved.iter().zip(&old).enumerate() {
             let twin = if twin == NO_TWIN {
                 NO_TWIN
             } else {
@@ -143,8 +168,12 @@ impl IntrinsicTriangulation {
             self.tail[dst] = tail;
             self.twin[dst] = twin;
             self.length[dst] = length;
+            self.edge[dst] = edge;
             if twin != NO_TWIN {
                 self.twin[twin as usize] = dst as u32;
+            }
+            if was_canonical[k] {
+                self.canonical[edge as usize] = dst as u32;
             }
         }
         self.tail[h] = c;
@@ -154,56 +183,43 @@ impl IntrinsicTriangulation {
     }
 
     /// Flips edges until every one is locally Delaunay, in geometry-central's order: a queue of all
-    /// edges, and the four outer edges of each flipped quadrilateral queued again. Returns the flips.
+    /// edges by number, each tried from its representing half-edge, and the four outer edges of each
+    /// flipped quadrilateral queued again. Returns the number of flips.
     pub fn flip_to_delaunay(&mut self) -> usize {
-        let n = self.tail.len();
-        // An edge is named by its lower half-edge; a flip keeps both halves in place.
-        let edge_of = |tw: &[u32], h: usize| -> usize {
-            let t = tw[h];
-            if t == NO_TWIN {
-                h
-            } else {
-                h.min(t as usize)
-            }
-        };
-        let mut queued = vec![false; n];
-        let mut queue = VecDeque::new();
-        for h in 0..n {
-            if edge_of(&self.twin, h) == h {
-                queue.push_back(h);
-                queued[h] = true;
-            }
-        }
+        let ne = self.canonical.len();
+        let mut queued = vec![true; ne];
+        let mut queue: VecDeque<u32> = (0..ne as u32).collect();
         let mut flips = 0usize;
         // Each flip lowers the Dirichlet energy; the cap only guards against rounding cycles.
-        let cap = 64 * n + 1024;
+        let cap = 64 * self.tail.len() + 1024;
         while let Some(e) = queue.pop_front() {
-            queued[e] = false;
-            let t = self.twin[e];
-            if t == NO_TWIN || t as usize / 3 == e / 3 {
+            queued[e as usize] = false;
+            let h = self.canonical[e as usize] as usize;
+            let t = self.twin[h];
+            if t == NO_TWIN || t as usize / 3 == h / 3 {
                 continue;
             }
             let t = t as usize;
-            // A vertex of degree one (its only edge is this one) cannot be flipped away.
-            if next(e) == t || next(t) == e {
+            if !(self.edge_weight(h) < -DELAUNAY_EPS) {
                 continue;
             }
-            if !(self.edge_weight(e) < -DELAUNAY_EPS) {
-                continue;
-            }
-            let new_length = self.flipped_length(e);
+            let new_length = self.flipped_length(h);
             if !new_length.is_finite() {
                 continue;
             }
-            self.flip(e, new_length);
+            // A vertex of degree one (its only edge is this one) cannot be flipped away.
+            if next(h) == t || next(t) == h {
+                continue;
+            }
+            self.flip(h, new_length);
             flips += 1;
             if flips > cap {
                 break;
             }
-            for s in [next(e), prev(e), next(t), prev(t)] {
-                let edge = edge_of(&self.twin, s);
-                if !queued[edge] {
-                    queued[edge] = true;
+            for s in [next(h), prev(h), next(t), prev(t)] {
+                let edge = self.edge[s];
+                if !queued[edge as usize] {
+                    queued[edge as usize] = true;
                     queue.push_back(edge);
                 }
             }
@@ -342,15 +358,18 @@ pub(crate) fn mollify(lengths: &mut [f64], faces: &[[u32; 3]], factor: f64) {
             })
         })
         .collect();
-    keys.sort_unstable_by_key(|e| e.0);
-    let (mut sum, mut count) = (0.0, 0usize);
-    for (i, &(key, h)) in keys.iter().enumerate() {
-        if i == 0 || keys[i - 1].0 != key {
-            sum += lengths[h];
-            count += 1;
-        }
-    }
-    let delta = factor * sum / count as f64;
+    keys.sort_unstable();
+    // One length per edge, summed in order of first appearance as geometry-central sums them (the
+    // last bits of δ can decide a flip at the tolerance).
+    let mut firsts: Vec<usize> = keys
+        .iter()
+        .enumerate()
+        .filter(|&(i, &(key, _))| i == 0 || keys[i - 1].0 != key)
+        .map(|(_, &(_, h))| h)
+        .collect();
+    firsts.sort_unstable();
+    let sum: f64 = firsts.iter().map(|&h| lengths[h]).fold(0.0, |a, l| a + l);
+    let delta = sum / firsts.len() as f64 * factor;
     let mut eps: f64 = 0.0;
     for f in lengths.chunks_exact(3) {
         for k in 0..3 {
@@ -417,10 +436,36 @@ pub fn intrinsic_delaunay(
         }
         i = j;
     }
+    // Edges numbered by first appearance, each represented by its first half-edge.
+    let mut edge = vec![0u32; tail.len()];
+    let mut first: Vec<(u32, u32)> = Vec::new();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
+        }
+        first.push((keys[i].1, i as u32));
+        i = j;
+    }
+    first.sort_unstable();
+    let mut canonical = Vec::with_capacity(first.len());
+    for (id, &(h, start)) in first.iter().enumerate() {
+        canonical.push(h);
+        let key = keys[start as usize].0;
+        for &(k, g) in &keys[start as usize..] {
+            if k != key {
+                break;
+            }
+            edge[g as usize] = id as u32;
+        }
+    }
     let mut tri = IntrinsicTriangulation {
         tail,
         twin,
         length,
+        edge,
+        canonical,
         vertex_count: mesh.vertex_count(),
     };
     tri.flip_to_delaunay();

@@ -81,7 +81,8 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
             length[back] = l;
         }
     }
-    // Group the original half-edges by unordered vertex pair.
+    // Group the original half-edges by unordered vertex pair; within a group they are in order of
+    // appearance.
     let mut keys: Vec<(u64, u32)> = (0..3 * nf)
         .into_par_iter()
         .map(|h| {
@@ -91,54 +92,99 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
         })
         .collect();
     keys.par_sort_unstable();
-    let mut twin = vec![0u32; 6 * nf];
-    let mut group: Vec<(f64, usize)> = Vec::new();
+    // Groups numbered as geometry-central numbers edges: by first appearance.
+    let mut groups: Vec<(u32, u32, u32)> = Vec::new(); // (first half-edge, start, end) in keys
     let mut i = 0;
     while i < keys.len() {
         let mut j = i + 1;
         while j < keys.len() && keys[j].0 == keys[i].0 {
             j += 1;
         }
-        let (u, v) = ((keys[i].0 >> 32) as u32, (keys[i].0 & 0xFFFF_FFFF) as u32);
-        group.clear();
-        group.extend(keys[i..j].iter().map(|&(_, h)| (0.0, h as usize)));
-        if group.len() > 2 {
-            // Sort by the angle of the opposite corner about the edge u → v, decreasing.
-            let (pu, pv) = (pos[u as usize], pos[v as usize]);
+        groups.push((keys[i].1, i as u32, j as u32));
+        i = j;
+    }
+    groups.par_sort_unstable();
+    let front = |h: usize| cover_halfedge(h / 3, h % 3, false);
+    let back = |h: usize| cover_halfedge(h / 3, h % 3, true);
+    let mut twin = vec![0u32; 6 * nf];
+    let mut edge = vec![0u32; 6 * nf];
+    let mut canonical = vec![0u32; groups.len()];
+    let mut order: Vec<(f64, usize)> = Vec::new();
+    let mut cycle: Vec<usize> = Vec::new();
+    for (id, &(h1, start, end)) in groups.iter().enumerate() {
+        let members = &keys[start as usize..end as usize];
+        let h1 = h1 as usize;
+        let m = members.len();
+        // geometry-central's sibling cycle from the first half-edge: the others in reverse order of
+        // appearance, each followed by its back copy.
+        cycle.clear();
+        cycle.push(front(h1));
+        cycle.push(back(h1));
+        for &(_, h) in members[1..].iter().rev() {
+            cycle.push(front(h as usize));
+            cycle.push(back(h as usize));
+        }
+        order.clear();
+        order.extend(cycle.iter().step_by(2).map(|&c| (0.0, c / 6 * 3 + c % 3)));
+        // Sort by the angle of the opposite corner about the edge, in the first half-edge's
+        // direction, decreasing.
+        let t1 = faces[h1 / 3];
+        let (tail_v, tip_v) = (t1[h1 % 3], t1[(h1 % 3 + 1) % 3]);
+        if m > 1 {
+            let (pu, pv) = (pos[tail_v as usize], pos[tip_v as usize]);
             let (bx, by) = tangent_basis(sub(pv, pu));
-            for g in group.iter_mut() {
+            for g in order.iter_mut() {
                 let t = faces[g.1 / 3];
                 let opposite = pos[t[(g.1 % 3 + 2) % 3] as usize];
                 let out = sub(opposite, pu);
                 let out = scale(out, 1.0 / norm(out));
                 g.0 = dot(by, out).atan2(dot(bx, out));
             }
-            group.sort_by(|a, b| b.0.total_cmp(&a.0));
+            order.sort_by(|a, b| b.0.total_cmp(&a.0));
         }
-        // The cover half-edges of face g running u → v and v → u.
-        let along = |h: usize| -> (usize, usize) {
-            let (f, k) = (h / 3, h % 3);
-            let forward = faces[f][k] == u;
-            let (front, back) = (cover_halfedge(f, k, false), cover_halfedge(f, k, true));
-            if forward {
-                (front, back)
+        // The cover half-edges of original half-edge h running along the first one and against it.
+        let sides = |h: usize| -> (usize, usize) {
+            if faces[h / 3][h % 3] == tail_v {
+                (front(h), back(h))
             } else {
-                (back, front)
+                (back(h), front(h))
             }
         };
-        let m = group.len();
+        let mut represent = front(h1);
+        let mut current = sides(order[0].1).0;
         for g in 0..m {
-            let (forward, _) = along(group[g].1);
-            let (_, backward) = along(group[(g + 1) % m].1);
-            twin[forward] = backward as u32;
-            twin[backward] = forward as u32;
+            let following = sides(order[(g + 1) % m].1);
+            let (a, b) = (current, following.1);
+            twin[a] = b as u32;
+            twin[b] = a as u32;
+            if cycle.len() <= 2 {
+                edge[a] = id as u32;
+                edge[b] = id as u32;
+                canonical[id] = represent as u32;
+            } else {
+                // separateToNewEdge: a new edge represented by `a`; the old one by the first other
+                // half-edge of its cycle from its present representative.
+                let new_id = canonical.len();
+                canonical.push(a as u32);
+                edge[a] = new_id as u32;
+                edge[b] = new_id as u32;
+                let at = cycle.iter().position(|&c| c == represent).unwrap_or(0);
+                let n = cycle.len();
+                represent = (0..n)
+                    .map(|k| cycle[(at + k) % n])
+                    .find(|&c| c != a && c != b)
+                    .unwrap_or(represent);
+                cycle.retain(|&c| c != a && c != b);
+            }
+            current = following.0;
         }
-        i = j;
     }
     IntrinsicTriangulation {
         tail,
         twin,
         length,
+        edge,
+        canonical,
         vertex_count: mesh.vertex_count(),
     }
 }
