@@ -57,7 +57,7 @@ fn the_bow_tie_is_a_valid_mesh_with_a_non_manifold_vertex() {
     let mesh = common::non_manifold_vertex();
     assert!(mesh.check_geometry().is_ok());
     assert!(matches!(
-        Topology::new(&mesh),
+        Topology::strict(&mesh),
         Err(Error::NonManifoldVertex { vertex: 0, .. })
     ));
 }

@@ -224,12 +224,6 @@ fn mesh_construction_rejects_bad_input_and_names_the_element() {
         expect(s, want, needle);
         assert_eq!(out, sentinel, "out-pointer written on failure");
     }
-    // Two faces with the same orientation of an edge.
-    let quad = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0];
-    let bad = [0, 1, 2, 0, 2, 3, 2, 0, 3];
-    let s = unsafe { beltrami_mesh_new(quad.as_ptr(), 12, bad.as_ptr(), 9, &mut out) };
-    assert!(s == BELTRAMI_INVALID_MESH, "got {s:?}: {}", last_error());
-    assert_eq!(out, sentinel);
     // NULLs.
     let s = unsafe { beltrami_mesh_new(null(), 9, [0u32, 1, 2].as_ptr(), 3, &mut out) };
     expect(s, BELTRAMI_NULL_ARGUMENT, "coords is NULL");
@@ -889,4 +883,74 @@ fn hole_filling_and_fairing_equal_the_rust_api() {
         patch.positions().as_flattened()[..3 * original],
         "vertices outside the region moved"
     );
+}
+
+#[test]
+fn connectivity_defects_are_listed_not_refused() {
+    // Two faces with the same orientation of edge (0, 2), and a third face on it.
+    let quad = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0];
+    let bad = [0, 1, 2, 0, 2, 3, 2, 0, 3];
+    let mesh = CMesh::new(&TriMesh::from_flat(&quad, &bad).unwrap());
+    let mut count = 0usize;
+    let s = unsafe { beltrami_mesh_defects(mesh.0, null_mut(), 0, &mut count) };
+    expect(s, BELTRAMI_OK, "");
+    let mut defects = vec![beltrami_defect::default(); count];
+    let s = unsafe { beltrami_mesh_defects(mesh.0, defects.as_mut_ptr(), count, &mut count) };
+    expect(s, BELTRAMI_OK, "");
+    let want = Topology::new(&TriMesh::from_flat(&quad, &bad).unwrap())
+        .unwrap()
+        .defects()
+        .to_vec();
+    assert_eq!(defects.len(), want.len());
+    for (d, w) in defects.iter().zip(&want) {
+        let (a, b, c) = w.elements();
+        assert_eq!(
+            (d.kind, d.first, d.second, d.count),
+            (w.code(), a as u64, b as u64, c as u64)
+        );
+    }
+    assert!(defects
+        .iter()
+        .any(|d| d.kind == 2 && (d.first, d.second, d.count) == (0, 2, 3)));
+    let mut flags = [9u8; 4];
+    let s = unsafe { beltrami_mesh_non_manifold_flags(mesh.0, flags.as_mut_ptr(), 4) };
+    expect(s, BELTRAMI_OK, "");
+    assert_eq!(flags, [1, 0, 1, 0]);
+    // A fan-based operator flags the two ends of the edge.
+    let op = COp::new(&mesh, beltrami_scheme::BELTRAMI_SCHEME_FITTING, -1.0);
+    let mut status = [0u8; 4];
+    let s = unsafe { beltrami_operator_vertex_status(op.0, status.as_mut_ptr(), 4) };
+    expect(s, BELTRAMI_OK, "");
+    assert_eq!(status[0], beltrami::VertexStatus::NonManifold as u8);
+    let name = |s: u8| unsafe { CStr::from_ptr(beltrami_vertex_status_name(s)) };
+    assert_eq!(name(20).to_str().unwrap(), "non-manifold");
+    assert_eq!(name(0).to_str().unwrap(), "valid");
+    assert_eq!(name(21).to_str().unwrap(), "unknown");
+}
+
+#[test]
+fn orient_turns_flipped_faces_back() {
+    let sphere = shapes::icosphere(1.0, 2);
+    let coords = sphere.positions().as_flattened().to_vec();
+    let mut indices = sphere.faces().as_flattened().to_vec();
+    for f in [3usize, 10, 11, 40] {
+        indices.swap(3 * f + 1, 3 * f + 2);
+    }
+    let mut out = vec![0u32; indices.len()];
+    let (mut flipped, mut non_orientable) = (0usize, 9usize);
+    let s = unsafe {
+        beltrami_orient(
+            coords.as_ptr(),
+            coords.len(),
+            indices.as_ptr(),
+            indices.len(),
+            out.as_mut_ptr(),
+            out.len(),
+            &mut flipped,
+            &mut non_orientable,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    assert_eq!((flipped, non_orientable), (4, 0));
+    assert_eq!(out, sphere.faces().as_flattened());
 }

@@ -212,12 +212,12 @@ fn tetrahedron_with(extra: [u32; 3]) -> TriMesh {
 #[test]
 fn duplicate_faces_are_typed_errors_naming_both_faces() {
     let mesh = tetrahedron_with([0, 1, 2]);
-    let e = Topology::new(&mesh).unwrap_err();
+    let e = Topology::strict(&mesh).unwrap_err();
     assert_eq!(e, Error::DuplicateFace { face: 4, first: 0 });
     assert!(e.to_string().contains("face 4") && e.to_string().contains("face 0"));
     // A rotated copy is the same face, and so is a flipped one.
     for copy in [[2, 0, 1], [0, 2, 1], [2, 1, 0]] {
-        let e = Topology::new(&tetrahedron_with(copy)).unwrap_err();
+        let e = Topology::strict(&tetrahedron_with(copy)).unwrap_err();
         assert_eq!(e, Error::DuplicateFace { face: 4, first: 0 }, "{copy:?}");
     }
     // A "pillow": one triangle twice, oppositely oriented, every edge used once each way.
@@ -227,7 +227,7 @@ fn duplicate_faces_are_typed_errors_naming_both_faces() {
     )
     .unwrap();
     assert_eq!(
-        Topology::new(&pillow).unwrap_err(),
+        Topology::strict(&pillow).unwrap_err(),
         Error::DuplicateFace { face: 1, first: 0 }
     );
     let fatal = validate(&mesh);
@@ -249,7 +249,7 @@ fn three_faces_on_an_edge_are_a_non_manifold_edge() {
         [0.5, 0.0, 1.0],
     ];
     let mesh = TriMesh::new(positions, vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]]).unwrap();
-    let e = Topology::new(&mesh).unwrap_err();
+    let e = Topology::strict(&mesh).unwrap_err();
     assert_eq!(e, Error::NonManifoldEdge { a: 0, b: 1 });
     assert!(e.to_string().contains("(0, 1)"));
 }
@@ -263,7 +263,7 @@ fn faces_traversing_an_edge_the_same_way_are_inconsistently_oriented() {
         [0.5, -1.0, 0.0],
     ];
     let mesh = TriMesh::new(positions, vec![[0, 1, 2], [0, 1, 3]]).unwrap();
-    let e = Topology::new(&mesh).unwrap_err();
+    let e = Topology::strict(&mesh).unwrap_err();
     assert_eq!(
         e,
         Error::InconsistentOrientation {
@@ -277,7 +277,7 @@ fn faces_traversing_an_edge_the_same_way_are_inconsistently_oriented() {
     let mut faces = shapes::icosphere(1.0, 1).faces().to_vec();
     faces[7] = [faces[7][0], faces[7][2], faces[7][1]];
     let mesh = TriMesh::new(shapes::icosphere(1.0, 1).positions().to_vec(), faces).unwrap();
-    match Topology::new(&mesh).unwrap_err() {
+    match Topology::strict(&mesh).unwrap_err() {
         Error::InconsistentOrientation { other, face, .. } => {
             assert!(other == 7 || face == 7, "faces {other}, {face}");
         }
@@ -288,7 +288,7 @@ fn faces_traversing_an_edge_the_same_way_are_inconsistently_oriented() {
 #[test]
 fn two_fans_sharing_a_vertex_are_a_non_manifold_vertex() {
     let mesh = common::non_manifold_vertex();
-    let e = Topology::new(&mesh).unwrap_err();
+    let e = Topology::strict(&mesh).unwrap_err();
     assert_eq!(e, Error::NonManifoldVertex { vertex: 0, fans: 2 });
     assert!(e.to_string().contains("vertex 0"));
     let findings = validate(&mesh);
@@ -307,7 +307,7 @@ fn two_fans_sharing_a_vertex_are_a_non_manifold_vertex() {
     )
     .unwrap();
     assert!(matches!(
-        Topology::new(&bowtie),
+        Topology::strict(&bowtie),
         Err(Error::NonManifoldVertex { vertex: 0, .. })
     ));
 }

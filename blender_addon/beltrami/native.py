@@ -203,7 +203,47 @@ _SIGNATURES = {
         [_handle, ctypes.POINTER(FlowOptions), _U8_IN, _size_t, PROGRESS_FN, ctypes.c_void_p],
     ),
     "beltrami_fill_holes": (_status, [_handle, ctypes.POINTER(FlowOptions), _handle_out]),
+    "beltrami_mesh_defects": (_status, [_handle, ctypes.c_void_p, _size_t, _size_t_out]),
 }
+
+
+class Defect(ctypes.Structure):
+    """One connectivity defect (``beltrami_defect``): ``kind`` 1 non-manifold vertex, 2 non-manifold
+    edge, 3 inconsistently oriented edge, 4 duplicate face (dropped), 5 oppositely oriented duplicate."""
+
+    _fields_ = [
+        ("kind", ctypes.c_uint8),
+        ("first", ctypes.c_uint64),
+        ("second", ctypes.c_uint64),
+        ("count", ctypes.c_uint64),
+    ]
+
+
+#: The names of the defect kinds, singular and plural.
+DEFECT_KINDS = {
+    1: ("non-manifold vertex", "non-manifold vertices"),
+    2: ("non-manifold edge", "non-manifold edges"),
+    3: ("inconsistently oriented edge", "inconsistently oriented edges"),
+    4: ("duplicate face (dropped)", "duplicate faces (dropped)"),
+    5: ("oppositely oriented duplicate face", "oppositely oriented duplicate faces"),
+}
+
+
+def summarize_findings(findings):
+    """A short summary of ``findings`` (``(kind, first, second, count)`` tuples), e.g.
+    ``"1 non-manifold vertex (vertex 4113), 2 non-manifold edges"``; ``""`` when there are none."""
+    counts = {}
+    for f in findings:
+        counts.setdefault(f[0], []).append(f)
+    parts = []
+    for kind in sorted(counts):
+        items = counts[kind]
+        one, many = DEFECT_KINDS.get(kind, ("defect", "defects"))
+        text = "%d %s" % (len(items), one if len(items) == 1 else many)
+        if kind == 1:
+            text += " (vertex %s)" % ", ".join(str(f[1]) for f in items[:3])
+        parts.append(text)
+    return ", ".join(parts)
 
 
 def _library_file_name():
@@ -369,6 +409,18 @@ class _Mesh:
         self.lib.check(self.lib.mesh_faces(self.handle, out, out.size))
         return out.reshape(-1, 3)
 
+    def defects(self):
+        """The mesh's connectivity defects as ``(kind, first, second, count)`` tuples (empty with a
+        library that predates the query)."""
+        if "beltrami_mesh_defects" not in self.lib.fn:
+            return []
+        count = ctypes.c_size_t()
+        self.lib.check(self.lib.mesh_defects(self.handle, None, 0, ctypes.byref(count)))
+        out = (Defect * count.value)()
+        self.lib.check(self.lib.mesh_defects(self.handle, ctypes.cast(out, ctypes.c_void_p), count.value,
+                                             ctypes.byref(count)))
+        return [(d.kind, d.first, d.second, d.count) for d in out]
+
     def close(self):
         if self.handle:
             self.lib.mesh_free(self.handle)
@@ -425,14 +477,17 @@ class _Operator:
 class Curvature:
     """Per-vertex results of :func:`curvature` (all arrays of length N)."""
 
-    __slots__ = ("mean", "gaussian", "valid", "status", "mean_normal")
+    __slots__ = ("mean", "gaussian", "valid", "status", "mean_normal", "findings")
 
-    def __init__(self, mean, gaussian, status, mean_normal):
+    def __init__(self, mean, gaussian, status, mean_normal, findings=()):
         self.mean = mean
         self.gaussian = gaussian
         self.status = status
         self.valid = status < VALID_STATUS_LIMIT
         self.mean_normal = mean_normal
+        #: The mesh's connectivity defects, ``(kind, first, second, count)``; each is confined to the
+        #: vertices it touches (status 20, non-manifold, in the fan-based schemes).
+        self.findings = list(findings)
 
 
 def curvature(positions, triangles, scheme="meyer", alpha=-1.0, mean_normal=False):
@@ -450,7 +505,8 @@ def curvature(positions, triangles, scheme="meyer", alpha=-1.0, mean_normal=Fals
         status = np.empty(n, dtype=np.uint8)
         normal = np.empty(3 * n, dtype=np.float64) if mean_normal else None
         lib.check(lib.curvature(mesh.handle, op.handle, mean, normal, gaussian, status, n))
-        return Curvature(mean, gaussian, status, None if normal is None else normal.reshape(-1, 3))
+        return Curvature(mean, gaussian, status, None if normal is None else normal.reshape(-1, 3),
+                         mesh.defects())
 
 
 def operator_csr(positions, triangles, scheme="meyer", alpha=-1.0):

@@ -134,12 +134,15 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
             meshdata.set_point_color(mesh, COLOR, colormap.diverging(c.mean, c.valid, limit))
         _show_colors(context)
         invalid = int((~c.valid).sum())
-        self.report(
-            {"INFO"},
-            "beltrami: H in [%.4g, %.4g], colours clipped at ±%.4g; %d invalid vertices"
-            % (c.mean[c.valid].min() if c.valid.any() else 0.0,
-               c.mean[c.valid].max() if c.valid.any() else 0.0, limit, invalid),
-        )
+        message = "beltrami: H in [%.4g, %.4g], colours clipped at ±%.4g; %d invalid vertices" % (
+            c.mean[c.valid].min() if c.valid.any() else 0.0,
+            c.mean[c.valid].max() if c.valid.any() else 0.0, limit, invalid)
+        findings = native.summarize_findings(c.findings)
+        if findings:
+            # Defects are handled per vertex, not refused: say what was found.
+            self.report({"WARNING"}, "%s; mesh defects: %s" % (message, findings))
+        else:
+            self.report({"INFO"}, message)
         return {"FINISHED"}
 
 

@@ -79,6 +79,22 @@ int main() {
         CHECK(acc == lf[r], "CSR row %zu", r);
     }
 
+    // A bow-tie (two triangles sharing only vertex 0) is accepted: the defect is listed, and the
+    // fan-based operator flags vertex 0 as non-manifold.
+    {
+        const std::vector<double> coords = {0, 0, 0, 1, 0, 0, 1, 1, 0, -1, 0, 0, -1, -1, 0};
+        const std::vector<std::uint32_t> tris = {0, 1, 2, 0, 3, 4};
+        beltrami::Mesh bowtie{beltrami::span<const double>(coords), beltrami::span<const std::uint32_t>(tris)};
+        const std::vector<beltrami::Defect> defects = bowtie.defects();
+        CHECK(defects.size() == 1 && defects[0].kind == 1 && defects[0].first == 0 && defects[0].second == 2,
+              "defects %zu", defects.size());
+        CHECK(bowtie.non_manifold_flags()[0] == 1 && bowtie.non_manifold_flags()[1] == 0, "flags");
+        const beltrami::Operator fit = beltrami::Operator::laplacian(bowtie, beltrami::Scheme::fitting);
+        const std::uint8_t s0 = fit.vertex_status(5)[0];
+        CHECK(s0 == beltrami::vertex_status::non_manifold, "status %d", int(s0));
+        CHECK(std::strcmp(beltrami::status_name(s0), "non-manifold") == 0, "name %s", beltrami::status_name(s0));
+    }
+
     // A panic inside the core comes back as an exception, not an abort.
     try {
         beltrami::check(beltrami_debug_panic());

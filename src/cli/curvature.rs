@@ -32,13 +32,16 @@ pub struct Args {
     /// Print the seconds spent in load, topology, assemble and apply to stderr.
     #[arg(long)]
     pub timings: bool,
+    /// Repairs applied on loading.
+    #[command(flatten)]
+    pub repair: super::RepairArgs,
 }
 
 /// Runs `beltrami curvature`.
 pub fn run(args: Args) -> Result<()> {
     let scheme = super::parse_scheme(&args.scheme, args.alpha)?;
     let t0 = Instant::now();
-    let mesh = super::load_mesh(args.mesh.as_deref())?;
+    let mesh = super::load_repaired(args.mesh.as_deref(), &args.repair)?;
     let t_load = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let topology = Topology::new(&mesh)?;

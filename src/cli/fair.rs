@@ -36,6 +36,9 @@ pub struct Args {
     /// Write a before/after picture (PNG).
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Repairs applied on loading.
+    #[command(flatten)]
+    pub repair: super::RepairArgs,
 }
 
 /// Runs `beltrami fair`.
@@ -46,7 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     options.scheme = super::parse_scheme(&args.scheme, args.alpha)?;
     options.steps = args.steps;
     options.dt = args.dt.unwrap_or(0.0);
-    let mesh = super::load_mesh(Some(&args.mesh))?;
+    let mesh = super::load_repaired(Some(&args.mesh), &args.repair)?;
     let holes = Topology::new(&mesh)?.boundary_loops().len();
     let (mut filled, original) = fairing::initial_patch(&mesh)?;
     if holes > 0 {

@@ -1,8 +1,11 @@
-//! `beltrami info`: counts, boundary loops, valence histogram and every validation finding.
+//! `beltrami info`: counts, boundary loops, valence histogram and every finding, grouped by kind
+//! with counts and the first few elements. The mesh is shown as the file has it (no repair); the
+//! orientation repair the other commands apply is described, not applied.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use beltrami::mesh::{validate, Severity};
+use beltrami::mesh::repair;
 use beltrami::{Result, Topology};
 
 /// Arguments of `beltrami info`.
@@ -12,7 +15,11 @@ pub struct Args {
     pub mesh: Option<PathBuf>,
 }
 
-/// Runs `beltrami info`. Exits with an error when the mesh has a fatal finding.
+/// How many elements of each kind of finding are printed.
+const FIRST_FEW: usize = 5;
+
+/// Runs `beltrami info`. Findings are reported, never refused: the exit status is 0 whenever the
+/// file could be read.
 pub fn run(args: Args) -> Result<()> {
     let mesh = super::load_mesh(args.mesh.as_deref())?;
     println!("vertices {}", mesh.vertex_count());
@@ -24,55 +31,104 @@ pub fn run(args: Args) -> Result<()> {
         "bounding box [{:.4}, {:.4}, {:.4}] – [{:.4}, {:.4}, {:.4}]",
         lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
     );
-    let findings = validate(&mesh);
-    if let Ok(topology) = Topology::new(&mesh) {
-        let loops = topology.boundary_loops();
-        let edges = (0..mesh.vertex_count())
-            .map(|i| topology.valence(i))
-            .sum::<usize>()
-            + loops.iter().map(|l| l.len()).sum::<usize>();
-        let edges = edges / 2;
-        let chi = mesh.vertex_count() as i64 - edges as i64 + mesh.face_count() as i64;
-        println!("edges {edges}");
-        println!("euler characteristic {chi}");
-        println!("boundary loops {}", loops.len());
-        for (k, l) in loops.iter().enumerate() {
-            println!("  loop {k}: {} vertices", l.len());
-        }
-        let mut histogram = std::collections::BTreeMap::new();
-        for i in 0..mesh.vertex_count() {
-            let kind = if topology.is_boundary(i) {
-                "boundary"
-            } else {
-                "interior"
-            };
-            *histogram
-                .entry((kind, topology.valence(i)))
-                .or_insert(0usize) += 1;
-        }
-        println!("valence histogram");
-        for ((kind, v), count) in histogram {
-            println!("  {kind} valence {v}: {count}");
+    let topology = Topology::new(&mesh)?;
+    let loops = topology.boundary_loops();
+    // Each edge is in the rings of both its ends; faces left out as duplicates do not count.
+    let edges = topology.edge_count();
+    let faces = mesh.face_count() - topology.dropped_faces().len();
+    let chi = mesh.vertex_count() as i64 - edges as i64 + faces as i64;
+    println!("edges {edges}");
+    println!("euler characteristic {chi}");
+    println!("boundary loops {}", loops.len());
+    for (k, l) in loops.iter().enumerate() {
+        println!("  loop {k}: {} vertices", l.len());
+    }
+    let mut histogram = BTreeMap::new();
+    for i in 0..mesh.vertex_count() {
+        let kind = if topology.is_non_manifold(i) {
+            "non-manifold"
+        } else if topology.is_boundary(i) {
+            "boundary"
+        } else {
+            "interior"
+        };
+        *histogram
+            .entry((kind, topology.valence(i)))
+            .or_insert(0usize) += 1;
+    }
+    println!("valence histogram");
+    for ((kind, v), count) in histogram {
+        println!("  {kind} valence {v}: {count}");
+    }
+    let (_, orient) = repair::orient(&mesh);
+    if orient.flipped_faces.is_empty() {
+        println!(
+            "orientation consistent ({} components, {} closed)",
+            orient.components, orient.closed_components
+        );
+    } else {
+        println!(
+            "orientation: the other commands flip {} faces ({} components, {} closed; first: {})",
+            orient.flipped_faces.len(),
+            orient.components,
+            orient.closed_components,
+            super::first_few(&orient.flipped_faces)
+        );
+    }
+
+    // Findings, grouped by kind in a fixed order.
+    let mut groups: Vec<(String, Vec<String>)> = Vec::new();
+    let mut add = |kind: &str, item: String| match groups.iter_mut().find(|g| g.0 == kind) {
+        Some(g) => g.1.push(item),
+        None => groups.push((kind.to_string(), vec![item])),
+    };
+    for d in topology.defects() {
+        let item = match *d {
+            beltrami::mesh::Defect::NonManifoldVertex { vertex, fans } => {
+                format!("vertex {vertex} ({fans} fans)")
+            }
+            beltrami::mesh::Defect::NonManifoldEdge { a, b, faces } => {
+                format!("({a}, {b}) with {faces} faces")
+            }
+            beltrami::mesh::Defect::InconsistentEdge { a, b, faces } => {
+                format!("({a}, {b}) in faces {} and {}", faces[0], faces[1])
+            }
+            beltrami::mesh::Defect::DuplicateFace { face, first }
+            | beltrami::mesh::Defect::OppositeFace { face, first } => {
+                format!("face {face} of {first}")
+            }
+            _ => d.to_string(),
+        };
+        add(d.kind(), item);
+    }
+    for f in 0..mesh.face_count() {
+        if mesh.is_degenerate(f) {
+            add("zero-area face", format!("face {f}"));
         }
     }
-    if findings.is_empty() {
+    for &v in topology.isolated() {
+        add("isolated vertex", format!("vertex {v}"));
+    }
+    for &f in &orient.non_orientable {
+        add(
+            "non-orientable component",
+            format!("the component of face {f}"),
+        );
+    }
+    if groups.is_empty() {
         println!("findings none");
     } else {
-        println!("findings {}", findings.len());
-        for f in &findings {
-            let tag = match f.severity {
-                Severity::Fatal => "error",
-                Severity::Note => "note",
-            };
-            println!("  {tag}: {}", f.message);
+        let total: usize = groups.iter().map(|g| g.1.len()).sum();
+        println!("findings {total}");
+        for (kind, items) in &groups {
+            let more = if items.len() > FIRST_FEW { ", …" } else { "" };
+            println!(
+                "  {kind}: {} ({}{more})",
+                items.len(),
+                items[..items.len().min(FIRST_FEW)].join("; ")
+            );
         }
-    }
-    if let Some(e) = findings
-        .iter()
-        .find(|f| f.severity == Severity::Fatal)
-        .and_then(|f| f.error.clone())
-    {
-        return Err(e);
+        println!("  (each is confined to the vertices it touches; see the operators' statuses)");
     }
     Ok(())
 }

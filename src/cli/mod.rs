@@ -69,6 +69,101 @@ pub fn load_mesh(path: Option<&Path>) -> Result<TriMesh> {
     }
 }
 
+/// The repairs every command that reads a mesh applies on loading (docs/real-meshes.md).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct RepairArgs {
+    /// Keep each face's orientation as in the file (by default every connected component is
+    /// oriented consistently, closed ones outward, and the flipped faces are reported).
+    #[arg(long)]
+    pub keep_orientation: bool,
+    /// Split each non-manifold vertex into one vertex per fan; the copies are appended after the
+    /// file's vertices, so outputs have more vertices than the input.
+    #[arg(long)]
+    pub split_non_manifold: bool,
+    /// Merge vertices with exactly equal coordinates first (for soups whose triangles share no
+    /// vertices); outputs then have the merged vertices.
+    #[arg(long)]
+    pub merge_vertices: bool,
+}
+
+/// [`load_mesh`], then the repairs `repair` asks for, in this order: merging coincident vertices
+/// (on request), leaving out exact duplicate faces, orienting every component (unless
+/// `--keep-orientation`), splitting non-manifold vertices (on request). What was done goes to stderr.
+pub fn load_repaired(path: Option<&Path>, repair: &RepairArgs) -> Result<TriMesh> {
+    use beltrami::mesh::repair;
+    let mut mesh = load_mesh(path)?;
+    if path.is_none() {
+        return Ok(mesh);
+    }
+    if repair.merge_vertices {
+        let (merged, report) = repair::merge_coincident_vertices(&mesh)?;
+        if report.merged > 0 {
+            eprintln!(
+                "repair: merged {} coincident vertices ({} faces collapsed and left out)",
+                report.merged,
+                report.collapsed_faces.len()
+            );
+        }
+        mesh = merged;
+    }
+    let (deduplicated, dropped) = repair::drop_duplicate_faces(&mesh)?;
+    if !dropped.is_empty() {
+        eprintln!(
+            "repair: left out {} exact duplicate faces (first: {})",
+            dropped.len(),
+            first_few(&dropped)
+        );
+        mesh = deduplicated;
+    }
+    if !repair.keep_orientation {
+        let (oriented, report) = repair::orient(&mesh);
+        if !report.flipped_faces.is_empty() {
+            eprintln!(
+                "repair: flipped {} faces to orient {} components consistently (first: {})",
+                report.flipped_faces.len(),
+                report.components,
+                first_few(&report.flipped_faces)
+            );
+        }
+        if !report.non_orientable.is_empty() {
+            eprintln!(
+                "repair: {} components are not orientable and were left as they are (lowest faces: {})",
+                report.non_orientable.len(),
+                first_few(&report.non_orientable)
+            );
+        }
+        mesh = oriented;
+    }
+    if repair.split_non_manifold {
+        let topology = beltrami::Topology::new(&mesh)?;
+        if topology.non_manifold_vertices().next().is_some() {
+            let (split, report) = repair::split_non_manifold(&mesh, &topology)?;
+            eprintln!(
+                "repair: split {} non-manifold vertices into {} new vertices (first: {})",
+                report.split_vertices.len(),
+                split.vertex_count() - mesh.vertex_count(),
+                first_few(&report.split_vertices)
+            );
+            mesh = split;
+        }
+    }
+    Ok(mesh)
+}
+
+/// Up to the first five of `items`, comma-separated, with "…" when there are more.
+pub fn first_few(items: &[usize]) -> String {
+    let mut s = items
+        .iter()
+        .take(5)
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    if items.len() > 5 {
+        s.push_str(", …");
+    }
+    s
+}
+
 /// Writes `mesh` as binary PLY with per-vertex scalars and optional colours.
 pub fn write_ply_with(
     path: &Path,

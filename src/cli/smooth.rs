@@ -47,6 +47,9 @@ pub struct Args {
     /// Write a before/after picture (PNG).
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Repairs applied on loading.
+    #[command(flatten)]
+    pub repair: super::RepairArgs,
 }
 
 fn parse_constraint(name: &str) -> Result<Constraint> {
@@ -105,7 +108,7 @@ pub fn run(args: Args) -> Result<()> {
     options.adaptive = args.adaptive;
     options.preserve_volume = args.preserve_volume;
     options.constraint = parse_constraint(&args.constraint)?;
-    let mut mesh = super::load_mesh(Some(&args.mesh))?;
+    let mut mesh = super::load_repaired(Some(&args.mesh), &args.repair)?;
     let before = mesh.clone();
     let topology = Topology::new(&mesh)?;
     options.dt = match args.dt {

@@ -19,11 +19,13 @@ impl beltrami_mesh {
 }
 
 /// Builds a mesh from `coords` (x0 y0 z0 x1 …, `3·N` values) and `indices` (counter-clockwise
-/// triangles, `3·F` values), checking indices, finiteness, manifoldness and orientation.
-/// On success `*out_mesh` receives a new handle.
+/// triangles, `3·F` values), checking indices and finiteness. Connectivity defects (non-manifold
+/// vertices and edges, faces that disagree in orientation, duplicate faces) are not refused: they
+/// are confined to the vertices they touch (status 20, non-manifold, in the fan-based operators)
+/// and listed by `beltrami_mesh_defects`. On success `*out_mesh` receives a new handle.
 ///
 /// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (a length not a multiple of 3),
-/// `BELTRAMI_INVALID_MESH` (the message names the face, edge or vertex at fault).
+/// `BELTRAMI_INVALID_MESH` (the message names the face or vertex at fault).
 ///
 /// # Safety
 /// `coords` and `indices` must point to `coords_len` and `indices_len` readable elements.
@@ -190,6 +192,116 @@ pub unsafe extern "C" fn beltrami_mesh_one_rings(
             r.copy_from_slice(all_ring);
         }
         unsafe { *out_ring_len = all_ring.len() };
+        Ok(())
+    })
+}
+
+/// One connectivity defect of a mesh (see `beltrami_mesh_defects`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct beltrami_defect {
+    /// 1 non-manifold vertex, 2 non-manifold edge (three or more faces), 3 edge whose two faces
+    /// traverse it the same way, 4 exact duplicate face (left out of every fan), 5 face repeating
+    /// another with the opposite orientation.
+    pub kind: u8,
+    /// The vertex (1), the edge's lower end (2, 3), or the later face (4, 5).
+    pub first: u64,
+    /// The number of fans (1), the edge's higher end (2, 3), or the earlier face (4, 5).
+    pub second: u64,
+    /// The number of fans (1) or faces (2: on the edge; 3, 4, 5: two).
+    pub count: u64,
+}
+
+/// The mesh's connectivity defects, ordered by the vertex that found them. Two calls: with `out`
+/// NULL, `*out_count` receives their number; then pass `out` of that length.
+///
+/// # Safety
+/// `mesh` must be a live handle; a non-NULL `out` must hold `out_len` elements; `out_count`
+/// must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_mesh_defects(
+    mesh: *const beltrami_mesh,
+    out: *mut beltrami_defect,
+    out_len: usize,
+    out_count: *mut usize,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        non_null(out_count, "out_count")?;
+        let defects = mesh.topology.defects();
+        if let Some(out) = unsafe { optional_output(out, out_len, "out") }? {
+            check_len("out", defects.len(), out.len())?;
+            for (o, d) in out.iter_mut().zip(defects) {
+                let (first, second, count) = d.elements();
+                *o = beltrami_defect {
+                    kind: d.code(),
+                    first: first as u64,
+                    second: second as u64,
+                    count: count as u64,
+                };
+            }
+        }
+        unsafe { *out_count = defects.len() };
+        Ok(())
+    })
+}
+
+/// Writes 1 for non-manifold vertices (several fans, or an edge with three or more faces or with
+/// faces that disagree in orientation) and 0 for the others (`N` values).
+///
+/// # Safety
+/// `mesh` must be a live handle; `out` must point to `out_len` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_mesh_non_manifold_flags(
+    mesh: *const beltrami_mesh,
+    out: *mut u8,
+    out_len: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        let out = unsafe { output(out, out_len, "out") }?;
+        check_len("out", mesh.mesh.vertex_count(), out.len())?;
+        out.fill(0);
+        for v in mesh.topology.non_manifold_vertices() {
+            out[v] = 1;
+        }
+        Ok(())
+    })
+}
+
+/// Orients every connected component of the triangles `indices` consistently (closed components
+/// outward), writing the triangles to `out_indices` (`3·F` values, the same faces, some with two
+/// corners swapped) and the number of faces turned to `*out_flipped`, and the number of components
+/// that cannot be oriented (left as they were) to `*out_non_orientable`.
+///
+/// # Safety
+/// `coords`, `indices` and `out_indices` must hold their stated lengths; the out-pointers must be
+/// writable; `out_indices` must not overlap the inputs.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_orient(
+    coords: *const f64,
+    coords_len: usize,
+    indices: *const u32,
+    indices_len: usize,
+    out_indices: *mut u32,
+    out_indices_len: usize,
+    out_flipped: *mut usize,
+    out_non_orientable: *mut usize,
+) -> beltrami_status {
+    boundary(|| {
+        non_null(out_flipped, "out_flipped")?;
+        non_null(out_non_orientable, "out_non_orientable")?;
+        let coords = unsafe { input(coords, coords_len, "coords") }?;
+        let indices = unsafe { input(indices, indices_len, "indices") }?;
+        let out = unsafe { output(out_indices, out_indices_len, "out_indices") }?;
+        check_len("out_indices", indices.len(), out.len())?;
+        let mesh = TriMesh::from_flat(coords, indices)?;
+        let (oriented, report) = crate::mesh::repair::orient(&mesh);
+        out.copy_from_slice(oriented.faces().as_flattened());
+        unsafe {
+            *out_flipped = report.flipped_faces.len();
+            *out_non_orientable = report.non_orientable.len();
+        }
         Ok(())
     })
 }

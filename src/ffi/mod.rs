@@ -277,6 +277,47 @@ pub extern "C" fn beltrami_version_string() -> *const c_char {
     VERSION.as_ptr().cast()
 }
 
+/// The name of a vertex status (`beltrami_operator_vertex_status`): "valid", "reduced-basis",
+/// …, "non-manifold" (20); "unknown" for a value that is not one. The string is static; do not
+/// free it.
+#[no_mangle]
+pub extern "C" fn beltrami_vertex_status_name(status: u8) -> *const c_char {
+    use crate::VertexStatus as S;
+    const ALL: [S; 12] = [
+        S::Valid,
+        S::ReducedBasis,
+        S::MinimumNorm,
+        S::AutoMeyer,
+        S::AutoAveragedGradient,
+        S::AutoFitting,
+        S::AutoFitting2Ring,
+        S::Boundary,
+        S::NearBoundary,
+        S::Degenerate,
+        S::Isolated,
+        S::NonManifold,
+    ];
+    const NAMES: [&str; 12] = [
+        "valid\0",
+        "reduced-basis\0",
+        "minimum-norm\0",
+        "auto-meyer\0",
+        "auto-averaged-gradient\0",
+        "auto-fitting\0",
+        "auto-fitting-2ring\0",
+        "boundary\0",
+        "near-boundary\0",
+        "degenerate\0",
+        "isolated\0",
+        "non-manifold\0",
+    ];
+    let name = ALL
+        .iter()
+        .position(|&s| s as u8 == status)
+        .map_or("unknown\0", |k| NAMES[k]);
+    name.as_ptr().cast()
+}
+
 /// The message of the last failed call on this thread, `""` when the last call succeeded.
 /// The pointer stays valid until the next `beltrami_` call on the same thread; do not free it.
 #[no_mangle]

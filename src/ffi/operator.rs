@@ -360,7 +360,7 @@ pub unsafe extern "C" fn beltrami_operator_apply_vec3(
 
 /// One status per vertex (`N` values): below 16 the row is usable (0 = the scheme's formula;
 /// 1–6 fallbacks and `auto` choices), 16 and above the row is zero (16 boundary, 17 near boundary,
-/// 18 degenerate, 19 isolated).
+/// 18 degenerate, 19 isolated, 20 non-manifold). `beltrami_vertex_status_name` names them.
 ///
 /// # Safety
 /// `op` must be a live handle; `out` must hold `out_len` bytes.

@@ -4,11 +4,12 @@
 //! Storage follows the crate-wide rule: indices are `u32` (memory bandwidth is the limit), positions
 //! `f64`, and `usize` at the API's edges.
 
+pub mod repair;
 mod topology;
 pub(crate) mod two_ring;
 mod validate;
 
-pub use topology::{Topology, NO_VERTEX};
+pub use topology::{Defect, Fan, Topology, NO_VERTEX};
 pub use validate::{validate, Finding, Severity};
 
 use crate::error::{Error, Result};

@@ -46,16 +46,199 @@ pub struct Topology {
     boundary: Vec<bool>,
     boundary_loops: Vec<Vec<u32>>,
     isolated: Vec<u32>,
+    /// The vertices whose faces are not one consistently oriented fan, sorted by vertex, with
+    /// their fans; empty on a manifold, consistently oriented mesh (then every query is one branch).
+    non_manifold: Vec<NonManifoldVertex>,
+    /// Every defect found, in vertex order of the vertex that reported it.
+    defects: Vec<Defect>,
+}
+
+/// One fan around a vertex, in the order of the module docs: the faces `(i, j_k, j_{k+1})`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Fan {
+    /// The neighbours `j_1 … j_m` (`m` faces when closed, `m − 1` when open).
+    pub ring: Vec<u32>,
+    /// The faces `(i, j_k, j_{k+1})`, in order.
+    pub faces: Vec<u32>,
+    /// Whether the fan goes all the way round (its last face shares an edge with its first).
+    pub closed: bool,
+}
+
+/// A vertex whose faces are not one consistently oriented fan.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct NonManifoldVertex {
+    vertex: u32,
+    fans: Vec<Fan>,
+    /// Whether some edge at the vertex has exactly one face (a true boundary edge).
+    on_boundary: bool,
+}
+
+/// A connectivity defect found while building a [`Topology`]. None of them stops the build: each
+/// is confined to the vertices it touches, which get [`crate::VertexStatus::NonManifold`] from the
+/// fan-based operators (see each operator's docs for its rule).
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Defect {
+    /// The faces around `vertex` form `fans` fans, or one fan broken at a bad edge.
+    NonManifoldVertex {
+        /// The vertex.
+        vertex: usize,
+        /// How many fans its faces form.
+        fans: usize,
+    },
+    /// Edge `(a, b)` (`a < b`) has `faces` ≥ 3 faces.
+    NonManifoldEdge {
+        /// The lower end.
+        a: usize,
+        /// The higher end.
+        b: usize,
+        /// How many faces use it.
+        faces: usize,
+    },
+    /// Edge `(a, b)` (`a < b`) has two faces that traverse it in the same direction.
+    InconsistentEdge {
+        /// The lower end.
+        a: usize,
+        /// The higher end.
+        b: usize,
+        /// The two faces, lower index first.
+        faces: [usize; 2],
+    },
+    /// Face `face` has the same vertices in the same cyclic order as the earlier face `first`;
+    /// it is left out of every fan (dropped).
+    DuplicateFace {
+        /// The dropped face.
+        face: usize,
+        /// The face it repeats, which is kept.
+        first: usize,
+    },
+    /// Face `face` repeats the earlier face `first` with the opposite orientation; both are kept,
+    /// and their vertices are non-manifold.
+    OppositeFace {
+        /// The later face.
+        face: usize,
+        /// The earlier one.
+        first: usize,
+    },
+}
+
+impl Defect {
+    /// A short lowercase name of the kind of defect (for `beltrami info` and the C ABI).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Defect::NonManifoldVertex { .. } => "non-manifold vertex",
+            Defect::NonManifoldEdge { .. } => "non-manifold edge",
+            Defect::InconsistentEdge { .. } => "inconsistently oriented edge",
+            Defect::DuplicateFace { .. } => "duplicate face (dropped)",
+            Defect::OppositeFace { .. } => "oppositely oriented duplicate face",
+        }
+    }
+
+    /// The kind as a small integer, stable across the C ABI: 1 non-manifold vertex, 2 non-manifold
+    /// edge, 3 inconsistent edge, 4 duplicate face, 5 oppositely oriented duplicate.
+    pub fn code(&self) -> u8 {
+        match self {
+            Defect::NonManifoldVertex { .. } => 1,
+            Defect::NonManifoldEdge { .. } => 2,
+            Defect::InconsistentEdge { .. } => 3,
+            Defect::DuplicateFace { .. } => 4,
+            Defect::OppositeFace { .. } => 5,
+        }
+    }
+
+    /// The elements it names, as `(first, second, count)`: vertex and fans; edge ends and faces
+    /// (2 for an inconsistent edge); face and the face it repeats (count 2).
+    pub fn elements(&self) -> (usize, usize, usize) {
+        match *self {
+            Defect::NonManifoldVertex { vertex, fans } => (vertex, fans, fans),
+            Defect::NonManifoldEdge { a, b, faces } => (a, b, faces),
+            Defect::InconsistentEdge { a, b, .. } => (a, b, 2),
+            Defect::DuplicateFace { face, first } | Defect::OppositeFace { face, first } => {
+                (face, first, 2)
+            }
+        }
+    }
+
+    /// The strict error equivalent to this defect (what [`Topology::strict`] refuses with).
+    pub fn to_error(&self) -> Error {
+        match *self {
+            Defect::NonManifoldVertex { vertex, fans } => Error::NonManifoldVertex {
+                vertex,
+                fans: fans.max(2),
+            },
+            Defect::NonManifoldEdge { a, b, .. } => Error::NonManifoldEdge { a, b },
+            Defect::InconsistentEdge { a, b, faces } => Error::InconsistentOrientation {
+                a,
+                b,
+                other: faces[0],
+                face: faces[1],
+            },
+            Defect::DuplicateFace { face, first } | Defect::OppositeFace { face, first } => {
+                Error::DuplicateFace { face, first }
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Defect {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Defect::NonManifoldVertex { vertex, fans } => {
+                write!(f, "vertex {vertex} is non-manifold ({fans} fans)")
+            }
+            Defect::NonManifoldEdge { a, b, faces } => {
+                write!(f, "edge ({a}, {b}) has {faces} faces")
+            }
+            Defect::InconsistentEdge { a, b, faces } => write!(
+                f,
+                "faces {} and {} traverse edge ({a}, {b}) the same way",
+                faces[0], faces[1]
+            ),
+            Defect::DuplicateFace { face, first } => {
+                write!(f, "face {face} duplicates face {first} (dropped)")
+            }
+            Defect::OppositeFace { face, first } => write!(
+                f,
+                "face {face} repeats face {first} with the opposite orientation"
+            ),
+        }
+    }
 }
 
 impl Topology {
-    /// Builds the connectivity of `mesh`.
+    /// Builds the connectivity of any triangle soup ([`TriMesh`] has checked its indices and
+    /// coordinates). Defects are confined to the vertices they touch and listed by
+    /// [`Topology::defects`]:
+    /// - exact duplicate faces are left out of every fan ([`Defect::DuplicateFace`]);
+    /// - a vertex whose faces form several fans, or meet an edge with three or more faces or with two
+    ///   faces that disagree in orientation, is *non-manifold* ([`Topology::is_non_manifold`]): its
+    ///   fans, each ordered on its own and broken at such edges, are in [`Topology::fans`], its
+    ///   [`Topology::one_ring`] holds its distinct neighbours with no faces
+    ///   ([`Topology::fan_faces`] all [`NO_VERTEX`]), and it counts as a boundary vertex.
+    ///
+    /// Isolated vertices get an empty ring and are listed by [`Topology::isolated`].
+    ///
+    /// # Errors
+    /// None today; the `Result` is kept for the callers of the strict version.
+    ///
+    /// # Cost
+    /// O(F) on a manifold mesh; only the defective vertices take a slower path, and the arrays are
+    /// laid out a second time when there are any.
+    pub fn new(mesh: &TriMesh) -> Result<Self> {
+        Self::build(mesh, false)
+    }
+
+    /// Builds the connectivity of `mesh`, refusing any defect (the checks of earlier versions).
     ///
     /// # Errors
     /// [`Error::DuplicateFace`], [`Error::NonManifoldEdge`], [`Error::InconsistentOrientation`],
     /// [`Error::NonManifoldVertex`] — the one at the lowest vertex index when there are several.
-    /// Isolated vertices are not errors: they get an empty ring and are listed by [`Topology::isolated`].
-    pub fn new(mesh: &TriMesh) -> Result<Self> {
+    /// Isolated vertices are not errors.
+    pub fn strict(mesh: &TriMesh) -> Result<Self> {
+        Self::build(mesh, true)
+    }
+
+    fn build(mesh: &TriMesh, strict: bool) -> Result<Self> {
         let n = mesh.vertex_count();
         let faces = mesh.faces();
         // Corners are named by id `3f + l` (corner `l` of face `f`), so a vertex's corners cost
@@ -91,7 +274,7 @@ impl Topology {
         // place of its count. A vertex's corners are scattered into the first slots of its own span
         // of `fan_faces` (the ring is at least as long), and ordering a fan reads them out before
         // writing the span: no separate corner array to allocate and fault in.
-        let mut offsets = Vec::with_capacity(n + 1);
+        let mut offsets: Vec<u32> = Vec::with_capacity(n + 1);
         offsets.push(0u32);
         let mut boundary = vec![false; n];
         let mut acc = 0u32;
@@ -110,7 +293,7 @@ impl Topology {
         let total = acc as usize;
         let mut ring = vec![0u32; total];
         crate::memory::advise_huge_pages(&ring);
-        let mut fan_faces = vec![0u32; total];
+        let mut fan_faces: Vec<u32> = vec![0u32; total];
         crate::memory::advise_huge_pages(&fan_faces);
         {
             // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and
@@ -151,11 +334,13 @@ impl Topology {
                 pieces.push((lo, hi, r, f, bd));
             }
         }
-        let first_error = pieces
+        // Per block: the first error (strict), or the vertices that need the slow path.
+        let outcomes: Vec<BlockOutcome> = pieces
             .into_par_iter()
-            .filter_map(|(lo, hi, r, f, bd)| {
+            .map(|(lo, hi, r, f, bd)| {
                 let base = offsets[lo] as usize;
                 let mut heap = Vec::new();
+                let mut slow = Vec::new();
                 for v in lo..hi {
                     let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
                     let corners = span.len() - usize::from(bd[v - lo]);
@@ -171,14 +356,33 @@ impl Topology {
                     let out = (&mut r[span.clone()], &mut f[span]);
                     match order_fan(v, cids, faces, out) {
                         Ok(is_boundary) => bd[v - lo] = is_boundary,
-                        Err(e) => return Some((v, e)),
+                        Err(e) if strict => return (Some((v, e)), slow),
+                        Err(_) => slow.push(v as u32),
                     }
                 }
-                None
+                (None, slow)
             })
-            .min_by_key(|(v, _)| *v);
-        if let Some((_, e)) = first_error {
+            .collect();
+        if let Some((_, e)) = outcomes
+            .iter()
+            .filter_map(|(e, _)| e.clone())
+            .min_by_key(|(v, _)| *v)
+        {
             return Err(e);
+        }
+        let slow: Vec<u32> = outcomes.into_iter().flat_map(|(_, s)| s).collect();
+        let (mut non_manifold, mut defects) = (Vec::new(), Vec::new());
+        if !slow.is_empty() {
+            (offsets, ring, fan_faces) = relayout(
+                mesh,
+                &slow,
+                offsets,
+                ring,
+                fan_faces,
+                &mut boundary,
+                &mut non_manifold,
+                &mut defects,
+            );
         }
         let isolated = (0..n)
             .into_par_iter()
@@ -195,11 +399,72 @@ impl Topology {
             boundary,
             boundary_loops: Vec::new(),
             isolated,
+            non_manifold,
+            defects,
         };
         if topology.boundary.par_iter().any(|&b| b) {
-            topology.boundary_loops = topology.trace_boundary_loops();
+            topology.boundary_loops = if topology.non_manifold.is_empty() {
+                topology.trace_boundary_loops()
+            } else {
+                topology.trace_boundary_loops_general(mesh)
+            };
         }
         Ok(topology)
+    }
+
+    /// Every defect found, ordered by the vertex that found it (the lower end of an edge, the
+    /// lowest vertex of a face). Empty on a manifold, consistently oriented mesh without duplicates.
+    pub fn defects(&self) -> &[Defect] {
+        &self.defects
+    }
+
+    /// Whether vertex `i` is non-manifold: its faces are not one fan, or some edge at it has three
+    /// or more faces, or two faces that disagree in orientation.
+    #[inline]
+    pub fn is_non_manifold(&self, i: usize) -> bool {
+        !self.non_manifold.is_empty() && self.non_manifold_index(i).is_some()
+    }
+
+    fn non_manifold_index(&self, i: usize) -> Option<usize> {
+        self.non_manifold
+            .binary_search_by_key(&(i as u32), |d| d.vertex)
+            .ok()
+    }
+
+    /// The non-manifold vertices, in increasing order.
+    pub fn non_manifold_vertices(&self) -> impl Iterator<Item = usize> + '_ {
+        self.non_manifold.iter().map(|d| d.vertex as usize)
+    }
+
+    /// The fans of non-manifold vertex `i` (each ordered as in the module docs, broken at edges
+    /// with three or more faces and at edges whose faces disagree in orientation); `None` when `i`
+    /// is not non-manifold (its one fan is [`Topology::one_ring`]).
+    pub fn fans(&self, i: usize) -> Option<&[Fan]> {
+        self.non_manifold_index(i)
+            .map(|k| &self.non_manifold[k].fans[..])
+    }
+
+    /// Whether non-manifold vertex `i` has an edge with exactly one face (a true boundary edge, as
+    /// opposed to a fan broken at a defective edge). `false` for other vertices.
+    pub fn non_manifold_on_boundary(&self, i: usize) -> bool {
+        self.non_manifold_index(i)
+            .is_some_and(|k| self.non_manifold[k].on_boundary)
+    }
+
+    /// The faces left out of every fan, as exact duplicates of earlier faces.
+    pub fn dropped_faces(&self) -> Vec<usize> {
+        self.defects
+            .iter()
+            .filter_map(|d| match d {
+                Defect::DuplicateFace { face, .. } => Some(*face),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Number of edges (distinct vertex pairs joined by a face).
+    pub fn edge_count(&self) -> usize {
+        self.ring.len() / 2
     }
 
     /// Memory held, in bytes, including what was built on first use ([`Topology::opposite`], and
@@ -211,7 +476,17 @@ impl Topology {
             + self.fan_faces.len()
             + self.isolated.len()
             + self.boundary_loops.iter().map(Vec::len).sum::<usize>()
-            + self.opposite.get().map_or(0, Vec::len);
+            + self.opposite.get().map_or(0, Vec::len)
+            + self
+                .non_manifold
+                .iter()
+                .map(|d| {
+                    d.fans
+                        .iter()
+                        .map(|f| f.ring.len() + f.faces.len())
+                        .sum::<usize>()
+                })
+                .sum::<usize>();
         u32s * 4
             + self.boundary.len()
             + self
@@ -277,7 +552,7 @@ impl Topology {
                 let (ring, faces) = (self.one_ring(i), self.fan_faces(i));
                 let out = &mut piece[self.offsets[i] as usize - base..][..ring.len()];
                 for k in 0..ring.len() {
-                    out[k] = if faces[k] == NO_VERTEX {
+                    out[k] = if faces[k] == NO_VERTEX || self.is_non_manifold(ring[k] as usize) {
                         NO_VERTEX
                     } else {
                         let (a, b) = (ring[k] as usize, ring[(k + 1) % ring.len()]);
@@ -286,7 +561,8 @@ impl Topology {
                             Some(0) if self.boundary[a] => NO_VERTEX,
                             Some(0) => ring_a[ring_a.len() - 1],
                             Some(m) => ring_a[m - 1],
-                            None => unreachable!("a manifold fan holds its faces' vertices"),
+                            // A manifold fan holds its faces' vertices; kept total all the same.
+                            None => NO_VERTEX,
                         }
                     };
                 }
@@ -377,6 +653,82 @@ impl Topology {
         }
     }
 
+    /// Boundary loops when some vertices are non-manifold: walked along the edges with exactly one
+    /// face, at a non-manifold vertex leaving by the fan the loop came in by (or, when that fan's
+    /// other end is not a boundary edge, by any boundary edge not walked yet).
+    fn trace_boundary_loops_general(&self, mesh: &TriMesh) -> Vec<Vec<u32>> {
+        let faces = mesh.faces();
+        // Outgoing boundary edges `v → j_1` per vertex, with the fan each opens and the neighbour
+        // that fan closes with.
+        let mut out: std::collections::BTreeMap<u32, Vec<(u32, u32)>> = Default::default();
+        let single = |v: u32, j: u32| {
+            // Faces on edge (v, j) that the fans of v keep.
+            let fans_of = |v: u32| -> Vec<u32> {
+                match self.fans(v as usize) {
+                    Some(fans) => fans.iter().flat_map(|f| f.faces.iter().copied()).collect(),
+                    None => self
+                        .fan_faces(v as usize)
+                        .iter()
+                        .copied()
+                        .filter(|&f| f != NO_VERTEX)
+                        .collect(),
+                }
+            };
+            fans_of(v)
+                .into_iter()
+                .filter(|&f| faces[f as usize].contains(&j))
+                .count()
+                == 1
+        };
+        for v in 0..self.vertex_count() {
+            if !self.boundary[v] || self.valence(v) == 0 {
+                continue;
+            }
+            match self.fans(v) {
+                None => out
+                    .entry(v as u32)
+                    .or_default()
+                    .push((self.one_ring(v)[0], *self.one_ring(v).last().unwrap_or(&0))),
+                Some(fans) => {
+                    for fan in fans.iter().filter(|f| !f.closed) {
+                        let (first, last) = (fan.ring[0], fan.ring[fan.ring.len() - 1]);
+                        if single(v as u32, first) {
+                            out.entry(v as u32).or_default().push((first, last));
+                        }
+                    }
+                }
+            }
+        }
+        let mut used: std::collections::HashSet<(u32, u32)> = Default::default();
+        let mut loops = Vec::new();
+        let starts: Vec<(u32, u32)> = out
+            .iter()
+            .flat_map(|(&v, e)| e.iter().map(move |&(j, _)| (v, j)))
+            .collect();
+        for (v0, j0) in starts {
+            if used.contains(&(v0, j0)) {
+                continue;
+            }
+            let mut lp = Vec::new();
+            let (mut v, mut j) = (v0, j0);
+            while used.insert((v, j)) {
+                lp.push(v);
+                // At j, leave by the fan whose last neighbour is v, else by any unused edge.
+                let Some(edges) = out.get(&j) else { break };
+                let next = edges
+                    .iter()
+                    .find(|&&(_, last)| last == v)
+                    .or_else(|| edges.iter().find(|&&(k, _)| !used.contains(&(j, k))));
+                match next {
+                    Some(&(k, _)) => (v, j) = (j, k),
+                    None => break,
+                }
+            }
+            loops.push(lp);
+        }
+        loops
+    }
+
     fn trace_boundary_loops(&self) -> Vec<Vec<u32>> {
         let n = self.vertex_count();
         let mut visited = vec![false; n];
@@ -396,6 +748,254 @@ impl Topology {
             loops.push(lp);
         }
         loops
+    }
+}
+
+/// Lays the arrays out again with the slow path's rings at the vertices in `slow` (sorted), whose
+/// ring lengths the counting pass could not know: exact duplicates leave them shorter, several fans
+/// longer. Records the non-manifold vertices and the defects.
+#[allow(clippy::too_many_arguments)]
+fn relayout(
+    mesh: &TriMesh,
+    slow: &[u32],
+    offsets: Vec<u32>,
+    ring: Vec<u32>,
+    fan_faces: Vec<u32>,
+    boundary: &mut [bool],
+    non_manifold: &mut Vec<NonManifoldVertex>,
+    defects: &mut Vec<Defect>,
+) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    let faces = mesh.faces();
+    // The corners of the slow vertices, in face order (as the counting sort had them).
+    let mut corners: std::collections::HashMap<u32, Vec<[u32; 3]>> =
+        slow.iter().map(|&v| (v, Vec::new())).collect();
+    for (f, tri) in faces.iter().enumerate() {
+        for l in 0..3 {
+            if let Some(c) = corners.get_mut(&tri[l]) {
+                c.push([tri[(l + 1) % 3], tri[(l + 2) % 3], f as u32]);
+            }
+        }
+    }
+    let layouts: Vec<SlowVertex> = slow
+        .par_iter()
+        .map(|&v| analyse_vertex(v, &corners[&v]))
+        .collect();
+    let n = boundary.len();
+    let mut new_offsets = Vec::with_capacity(n + 1);
+    new_offsets.push(0u32);
+    let (mut new_ring, mut new_faces) = (Vec::with_capacity(ring.len()), Vec::new());
+    new_faces.reserve(fan_faces.len());
+    let mut next = 0;
+    for v in 0..n {
+        if next < slow.len() && slow[next] as usize == v {
+            let lay = &layouts[next];
+            new_ring.extend_from_slice(&lay.ring);
+            new_faces.extend_from_slice(&lay.faces);
+            boundary[v] = lay.boundary;
+            defects.extend_from_slice(&lay.defects);
+            if let Some(fans) = &lay.fans {
+                non_manifold.push(NonManifoldVertex {
+                    vertex: v as u32,
+                    fans: fans.clone(),
+                    on_boundary: lay.on_boundary,
+                });
+            }
+            next += 1;
+        } else {
+            let span = offsets[v] as usize..offsets[v + 1] as usize;
+            new_ring.extend_from_slice(&ring[span.clone()]);
+            new_faces.extend_from_slice(&fan_faces[span]);
+        }
+        new_offsets.push(new_ring.len() as u32);
+    }
+    (new_offsets, new_ring, new_faces)
+}
+
+/// What ordering a block of fans gave: the first error (strict), and the vertices left to the slow
+/// path (lenient).
+type BlockOutcome = (Option<(usize, Error)>, Vec<u32>);
+
+/// What the slow path found at one vertex.
+struct SlowVertex {
+    ring: Vec<u32>,
+    faces: Vec<u32>,
+    boundary: bool,
+    /// The fans, when the vertex is non-manifold.
+    fans: Option<Vec<Fan>>,
+    on_boundary: bool,
+    defects: Vec<Defect>,
+}
+
+/// The slow path at vertex `v` with corners `cs` (`[next, prev, face]`, in face order): drops
+/// exact duplicates, links each corner to the next across consistent edges only, and orders the
+/// fans. Edges are reported from their lower end, faces from their lowest vertex, so each defect is
+/// listed once.
+fn analyse_vertex(v: u32, cs: &[[u32; 3]]) -> SlowVertex {
+    let mut defects = Vec::new();
+    let lowest = |c: &[u32; 3]| v < c[0] && v < c[1];
+    let mut kept: Vec<[u32; 3]> = Vec::with_capacity(cs.len());
+    for c in cs {
+        if let Some(d) = kept.iter().find(|d| d[0] == c[0] && d[1] == c[1]) {
+            if lowest(c) {
+                defects.push(Defect::DuplicateFace {
+                    face: c[2] as usize,
+                    first: d[2] as usize,
+                });
+            }
+            continue;
+        }
+        if let Some(d) = kept.iter().find(|d| d[0] == c[1] && d[1] == c[0]) {
+            if lowest(c) {
+                defects.push(Defect::OppositeFace {
+                    face: c[2] as usize,
+                    first: d[2] as usize,
+                });
+            }
+        }
+        kept.push(*c);
+    }
+    // Uses of each neighbour as `next` and as `prev`: an edge is consistent when it has one of each.
+    let uses = |x: u32| {
+        let as_next = kept.iter().filter(|d| d[0] == x).count();
+        let as_prev = kept.iter().filter(|d| d[1] == x).count();
+        (as_next, as_prev)
+    };
+    let consistent = |x: u32| uses(x) == (1, 1);
+    let mut neighbours: Vec<u32> = kept.iter().flat_map(|c| [c[0], c[1]]).collect();
+    neighbours.sort_unstable();
+    neighbours.dedup();
+    let (mut bad_edges, mut on_boundary) = (0usize, false);
+    for &x in &neighbours {
+        let (a, b) = uses(x);
+        if a + b == 1 {
+            on_boundary = true;
+        } else if a + b >= 3 {
+            bad_edges += 1;
+            if v < x {
+                defects.push(Defect::NonManifoldEdge {
+                    a: v as usize,
+                    b: x as usize,
+                    faces: a + b,
+                });
+            }
+        } else if (a, b) != (1, 1) {
+            bad_edges += 1;
+            if v < x {
+                let mut two = kept
+                    .iter()
+                    .filter(|d| d[0] == x || d[1] == x)
+                    .map(|d| d[2] as usize);
+                let (f, g) = (two.next().unwrap_or(0), two.next().unwrap_or(0));
+                defects.push(Defect::InconsistentEdge {
+                    a: v as usize,
+                    b: x as usize,
+                    faces: [f.min(g), f.max(g)],
+                });
+            }
+        }
+    }
+    // Corner k = face (v, next, prev) is followed by the corner whose `next` is its `prev`.
+    let m = kept.len();
+    let succ: Vec<Option<usize>> = (0..m)
+        .map(|k| {
+            let x = kept[k][1];
+            if consistent(x) {
+                kept.iter().position(|d| d[0] == x)
+            } else {
+                None
+            }
+        })
+        .collect();
+    let mut has_pred = vec![false; m];
+    for s in succ.iter().flatten() {
+        has_pred[*s] = true;
+    }
+    let mut seen = vec![false; m];
+    let mut fans = Vec::new();
+    let walk = |start: usize, seen: &mut Vec<bool>| {
+        let mut fan = Fan {
+            ring: Vec::new(),
+            faces: Vec::new(),
+            closed: false,
+        };
+        let mut k = start;
+        loop {
+            seen[k] = true;
+            fan.ring.push(kept[k][0]);
+            fan.faces.push(kept[k][2]);
+            match succ[k] {
+                Some(s) if s == start => {
+                    fan.closed = true;
+                    break;
+                }
+                Some(s) if !seen[s] => k = s,
+                _ => {
+                    fan.ring.push(kept[k][1]);
+                    break;
+                }
+            }
+        }
+        fan
+    };
+    for start in 0..m {
+        if !has_pred[start] && !seen[start] {
+            fans.push(walk(start, &mut seen));
+        }
+    }
+    for start in 0..m {
+        if !seen[start] {
+            fans.push(walk(start, &mut seen));
+        }
+    }
+    if bad_edges == 0 && fans.len() == 1 {
+        // Manifold once the duplicates are gone: the usual layout.
+        let fan = fans.pop().expect("one fan");
+        let mut faces = fan.faces;
+        if !fan.closed {
+            faces.push(NO_VERTEX);
+        }
+        return SlowVertex {
+            boundary: !fan.closed,
+            ring: fan.ring,
+            faces,
+            fans: None,
+            on_boundary: false,
+            defects,
+        };
+    }
+    if m == 0 {
+        return SlowVertex {
+            ring: Vec::new(),
+            faces: Vec::new(),
+            boundary: true,
+            fans: None,
+            on_boundary: false,
+            defects,
+        };
+    }
+    defects.insert(
+        0,
+        Defect::NonManifoldVertex {
+            vertex: v as usize,
+            fans: fans.len(),
+        },
+    );
+    // Distinct neighbours in fan order, with no faces: operators that walk fans see none here.
+    let mut ring = Vec::with_capacity(neighbours.len());
+    for fan in &fans {
+        for &j in &fan.ring {
+            if !ring.contains(&j) {
+                ring.push(j);
+            }
+        }
+    }
+    SlowVertex {
+        faces: vec![NO_VERTEX; ring.len()],
+        ring,
+        boundary: true,
+        fans: Some(fans),
+        on_boundary,
+        defects,
     }
 }
 

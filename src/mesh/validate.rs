@@ -9,7 +9,9 @@ use crate::mesh::{Topology, TriMesh};
 pub enum Severity {
     /// Worth knowing; computations go on (an isolated vertex).
     Note,
-    /// Operators cannot be built on this mesh until it is mended.
+    /// Refused by the strict checks ([`Topology::strict`], [`TriMesh::check_geometry`]). The
+    /// lenient [`Topology::new`] and the operators confine it to the vertices it touches, which get
+    /// a status saying so.
     Fatal,
 }
 
@@ -24,9 +26,10 @@ pub struct Finding {
     pub message: String,
 }
 
-/// Checks geometry and connectivity and lists every problem: zero-area faces, connectivity errors and
-/// isolated vertices (a note, not fatal). Topology stops at its first error, so at most one
-/// connectivity error is listed.
+/// The strict checks, listing every problem: zero-area faces and every connectivity defect
+/// ([`Topology::defects`]) as [`Severity::Fatal`] with the typed error the strict constructors give,
+/// and isolated vertices as notes. A mesh with no fatal finding is accepted by [`Topology::strict`]
+/// and [`TriMesh::check_geometry`].
 pub fn validate(mesh: &TriMesh) -> Vec<Finding> {
     let mut findings = Vec::new();
     for f in 0..mesh.face_count() {
@@ -41,6 +44,13 @@ pub fn validate(mesh: &TriMesh) -> Vec<Finding> {
     }
     match Topology::new(mesh) {
         Ok(topology) => {
+            for d in topology.defects() {
+                findings.push(Finding {
+                    severity: Severity::Fatal,
+                    message: d.to_string(),
+                    error: Some(d.to_error()),
+                });
+            }
             for &v in topology.isolated() {
                 findings.push(Finding {
                     severity: Severity::Note,

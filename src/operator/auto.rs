@@ -68,8 +68,11 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     let choice: Vec<Choice> = (0..n)
         .into_par_iter()
         .map(|i| {
-            if let Some(s) = one_ring_status(mesh, topology, i) {
-                return Choice::None(s);
+            match one_ring_status(mesh, topology, i) {
+                // No theorem holds at a non-manifold vertex; Δ⁴'s natural row is the one row there.
+                Some(VertexStatus::NonManifold) => return Choice::Meyer,
+                Some(s) => return Choice::None(s),
+                None => {}
             }
             let ring = topology.one_ring(i);
             if meets_theorem_2_1(mesh, topology, i) {
@@ -130,6 +133,19 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         },
         Choice::Fitting2 => match fitting_two_ring_row(mesh, topology, i, row) {
             VertexStatus::Valid => VertexStatus::AutoFitting2Ring,
+            // A two-ring that reaches a non-manifold vertex: the one-ring fit is still usable.
+            VertexStatus::NearBoundary
+                if topology
+                    .one_ring(i)
+                    .iter()
+                    .any(|&j| topology.is_non_manifold(j as usize)) =>
+            {
+                row.clear();
+                match fitting_row(mesh, topology, i, row) {
+                    VertexStatus::Valid => VertexStatus::AutoFitting,
+                    s => s,
+                }
+            }
             s => s,
         },
     });

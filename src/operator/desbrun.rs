@@ -7,12 +7,12 @@
 //!
 //! Convention: the crate's (Δ = div ∇; `L·1 = 0`; negative semi-definite up to the diagonal area
 //! scaling). Converges at valence-6 vertices meeting Theorem 2.1's condition (three-directional grids).
-//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex, no allocation.
+//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Non-manifold vertices: the natural row, the sum over every incident face of its share (as libigl assembles it), status `valid` (see [`crate::operator::umbrella`]). Cost: O(valence) per vertex, no allocation.
 
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::sparse::assemble_one_ring;
-use crate::operator::umbrella::{cot_weights, scale_row};
+use crate::operator::umbrella::{cot_weights, natural_row, scale_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ³.
@@ -29,6 +29,7 @@ pub fn desbrun(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
                 scale_row(w, 1.5 / (0.5 * twice_area));
                 VertexStatus::Valid
             }
+            Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, Scheme::Desbrun, w),
             Err(status) => status,
         });
     Ok(Operator::new(Scheme::Desbrun, matrix, status))

@@ -115,7 +115,7 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         }
         VertexStatus::Valid
     });
-    Ok(Operator::new(Scheme::Direct, matrix, status))
+    Ok(Operator::new(Scheme::Direct, matrix, status).with_non_manifold(topology, true))
 }
 
 /// The runs of equal vertices in the cyclic sequence `opp`: run `r` of `k` counts the changes of

@@ -448,7 +448,7 @@ pub fn fitting(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
     let (matrix, status) = assemble_rows(n, n, 1, |i, row| fitting_row(mesh, topology, i, row));
-    Ok(Operator::new(Scheme::Fitting, matrix, status))
+    Ok(Operator::new(Scheme::Fitting, matrix, status).with_non_manifold(topology, false))
 }
 
 /// Δᶠ fitted on the two-ring (see the module docs for the parameterisation).
@@ -461,7 +461,7 @@ pub fn fitting_two_ring(mesh: &TriMesh, topology: &Topology) -> Result<Operator>
     let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
         fitting_two_ring_row(mesh, topology, i, row)
     });
-    Ok(Operator::new(Scheme::Fitting2Ring, matrix, status))
+    Ok(Operator::new(Scheme::Fitting2Ring, matrix, status).with_non_manifold(topology, true))
 }
 
 /// Principal curvatures of the quadratic fit at a vertex.

@@ -62,7 +62,7 @@ pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator
     crate::operator::check_topology(mesh, topology)?;
     let (matrix, status) =
         assemble_gradient(topology, true, |i, w| averaged_row(mesh, topology, i, w));
-    Ok(Operator::new(Scheme::AveragedGradient, matrix, status))
+    Ok(Operator::new(Scheme::AveragedGradient, matrix, status).with_non_manifold(topology, false))
 }
 
 /// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre).
@@ -282,7 +282,7 @@ pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let (matrix, status) =
         assemble_gradient(topology, false, |i, w| loop_row(mesh, topology, i, w));
-    Ok(Operator::new(Scheme::LoopGradient, matrix, status))
+    Ok(Operator::new(Scheme::LoopGradient, matrix, status).with_non_manifold(topology, false))
 }
 
 fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
@@ -388,7 +388,11 @@ pub(crate) fn ring_status_with(
         return Some(VertexStatus::Isolated);
     }
     if topology.is_boundary(i) {
-        return Some(VertexStatus::Boundary);
+        return Some(if topology.is_non_manifold(i) {
+            VertexStatus::NonManifold
+        } else {
+            VertexStatus::Boundary
+        });
     }
     if topology
         .fan_faces(i)

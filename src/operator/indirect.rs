@@ -52,12 +52,10 @@ use crate::SparseMatrix;
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    Ok(compose_fused(
-        mesh,
-        topology,
-        true,
-        Scheme::AveragedGradient,
-    ))
+    Ok(
+        compose_fused(mesh, topology, true, Scheme::AveragedGradient)
+            .with_non_manifold(topology, true),
+    )
 }
 
 /// Δᴸ: (3.3) on the Loop limit gradient ∇ᴸ.
@@ -66,7 +64,10 @@ pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Resul
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn loop_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    Ok(compose_fused(mesh, topology, false, Scheme::LoopGradient))
+    Ok(
+        compose_fused(mesh, topology, false, Scheme::LoopGradient)
+            .with_non_manifold(topology, true),
+    )
 }
 
 /// (3.3) on an arbitrary `3N × N` gradient operator `grad` (rows `3j..3j+2` = x, y, z at `p_j`):
@@ -89,7 +90,7 @@ pub fn divergence_of(
             found: grad.matrix().nrows(),
         });
     }
-    Ok(compose(mesh, topology, grad, scheme))
+    Ok(compose(mesh, topology, grad, scheme).with_non_manifold(topology, true))
 }
 
 fn compose(mesh: &TriMesh, topology: &Topology, grad: &Operator, scheme: Scheme) -> Operator {

@@ -6,12 +6,12 @@
 //!
 //! Convention: the crate's (Δ = div ∇; `L·1 = 0`). It does not converge (the paper's Tables 5.1–5.3:
 //! a constant error on regular grids, growing like h⁻¹ on refined irregular ones).
-//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex, no allocation.
+//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Non-manifold vertices: the natural row, the sum over every incident face of its share (as libigl assembles it), status `valid` (see [`crate::operator::umbrella`]). Cost: O(valence) per vertex, no allocation.
 
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::sparse::assemble_one_ring;
-use crate::operator::umbrella::{interior_fan, write_row};
+use crate::operator::umbrella::{interior_fan, natural_row, write_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ².
@@ -33,7 +33,10 @@ pub fn mayer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             });
             VertexStatus::Valid
         })
-        .unwrap_or_else(|s| s)
+        .unwrap_or_else(|s| match s {
+            VertexStatus::NonManifold => natural_row(pos, topology, i, Scheme::Mayer, w),
+            s => s,
+        })
     });
     Ok(Operator::new(Scheme::Mayer, matrix, status))
 }

@@ -8,13 +8,13 @@
 //!
 //! Convention: the crate's (Δ = div ∇; `L·1 = 0`). Equal to libigl's `M⁻¹ L` with
 //! `L = cotmatrix`, `M = massmatrix(VORONOI)`. Converges at valence-6 vertices meeting Theorem 2.1's
-//! condition. Boundary vertices: [`VertexStatus::Boundary`], zero row. Cost: O(valence) per vertex (one square root and one division per fan face), no allocation.
+//! condition. Boundary vertices: [`VertexStatus::Boundary`], zero row. Non-manifold vertices: the natural row, the sum over every incident face of its share (as libigl assembles it), status `valid` (see [`crate::operator::umbrella`]). Cost: O(valence) per vertex (one square root and one division per fan face), no allocation.
 
 use crate::error::Result;
 use crate::geometry::mixed_area_at;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::sparse::assemble_one_ring;
-use crate::operator::umbrella::{cot_weights, scale_row};
+use crate::operator::umbrella::{cot_weights, natural_row, scale_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Assembles Δ⁴.
@@ -30,6 +30,7 @@ pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
                 scale_row(w, 0.5 / mixed_area);
                 VertexStatus::Valid
             }
+            Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, Scheme::Meyer, w),
             Err(status) => status,
         });
     Ok(Operator::new(Scheme::Meyer, matrix, status))

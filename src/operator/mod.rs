@@ -211,6 +211,11 @@ pub enum VertexStatus {
     Degenerate = 18,
     /// No face uses this vertex; row is zero.
     Isolated = 19,
+    /// The vertex is non-manifold (several fans, an edge with three or more faces, or two faces
+    /// that disagree in orientation; see [`Topology::is_non_manifold`]), or, for the schemes
+    /// built on fans, the row's support reaches such a vertex; row is zero. The per-face schemes
+    /// never give it: they have a natural row there.
+    NonManifold = 20,
 }
 
 impl VertexStatus {
@@ -233,6 +238,7 @@ impl VertexStatus {
             VertexStatus::NearBoundary => "near-boundary",
             VertexStatus::Degenerate => "degenerate",
             VertexStatus::Isolated => "isolated",
+            VertexStatus::NonManifold => "non-manifold",
         }
     }
 }
@@ -273,6 +279,13 @@ impl Operator {
     /// One status per vertex.
     pub fn status(&self) -> &[VertexStatus] {
         &self.status
+    }
+
+    /// The same operator with every row whose support reaches a non-manifold vertex named
+    /// [`VertexStatus::NonManifold`] (see [`mark_non_manifold`]).
+    pub(crate) fn with_non_manifold(mut self, topology: &Topology, neighbours: bool) -> Self {
+        mark_non_manifold(topology, &mut self.status, neighbours);
+        self
     }
 
     /// Whether vertex `i`'s row is usable.
@@ -490,8 +503,30 @@ where
     sparse::join_blocks(blocks, n * rows_per_vertex, ncols)
 }
 
-/// The status every scheme gives a vertex before its formula is tried: isolated, boundary, or a
-/// degenerate face in its fan; `None` when the one-ring formula can be evaluated.
+/// Marks non-manifold every row whose support reaches a non-manifold vertex: the vertex itself,
+/// and with `neighbours` the rows of its neighbours too (two-ring schemes, Δᴰ). Those rows were
+/// left zero by the fan-based schemes (a non-manifold vertex counts as a boundary vertex, and has
+/// no fan faces), under the status `boundary` or `near-boundary`; this names the cause.
+pub(crate) fn mark_non_manifold(
+    topology: &Topology,
+    status: &mut [VertexStatus],
+    neighbours: bool,
+) {
+    for v in topology.non_manifold_vertices() {
+        status[v] = VertexStatus::NonManifold;
+        if neighbours {
+            for &j in topology.one_ring(v) {
+                let s = &mut status[j as usize];
+                if !s.is_valid() && *s != VertexStatus::Isolated {
+                    *s = VertexStatus::NonManifold;
+                }
+            }
+        }
+    }
+}
+
+/// The status every scheme gives a vertex before its formula is tried: isolated, non-manifold,
+/// boundary, or a degenerate face in its fan; `None` when the one-ring formula can be evaluated.
 pub fn one_ring_status(mesh: &TriMesh, topology: &Topology, i: usize) -> Option<VertexStatus> {
     gradient::ring_status_with(topology, i, |f| mesh.is_degenerate(f))
 }

@@ -11,7 +11,10 @@
 //! is not an approximation of Δ (its normalised rows make `Δ¹x → 0` as the mesh is refined); only
 //! Polthier's, which equals the area-weighted Δ⁴ times the vertex area, scales like Δ.
 //!
-//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Normalised weights whose sum is not
+//! Boundary vertices: [`VertexStatus::Boundary`], zero row. Non-manifold vertices (see
+//! [`Topology::is_non_manifold`]): the natural row, every face at the vertex adding its share of
+//! each weight (and of the area) as in a per-face assembly such as libigl's `cotmatrix`; status
+//! `valid` ([`natural_row`]). A non-manifold vertex with a true boundary edge is `boundary`. Normalised weights whose sum is not
 //! positive (cotangent weights around a very obtuse fan) give [`VertexStatus::Degenerate`].
 //! Cost: O(valence) per vertex, no allocation (fans up to [`STACK_VALENCE`] faces live on the stack).
 
@@ -32,7 +35,11 @@ pub fn umbrella(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<O
     crate::operator::check_topology(mesh, topology)?;
     let pos = mesh.positions();
     let (matrix, status) = assemble_one_ring(topology, |i, w| {
-        interior_fan(pos, topology, i, |fan| umbrella_row(fan, scheme, w)).unwrap_or_else(|s| s)
+        match interior_fan(pos, topology, i, |fan| umbrella_row(fan, scheme, w)) {
+            Ok(s) => s,
+            Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, scheme, w),
+            Err(s) => s,
+        }
     });
     Ok(Operator::new(scheme, matrix, status))
 }
@@ -115,10 +122,91 @@ fn interior_ring(topology: &Topology, i: usize) -> std::result::Result<&[u32], V
     if ring.is_empty() {
         Err(VertexStatus::Isolated)
     } else if topology.is_boundary(i) {
-        Err(VertexStatus::Boundary)
+        Err(if topology.is_non_manifold(i) {
+            VertexStatus::NonManifold
+        } else {
+            VertexStatus::Boundary
+        })
     } else {
         Ok(ring)
     }
+}
+
+/// The row of a per-face scheme at non-manifold vertex `i`, into `w` (one slot per distinct
+/// neighbour of [`Topology::one_ring`], then the diagonal): every face of every fan adds its share,
+/// as a per-face assembly (libigl's `cotmatrix`, `massmatrix`) does, whatever the fans. Each
+/// weight is the sum over the faces at edge `ij` of what the manifold formula takes from that face,
+/// and each area the sum over all faces at `i`. A vertex with a true boundary edge is
+/// [`VertexStatus::Boundary`], as elsewhere; a degenerate face makes it [`VertexStatus::Degenerate`].
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN sum is degenerate too
+pub(crate) fn natural_row(
+    positions: &[[f64; 3]],
+    topology: &Topology,
+    i: usize,
+    scheme: Scheme,
+    w: &mut [f64],
+) -> VertexStatus {
+    let Some(fans) = topology.fans(i) else {
+        return VertexStatus::Boundary;
+    };
+    if topology.non_manifold_on_boundary(i) {
+        return VertexStatus::Boundary;
+    }
+    let ring = topology.one_ring(i);
+    let n = ring.len();
+    let slot = |j: u32| ring.iter().position(|&x| x == j).unwrap_or(0);
+    let p = positions[i];
+    let (mut cot, mut area_w, mut mayer_w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut mixed, mut twice_area) = (0.0, 0.0);
+    for fan in fans {
+        let m = fan.ring.len();
+        for (t, _) in fan.faces.iter().enumerate() {
+            let (a, b) = (fan.ring[t], fan.ring[(t + 1) % m]);
+            let (pa, pb) = (positions[a as usize], positions[b as usize]);
+            let Some(face) = fan_face(p, pa, pb, [i as u32, a, b]) else {
+                return VertexStatus::Degenerate;
+            };
+            let (sa, sb) = (slot(a), slot(b));
+            // The angle at b faces the edge [i, a], the one at a the edge [i, b].
+            cot[sa] += face.cot_b;
+            cot[sb] += face.cot_a;
+            area_w[sa] += 0.5 * face.twice_area;
+            area_w[sb] += 0.5 * face.twice_area;
+            let ab = face.len2_ab.sqrt();
+            mayer_w[sa] += ab / face.len2_ia.sqrt();
+            let ib = sub(pb, p);
+            mayer_w[sb] += ab / dot(ib, ib).sqrt();
+            mixed += crate::geometry::mixed_area_at(p, pa, pb);
+            twice_area += face.twice_area;
+        }
+    }
+    let (weights, scale): (Vec<f64>, f64) = match scheme {
+        Scheme::Polthier => (cot, 0.5),
+        Scheme::Mayer => (mayer_w, 0.5 / (0.5 * twice_area)),
+        Scheme::Desbrun => (cot, 1.5 / (0.5 * twice_area)),
+        Scheme::Meyer => (cot, 0.5 / mixed),
+        _ => {
+            let raw: Vec<f64> = match scheme {
+                Scheme::UmbrellaArea => area_w,
+                Scheme::UmbrellaCot => cot,
+                Scheme::UmbrellaEdge { alpha } => ring
+                    .iter()
+                    .map(|&j| {
+                        let d = sub(positions[j as usize], p);
+                        dot(d, d).powf(0.5 * alpha)
+                    })
+                    .collect(),
+                _ => vec![1.0; n],
+            };
+            let total: f64 = raw.iter().sum();
+            if !(total > 0.0) {
+                return VertexStatus::Degenerate;
+            }
+            (raw, 1.0 / total)
+        }
+    };
+    write_row(w, scale, |k| weights[k]);
+    VertexStatus::Valid
 }
 
 /// Evaluates `f` on the fan faces of vertex `i` (face `k` is `(i, j_k, j_{k+1})`), in a stack buffer

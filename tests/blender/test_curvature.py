@@ -190,22 +190,32 @@ def suzanne_matches_command_line():
 
 
 @test
-def non_manifold_mesh_reports_error():
-    from harness import object_from_arrays
+def non_manifold_mesh_gets_curvature_and_a_findings_summary():
+    from harness import native as native_module
+    native = native_module()
     fresh_scene()
-    # Three triangles on one edge: not a manifold.
-    p = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1)]
-    t = [(0, 1, 2), (1, 0, 3), (0, 1, 4)]
-    obj = object_from_arrays("fin", p, t)
+    # Two octahedra touching at one vertex (6): a non-manifold vertex with two closed fans.
+    p = [(1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0), (0, 0, -1), (0, 0, 1)]
+    t = [(0, 1, 5), (1, 2, 5), (2, 3, 5), (3, 0, 5), (1, 0, 4), (2, 1, 4), (3, 2, 4), (0, 3, 4)]
+    # The second octahedron, 2 higher: its bottom (4) is the first's top (5).
+    remap = {0: 6, 1: 7, 2: 8, 3: 9, 4: 5, 5: 10}
+    p = p + [(x, y, z + 2) for (x, y, z) in p[:4]] + [(0, 0, 3)]
+    t = t + [tuple(remap[v] for v in f) for f in t]
+    obj = object_from_arrays("pinched", p, t)
     addon()
-    before = sorted(a.name for a in obj.data.attributes)
-    try:
-        bpy.ops.mesh.beltrami_curvature(scheme="meyer")
-    except RuntimeError as e:
-        check("beltrami" in str(e), "unexpected message: %s" % e)
-    else:
-        raise AssertionError("no error report for a non-manifold mesh")
-    check(sorted(a.name for a in obj.data.attributes) == before, "attributes written on error")
+    for scheme in ("meyer", "fitting"):
+        bpy.ops.mesh.beltrami_curvature(scheme=scheme)
+        names = [a.name for a in obj.data.attributes]
+        check("mean_curvature" in names and "curvature_valid" in names, "attributes %s" % names)
+        valid = [bool(v) for v in point_attribute(obj, "curvature_valid")]
+        # Meyer's natural row at the pinch is usable; the fitting flags it, and only it.
+        check(valid[5] == (scheme == "meyer"), "%s: vertex 5 valid %s" % (scheme, valid[5]))
+        check(sum(valid) >= len(valid) - 1, "%s: %d of %d valid" % (scheme, sum(valid), len(valid)))
+    c = native.curvature(np.array(p, float), np.array(t, np.uint32), scheme="fitting")
+    check(c.findings == [(1, 5, 2, 2)], "findings %s" % c.findings)
+    summary = native.summarize_findings(c.findings)
+    check(summary == "1 non-manifold vertex (vertex 5)", summary)
+    return summary
 
 
 main(__file__)

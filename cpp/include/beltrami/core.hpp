@@ -90,6 +90,25 @@ inline Scheme scheme_from_name(const std::string& name) {
 /// Whether a vertex status (from `Operator::vertex_status`) marks a usable row.
 constexpr bool is_valid(std::uint8_t status) noexcept { return status < 16; }
 
+/// The vertex statuses' values (the C ABI's; `status_name` gives their names).
+namespace vertex_status {
+constexpr std::uint8_t valid = 0, reduced_basis = 1, minimum_norm = 2, auto_meyer = 3,
+                       auto_averaged_gradient = 4, auto_fitting = 5, auto_fitting_2ring = 6,
+                       boundary = 16, near_boundary = 17, degenerate = 18, isolated = 19,
+                       non_manifold = 20;
+}  // namespace vertex_status
+
+/// The name of a vertex status ("valid", …, "non-manifold"; "unknown" for other values).
+inline const char* status_name(std::uint8_t status) noexcept {
+    return beltrami_vertex_status_name(status);
+}
+
+/// A connectivity defect of a mesh: kind 1 non-manifold vertex (first = vertex, second = fans),
+/// 2 non-manifold edge (first, second = its ends, count = faces), 3 inconsistently oriented edge,
+/// 4 exact duplicate face (first = the dropped face, second = the face it repeats), 5 face repeating
+/// another with the opposite orientation.
+using Defect = beltrami_defect;
+
 /// A non-owning view of `size` contiguous elements (std::span is C++20).
 template <class T>
 class span {
@@ -128,8 +147,9 @@ struct OneRings {
     }
 };
 
-/// A triangle mesh with its connectivity, validated on construction (throws `Error` with
-/// `Status::invalid_mesh` naming the element at fault).
+/// A triangle mesh with its connectivity. Construction checks indices and finiteness (throws
+/// `Error` with `Status::invalid_mesh` naming the element at fault); connectivity defects are
+/// accepted, confined to the vertices they touch, and listed by `defects()`.
 class Mesh {
 public:
     /// `coords`: x0 y0 z0 x1 ... (3N values); `indices`: counter-clockwise triangles (3F values).
@@ -165,6 +185,20 @@ public:
     std::vector<std::uint8_t> boundary_flags() const {
         std::vector<std::uint8_t> out(vertex_count());
         check(beltrami_mesh_boundary_flags(get(), out.data(), out.size()));
+        return out;
+    }
+    /// The connectivity defects (empty on a manifold, consistently oriented mesh).
+    std::vector<Defect> defects() const {
+        std::size_t n = 0;
+        check(beltrami_mesh_defects(get(), nullptr, 0, &n));
+        std::vector<Defect> out(n);
+        check(beltrami_mesh_defects(get(), out.data(), out.size(), &n));
+        return out;
+    }
+    /// 1 for non-manifold vertices, 0 for the others.
+    std::vector<std::uint8_t> non_manifold_flags() const {
+        std::vector<std::uint8_t> out(vertex_count());
+        check(beltrami_mesh_non_manifold_flags(get(), out.data(), out.size()));
         return out;
     }
     OneRings one_rings() const {
