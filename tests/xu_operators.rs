@@ -912,6 +912,9 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
         ("icosahedron", shapes::icosahedron(1.0)),
         ("octahedron", octahedron()),
         ("bipyramid", shapes::bipyramid(300)),
+        // The apex's ball (3,001 vertices) is too large; the first ring's rows next to it have
+        // about 1,500 columns, sorted by comparison rather than counted.
+        ("cone of valence 1500", shapes::cone(1500, 4, 1.0)),
     ];
     for (name, mesh) in &meshes {
         let t = Topology::new(mesh).unwrap();
@@ -970,4 +973,79 @@ fn octahedron() -> TriMesh {
         [0, 3, 5],
     ];
     TriMesh::new(v, f).unwrap()
+}
+
+#[test]
+fn two_ring_rows_stop_at_the_support_bound_and_auto_falls_back_to_one_ring_rows() {
+    use beltrami::operator::MAX_TWO_RING_SUPPORT;
+    // A bipyramid of valence 10,000 at both apexes: every two-ring ball holds all 10,002
+    // vertices. Without the bound the two-ring operators would have 10⁸ entries and cost
+    // O(valence³) to fit and sort.
+    let m = 10_000;
+    let mesh = shapes::bipyramid(m);
+    let t = Topology::new(&mesh).unwrap();
+    let n = mesh.vertex_count();
+    for scheme in [
+        Scheme::Fitting2Ring,
+        Scheme::AveragedGradient,
+        Scheme::LoopGradient,
+    ] {
+        for call in ["first", "second", "third"] {
+            let op = assemble(&mesh, &t, scheme).unwrap();
+            assert!(
+                op.status()
+                    .iter()
+                    .all(|&s| s == VertexStatus::SupportTooLarge),
+                "{scheme:?} {call}"
+            );
+            assert_eq!(op.matrix().nnz(), 0, "{scheme:?} {call}");
+        }
+    }
+    // `auto` gives every vertex a one-ring row: the apexes the fit, the rim vertices (valence 4)
+    // its reduced basis; rows of the one-ring's length.
+    let op = assemble(&mesh, &t, Scheme::Auto).unwrap();
+    for (i, &s) in op.status().iter().enumerate() {
+        let want = if i < m {
+            VertexStatus::ReducedBasis
+        } else {
+            VertexStatus::AutoFitting
+        };
+        assert_eq!(s, want, "vertex {i}");
+        assert_eq!(op.matrix().row(i).0.len(), t.valence(i) + 1, "vertex {i}");
+    }
+    // The rim is a unit circle in the plane between apexes at height ±1: the fit at an apex is
+    // the paraboloid through the cone, finite.
+    let h = curvature::mean_curvature(&mesh, &t, &op).unwrap();
+    assert!(h.iter().all(|v| v.is_finite()));
+    // Principal curvatures at valence 4 use the two-ring fit where it is allowed: here they fall
+    // back to the one-ring fit, still finite.
+    let pc = fitting::principal_curvatures(&mesh, &t).unwrap();
+    assert!(pc.iter().all(|p| p.k1.is_finite() && p.k2.is_finite()));
+    assert!(pc[..m]
+        .iter()
+        .all(|p| p.status == VertexStatus::ReducedBasis));
+
+    assert_eq!(n, m + 2);
+
+    // Just below the bound every row is there, with the whole mesh as its support.
+    let m = MAX_TWO_RING_SUPPORT - 2;
+    let mesh = shapes::bipyramid(m);
+    let t = Topology::new(&mesh).unwrap();
+    for scheme in [Scheme::Fitting2Ring, Scheme::LoopGradient] {
+        let op = assemble(&mesh, &t, scheme).unwrap();
+        assert!(op.status().iter().all(|s| s.is_valid()), "{scheme:?}");
+        assert!(op.matrix().nnz() <= (m + 2) * (m + 2), "{scheme:?}");
+        let ones = vec![1.0; m + 2];
+        let l1 = op.apply(&ones).unwrap();
+        let scale: f64 = op
+            .matrix()
+            .values()
+            .iter()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max);
+        assert!(
+            l1.iter().all(|v| v.abs() <= 1e-9 * scale),
+            "{scheme:?}: L·1 ≠ 0"
+        );
+    }
 }

@@ -8,8 +8,20 @@
 //! does arithmetic: no column map, no sort. This is the split of sparse factorisations into a
 //! symbolic and a numeric phase.
 //!
-//! The pattern covers the rows that are interior with interior neighbours; the others are empty,
-//! as those operators leave them.
+//! The pattern covers the rows that are interior with interior neighbours and whose two-ring ball
+//! has at most [`MAX_TWO_RING_SUPPORT`] vertices; the others are empty, as those operators leave
+//! them.
+//!
+//! # Support bound
+//! Next to a vertex of valence `V` every row of a two-ring operator has about `V` columns, and there
+//! are about `V` such rows: `V²` entries, and more work still where each row is fitted or sorted
+//! (a fan of 10,000 triangles would make 10⁸). So the two-ring operators (Δᴬ, Δᴸ, two-ring Δᶠ,
+//! and `auto` where it would use them) give a row only where the two-ring ball has at most
+//! [`MAX_TWO_RING_SUPPORT`] vertices; elsewhere the row is empty with status
+//! [`VertexStatus::SupportTooLarge`](crate::VertexStatus::SupportTooLarge). Rows kept have at most
+//! that many columns, and deciding costs `O(valence)` per row on common meshes (the ball counted
+//! with repetitions is small enough) and at most that many marks per row next to a vertex of high
+//! valence, so assembly stays near-linear in the mesh.
 
 use std::sync::Arc;
 
@@ -17,6 +29,71 @@ use rayon::prelude::*;
 
 use crate::mesh::Topology;
 use crate::operator::sparse::{Ranker, Structure};
+
+/// The largest two-ring ball (a vertex, its neighbours and theirs) on which the two-ring operators
+/// give a row: 2,048 vertices, a hundred times the ball at valence 6, reached only next to a vertex
+/// of valence near 2,000. See the [module docs](self) for why there is a bound.
+pub const MAX_TWO_RING_SUPPORT: usize = 2048;
+
+thread_local! {
+    /// Per thread: per vertex, the last count of [`support_too_large`] that saw it, and that count.
+    static SUPPORT_MARKS: std::cell::RefCell<(Vec<u32>, u32)> =
+        const { std::cell::RefCell::new((Vec::new(), 0)) };
+}
+
+/// Whether vertex `i`'s two-ring ball (`i`, its neighbours and theirs) has more than
+/// [`MAX_TWO_RING_SUPPORT`] vertices. Counted with repetitions first (`O(valence)`, and enough
+/// below the bound); exactly only above it.
+pub(crate) fn support_too_large(topology: &Topology, i: usize) -> bool {
+    let limit = MAX_TWO_RING_SUPPORT;
+    let ring = topology.one_ring(i);
+    // `i` and its ring are distinct, and so is each neighbour with its own ring.
+    let mut with_repetitions = 1 + ring.len();
+    if with_repetitions > limit {
+        return true;
+    }
+    for &j in ring {
+        let v = topology.valence(j as usize);
+        if v + 1 > limit {
+            return true;
+        }
+        with_repetitions += v;
+    }
+    if with_repetitions <= limit {
+        return false;
+    }
+    SUPPORT_MARKS.with(|cell| {
+        let (marks, count) = &mut *cell.borrow_mut();
+        let n = topology.vertex_count();
+        if marks.len() < n {
+            marks.resize(n, 0);
+        }
+        *count = count.wrapping_add(1);
+        if *count == 0 {
+            marks.fill(0);
+            *count = 1;
+        }
+        let stamp = *count;
+        let mut distinct = 0;
+        let mut see = |v: u32| {
+            let m = &mut marks[v as usize];
+            if *m != stamp {
+                *m = stamp;
+                distinct += 1;
+            }
+            distinct > limit
+        };
+        if see(i as u32) {
+            return true;
+        }
+        for &j in ring {
+            if see(j) || topology.one_ring(j as usize).iter().any(|&v| see(v)) {
+                return true;
+            }
+        }
+        false
+    })
+}
 
 /// A position within a row, at most two bytes (half the size of a column index), which limits rows
 /// to 65,536 entries (a vertex two edges away from that many others).
@@ -169,11 +246,15 @@ impl Row<'_> {
     }
 }
 
-/// Whether row `i` has a two-ring pattern: it is interior, and so are its neighbours.
+/// Whether row `i` has a two-ring pattern: it is interior, and so are its neighbours, and its
+/// support is not too large.
 fn has_pattern(topology: &Topology, i: usize) -> bool {
     let boundary = topology.boundary_flags();
     let ring = topology.one_ring(i);
-    !ring.is_empty() && !boundary[i] && ring.iter().all(|&j| !boundary[j as usize])
+    !ring.is_empty()
+        && !boundary[i]
+        && ring.iter().all(|&j| !boundary[j as usize])
+        && !support_too_large(topology, i)
 }
 
 /// The rows `lo..hi`, with `column_slot` (per vertex, `u32::MAX` when not in the row; left so) as
@@ -355,6 +436,40 @@ mod tests {
         let pattern = TwoRing::new(&topology).expect("rows fit");
         assert_eq!(check(&topology, &pattern), m + 2);
         assert!(matches!(pattern.blocks()[0].scatter, Positions::Wide(_)));
+    }
+
+    #[test]
+    fn the_support_bound_is_the_size_of_the_two_ring_ball() {
+        // Bipyramids over m equator vertices: every two-ring ball holds all m + 2 vertices, and
+        // the balls counted with repetitions are several times larger.
+        for (m, too_large) in [
+            (MAX_TWO_RING_SUPPORT - 2, false),
+            (MAX_TWO_RING_SUPPORT - 1, true),
+            (3 * MAX_TWO_RING_SUPPORT, true),
+        ] {
+            let topology = Topology::new(&shapes::bipyramid(m)).unwrap();
+            for i in [0, m / 2, m, m + 1] {
+                assert_eq!(
+                    support_too_large(&topology, i),
+                    too_large,
+                    "m = {m}, vertex {i}"
+                );
+            }
+            let pattern = TwoRing::new(&topology).expect("rows fit");
+            let rows = check(&topology, &pattern);
+            assert_eq!(rows, if too_large { 0 } else { m + 2 }, "m = {m}");
+        }
+        // Against the ball itself on a mesh with a range of valences.
+        let mesh = shapes::jittered_grid(12, 9, 0.3, 1);
+        let topology = Topology::new(&mesh).unwrap();
+        let (mut scratch, mut ball) = (vec![false; topology.vertex_count()], Vec::new());
+        for i in 0..topology.vertex_count() {
+            topology.k_ring(i, 2, &mut scratch, &mut ball);
+            assert_eq!(
+                support_too_large(&topology, i),
+                ball.len() + 1 > MAX_TWO_RING_SUPPORT
+            );
+        }
     }
 
     #[test]

@@ -25,6 +25,11 @@
 //!    one-ring fit does not converge. Without a complete two-ring no convergent choice is left:
 //!    [`VertexStatus::NearBoundary`], zero row.
 //!
+//! Where the two-ring ball has more than [`crate::operator::MAX_TWO_RING_SUPPORT`] vertices (next
+//! to a vertex of very high valence) the two-ring rows are not used: Δᴬ is not chosen, and the
+//! one-ring fit takes the place of the two-ring one (at valence 3 and 4 its reduced basis,
+//! [`VertexStatus::ReducedBasis`]).
+//!
 //! Boundary, isolated and degenerate vertices keep those statuses and zero rows. Convention: the
 //! crate's (Δ = div ∇, `Δx = −(κ₁+κ₂) n`). Cost: O(N): the tests are O(valence) (O(two-ring) for
 //! Δᴬ); Δ⁴ and ∇ᴬ are assembled once if any vertex needs them and their rows are copied or composed;
@@ -34,6 +39,7 @@ use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::geometry::{add, cross, dot, norm, scale, sub};
+use crate::mesh::two_ring::support_too_large;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::fitting::{fitting_row, fitting_two_ring_row};
 use crate::operator::gradient::averaged_gradient;
@@ -74,9 +80,12 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             let ring = topology.one_ring(i);
             if meets_theorem_2_1(mesh, topology, i) {
                 Choice::Meyer
-            } else if symmetric[i] && ring.iter().all(|&j| symmetric[j as usize]) {
+            } else if symmetric[i]
+                && ring.iter().all(|&j| symmetric[j as usize])
+                && !support_too_large(topology, i)
+            {
                 Choice::Averaged
-            } else if ring.len() >= 5 {
+            } else if ring.len() >= 5 || support_too_large(topology, i) {
                 Choice::Fitting
             } else {
                 Choice::Fitting2
@@ -199,7 +208,9 @@ fn loosely_second_order(d: [f64; 3], normal: [f64; 3], h: f64) -> bool {
 fn is_symmetric(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {
     let ring = topology.one_ring(i);
     let m = ring.len();
-    if m % 2 != 0 || m < 4 {
+    // Only Δᴬ uses the answer, and it has no row where the support is too large; the chords of a
+    // neighbour of very high valence would also make this test quadratic in that valence.
+    if m % 2 != 0 || m < 4 || support_too_large(topology, i) {
         return false;
     }
     let (normal, h) = frame(mesh, topology, i);

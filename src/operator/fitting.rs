@@ -32,13 +32,15 @@
 //! `p_{j_1} − p_i` (a local graph parameterisation, smooth as `h → 0`, so the fit is exact for
 //! quadratic data and converges at every valence, 3 and 4 included). Full basis always; the same
 //! minimum-norm fallback. A vertex with a boundary neighbour (incomplete two-ring) is
-//! [`VertexStatus::NearBoundary`].
+//! [`VertexStatus::NearBoundary`]; one whose two-ring ball has more than
+//! [`crate::operator::MAX_TWO_RING_SUPPORT`] vertices is [`VertexStatus::SupportTooLarge`].
 //!
 //! # Convention, boundary, cost
 //! The crate's convention: Δ = div ∇, `L·1 = 0` to rounding, `Δx = −(κ₁+κ₂) n`. Exact for quadratic
 //! `f` on planar fans of valence ≥ 5 (and on planar two-rings). Boundary vertices:
-//! [`VertexStatus::Boundary`], zero row. Cost: O(valence) plus one 6×6 Cholesky per vertex (one
-//! 6×6 eigen-decomposition on the fallback path), no per-vertex allocation.
+//! [`VertexStatus::Boundary`], zero row. Cost: O(valence) (two-ring: O(Σ valence of the
+//! neighbours)) plus one 6×6 Cholesky per vertex (one 6×6 eigen-decomposition on the fallback
+//! path), no per-vertex allocation.
 // Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
 // also rejects NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
@@ -49,6 +51,7 @@ use nalgebra::{Matrix6, Matrix6x3, Vector6};
 
 use crate::error::Result;
 use crate::geometry::{add, angle_at, cross, dot, norm, scale, sub};
+use crate::mesh::two_ring::support_too_large;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
@@ -327,19 +330,40 @@ fn two_ring_samples(
             col: v,
         });
     };
-    push(i as u32, samples);
-    for &j in ring {
-        push(j, samples);
-    }
-    for &j in ring {
-        for &v in topology.one_ring(j as usize) {
-            // Two-rings are small (about 19 at valence 6): a linear scan beats hashing.
-            if !samples.iter().any(|s| s.col == v) {
+    // Each vertex once: marked with this row's stamp when pushed (a linear scan over the samples
+    // would be quadratic in the size of the two-ring, which is large next to a high valence).
+    SEEN.with(|cell| {
+        let (seen, count) = &mut *cell.borrow_mut();
+        if seen.len() < pos.len() {
+            seen.resize(pos.len(), 0);
+        }
+        *count = count.wrapping_add(1);
+        if *count == 0 {
+            seen.fill(0);
+            *count = 1;
+        }
+        let stamp = *count;
+        let mut push_new = |v: u32, samples: &mut Vec<Sample>| {
+            if std::mem::replace(&mut seen[v as usize], stamp) != stamp {
                 push(v, samples);
             }
+        };
+        push_new(i as u32, samples);
+        for &j in ring {
+            push_new(j, samples);
         }
-    }
+        for &j in ring {
+            for &v in topology.one_ring(j as usize) {
+                push_new(v, samples);
+            }
+        }
+    });
     Some(())
+}
+
+thread_local! {
+    /// Per thread: per vertex, the stamp of the last two-ring it was sampled in, and the last stamp.
+    static SEEN: RefCell<(Vec<u32>, u32)> = const { RefCell::new((Vec::new(), 0)) };
 }
 
 fn push_weights(fit: &Fit, samples: &[Sample], row: &mut RowBuilder) {
@@ -383,6 +407,9 @@ fn two_ring_fit(
         .any(|&j| topology.is_boundary(j as usize))
     {
         return Err(VertexStatus::NearBoundary);
+    }
+    if support_too_large(topology, i) {
+        return Err(VertexStatus::SupportTooLarge);
     }
     two_ring_samples(mesh.positions(), topology, i, samples).ok_or(VertexStatus::Degenerate)?;
     solve(samples, Basis::Full)

@@ -18,9 +18,12 @@
 //! every neighbour is interior with a valid gradient row. A boundary neighbour's ∇ᴬ is defined but
 //! only first-order (no fan symmetry), which Corollary 3.1 does not allow, so such vertices are
 //! [`VertexStatus::NearBoundary`] for both Δᴬ and Δᴸ; a neighbour with a degenerate gradient makes
-//! the vertex [`VertexStatus::Degenerate`].
+//! the vertex [`VertexStatus::Degenerate`]. A vertex whose two-ring ball has more than
+//! [`crate::operator::MAX_TWO_RING_SUPPORT`] vertices (next to a vertex of very high valence) is
+//! [`VertexStatus::SupportTooLarge`], which bounds the work and the matrix near-linearly.
 //!
-//! Cost: O(Σ_j valence(j)) per vertex (two-ring support, about 19 columns at valence 6). Δᴬ and
+//! Cost: O(Σ_j valence(j)) per vertex (two-ring support, about 19 columns at valence 6; at most
+//! `MAX_TWO_RING_SUPPORT` columns). Δᴬ and
 //! Δᴸ never build the gradient matrix: each block of rows computes the gradients it needs once and
 //! writes its rows straight from them ([`divergence_of`] composes with an assembled one). From the
 //! second assembly on a topology, the rows' columns and where each gradient entry adds come from
@@ -34,7 +37,7 @@ use std::sync::Arc;
 
 use crate::error::Result;
 use crate::geometry::{add, scale, sub};
-use crate::mesh::two_ring::{Positions, TwoRing};
+use crate::mesh::two_ring::{support_too_large, Positions, TwoRing};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
     averaged_fan, averaged_row_with, fan_face_crosses, loop_row_and_normals, loop_row_with,
@@ -110,6 +113,9 @@ pub(crate) fn divergence_row(
 ) -> VertexStatus {
     if let Some(s) = one_ring_status(mesh, topology, i) {
         return s;
+    }
+    if support_too_large(topology, i) {
+        return VertexStatus::SupportTooLarge;
     }
     let pos = mesh.positions();
     let g = grad.matrix();
@@ -484,7 +490,8 @@ fn degenerate_faces(mesh: &TriMesh) -> Vec<bool> {
 /// Interior neighbour `j_k` adds its neighbours other than `i, j_{k±1}`, `valence − 3` of them; the
 /// vertex across `[j_k, j_{k+1}]` is one of those of both `j_k` and `j_{k+1}`, unless either has
 /// valence 3 (then it is `j_{k−1}` or `j_{k+2}`), so it is counted once less. Further coincidences
-/// only shorten the row. 0 where the row is known to be empty (boundary, or a boundary neighbour).
+/// only shorten the row. 0 where the row is known to be empty (boundary, a boundary neighbour, or a
+/// support too large).
 fn two_ball_bound(topology: &Topology, i: usize) -> usize {
     let (offsets, _) = topology.ring_arrays();
     let boundary = topology.boundary_flags();
@@ -509,7 +516,7 @@ fn two_ball_bound(topology: &Topology, i: usize) -> usize {
         bound = bound + a.saturating_sub(3) - usize::from(a != 3 && next != 3);
         next = a;
     }
-    if near_boundary {
+    if near_boundary || support_too_large(topology, i) {
         0
     } else {
         bound
@@ -697,6 +704,9 @@ fn gather_neighbours(
 ) -> Option<VertexStatus> {
     if let Some(s) = block.fan[i - block.lo] {
         return Some(s);
+    }
+    if support_too_large(topology, i) {
+        return Some(VertexStatus::SupportTooLarge);
     }
     let n = mesh.vertex_count();
     let c = usize::from(averaged);

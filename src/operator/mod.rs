@@ -39,6 +39,7 @@ pub mod meyer;
 pub(crate) mod sparse;
 pub mod umbrella;
 
+pub use crate::mesh::two_ring::MAX_TWO_RING_SUPPORT;
 pub use sparse::SparseMatrix;
 
 use rayon::prelude::*;
@@ -211,6 +212,9 @@ pub enum VertexStatus {
     Degenerate = 18,
     /// No face uses this vertex; row is zero.
     Isolated = 19,
+    /// A two-ring scheme's support (the two-ring ball) has more than
+    /// [`MAX_TWO_RING_SUPPORT`] vertices (next to a vertex of very high valence); row is zero.
+    SupportTooLarge = 21,
 }
 
 impl VertexStatus {
@@ -233,6 +237,7 @@ impl VertexStatus {
             VertexStatus::NearBoundary => "near-boundary",
             VertexStatus::Degenerate => "degenerate",
             VertexStatus::Isolated => "isolated",
+            VertexStatus::SupportTooLarge => "support-too-large",
         }
     }
 }

@@ -710,14 +710,42 @@ impl Ranker {
             _ => {
                 let mut ranks = std::mem::take(&mut self.ranks);
                 ranks.clear();
-                for part in cols.chunks(48) {
-                    let r = self.rank::<6>(part, cols);
-                    ranks.extend_from_slice(&r.as_flattened()[..part.len()]);
-                }
+                self.long_ranks(cols, &mut ranks);
                 let placed = scatter(&ranks, cols, vals, out_cols, out_vals);
                 self.ranks = ranks;
                 placed
             }
+        }
+    }
+
+    /// Rows longer than this are ranked by a comparison sort: counting is quadratic in the row's
+    /// length, which rows next to a vertex of high valence make large (a two-ring row next to a
+    /// vertex of valence 10,000 has 10,000 columns).
+    const COUNTED: usize = 512;
+
+    /// The ranks of rows longer than 48 columns: counted in chunks up to [`Ranker::COUNTED`]
+    /// columns, by sorting above. Equal columns get equal ranks, which [`scatter`] detects.
+    fn long_ranks(&mut self, cols: &[u32], out: &mut Vec<i32>) {
+        if cols.len() <= Self::COUNTED {
+            for part in cols.chunks(48) {
+                out.extend_from_slice(&self.rank::<6>(part, cols).as_flattened()[..part.len()]);
+            }
+            return;
+        }
+        let mut keys: Vec<u64> = cols
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| (u64::from(c) << 32) | k as u64)
+            .collect();
+        keys.sort_unstable();
+        let at = out.len();
+        out.resize(at + cols.len(), 0);
+        let mut rank = 0;
+        for (r, pair) in keys.iter().enumerate() {
+            if r > 0 && (keys[r - 1] >> 32) != (pair >> 32) {
+                rank = r as i32;
+            }
+            out[at + (*pair as u32 as usize)] = rank;
         }
     }
 
@@ -732,11 +760,7 @@ impl Ranker {
             2 => push(self.rank::<2>(cols, cols).as_flattened()),
             3 => push(self.rank::<3>(cols, cols).as_flattened()),
             4 => push(self.rank::<4>(cols, cols).as_flattened()),
-            _ => {
-                for part in cols.chunks(48) {
-                    out.extend_from_slice(&self.rank::<6>(part, cols).as_flattened()[..part.len()]);
-                }
-            }
+            _ => self.long_ranks(cols, out),
         }
     }
 
@@ -1026,7 +1050,7 @@ mod tests {
 
     fn check_ranker(ranker: &mut Ranker) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        for n in 0..150 {
+        for n in (0..150).chain([511, 512, 513, 700, 2000]) {
             // Distinct columns across the whole u32 range (the top bit is where signed lanes
             // would go wrong), shuffled, with values that travel along.
             let mut cols: Vec<u32> = (0..n as u32)
