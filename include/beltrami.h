@@ -4,7 +4,7 @@
  * Conventions
  * - Every symbol starts with beltrami_, every constant with BELTRAMI_.
  * - Objects are opaque handles made by beltrami_*_new and released by beltrami_*_free;
- *   the free functions accept NULL.
+ *   the free functions accept NULL and leave the last error message as it was.
  * - Functions return a beltrami_status. On failure, beltrami_last_error_message() explains
  *   it (thread-local; cleared when a status-returning function starts).
  * - Results come back through out-pointers, written only when the status is BELTRAMI_OK.
@@ -12,7 +12,8 @@
  *   Output buffers must not overlap inputs.
  * - Results of variable size are read in two calls: pass NULL buffers to learn the sizes,
  *   then buffers of those sizes.
- * - A panic inside the library comes out as BELTRAMI_PANIC with a message, never an abort.
+ * - A panic inside the library comes out as BELTRAMI_PANIC with a message, never an abort,
+ *   and prints nothing on stderr.
  * - Enumeration arguments are checked: a value outside the enumeration gives
  *   BELTRAMI_INVALID_OPTION.
  * - Sign convention: L approximates the Laplace-Beltrami operator div grad (negative
@@ -472,7 +473,8 @@ enum beltrami_status beltrami_operator_apply_vec3(const struct beltrami_operator
 /**
  * One status per vertex (`N` values): below 16 the row is usable (0 = the scheme's formula;
  * 1–6 fallbacks and `auto` choices), 16 and above the row is zero (16 boundary, 17 near boundary,
- * 18 degenerate, 19 isolated).
+ * 18 degenerate, 19 isolated, 21 support too large: a two-ring scheme's ball of more than 2,048
+ * vertices).
  *
  * # Safety
  * `op` must be a live handle; `out` must hold `out_len` bytes.
@@ -489,8 +491,9 @@ enum beltrami_status beltrami_operator_vertex_status(const struct beltrami_opera
  * `gaussian` (`N`): angle defect over the mixed area (0 at boundary/degenerate vertices);
  * `status` (`N`): the operator's vertex status (rows with status ≥ 16 give 0 curvature).
  *
- * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator belongs to
- * another mesh), `BELTRAMI_INVALID_OPTION` (a gradient operator).
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator was assembled
+ * on another mesh handle, or on this one before `beltrami_smooth`/`beltrami_fair_region` moved
+ * it), `BELTRAMI_INVALID_OPTION` (a gradient operator).
  *
  * # Safety
  * `mesh` and `op` must be live handles; non-NULL outputs must hold their lengths.

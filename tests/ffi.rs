@@ -543,10 +543,17 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
             BELTRAMI_INVALID_LENGTH,
             "f has length",
         );
+        // Wrong lengths are shown with buffers that really have them: the call must refuse the
+        // length before it makes a slice of the buffer.
+        let mut long_out = vec![5.0; n + 1];
         expect(
-            beltrami_operator_apply(op.0, f.as_ptr(), n, out.as_mut_ptr(), n + 1),
+            beltrami_operator_apply(op.0, f.as_ptr(), n, long_out.as_mut_ptr(), n + 1),
             BELTRAMI_INVALID_LENGTH,
             "out has length",
+        );
+        assert!(
+            long_out.iter().all(|&v| v == 5.0),
+            "outputs written on failure"
         );
         expect(
             beltrami_operator_apply(op.0, null(), n, out.as_mut_ptr(), n),
@@ -589,7 +596,7 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
             beltrami_curvature(
                 c.0,
                 op.0,
-                out.as_mut_ptr(),
+                long_out.as_mut_ptr(),
                 null_mut(),
                 null_mut(),
                 null_mut(),
@@ -615,6 +622,106 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
         );
     }
     assert!(out.iter().all(|&v| v == 5.0), "outputs written on failure");
+}
+
+#[test]
+fn curvature_refuses_an_operator_of_another_mesh_of_the_same_size() {
+    // Two meshes with the same connectivity and vertex count, different shapes.
+    let a = shapes::icosphere(1.0, 1);
+    let b = shapes::scaled(&a, [2.0, 1.0, 0.5]);
+    let n = a.vertex_count();
+    let (ca, cb) = (CMesh::new(&a), CMesh::new(&b));
+    let op_a = COp::new(&ca, beltrami_scheme::BELTRAMI_SCHEME_MEYER, 0.0);
+    let mut h = vec![7.0; n];
+    let curvature_of = |mesh: &CMesh, op: &COp, h: &mut [f64]| unsafe {
+        beltrami_curvature(
+            mesh.0,
+            op.0,
+            h.as_mut_ptr(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            h.len(),
+        )
+    };
+    expect(
+        curvature_of(&cb, &op_a, &mut h),
+        BELTRAMI_INVALID_LENGTH,
+        "assembled on another mesh",
+    );
+    assert!(h.iter().all(|&v| v == 7.0), "outputs written on failure");
+    expect(curvature_of(&ca, &op_a, &mut h), BELTRAMI_OK, "");
+    // Once the mesh has moved, its old operator no longer belongs to it.
+    let mut options = default_options();
+    options.steps = 1;
+    options.dt = 1e-4;
+    let s = unsafe { beltrami_smooth(ca.0, &options, null(), 0, None, null_mut()) };
+    expect(s, BELTRAMI_OK, "");
+    expect(
+        curvature_of(&ca, &op_a, &mut h),
+        BELTRAMI_INVALID_LENGTH,
+        "before its positions changed",
+    );
+    let op_moved = COp::new(&ca, beltrami_scheme::BELTRAMI_SCHEME_MEYER, 0.0);
+    expect(curvature_of(&ca, &op_moved, &mut h), BELTRAMI_OK, "");
+}
+
+#[test]
+fn freeing_null_keeps_the_last_error() {
+    let mut v = 0usize;
+    let s = unsafe { beltrami_mesh_vertex_count(null(), &mut v) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "mesh is NULL");
+    unsafe {
+        beltrami_mesh_free(null_mut());
+        beltrami_operator_free(null_mut());
+    }
+    assert!(last_error().contains("mesh is NULL"), "{}", last_error());
+    // Freeing a live handle keeps it too.
+    let mesh = CMesh::new(&shapes::tetrahedron());
+    let s = unsafe { beltrami_mesh_vertex_count(mesh.0, null_mut()) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "out is NULL");
+    drop(mesh);
+    assert!(last_error().contains("out is NULL"), "{}", last_error());
+}
+
+/// Set in the child process of [`a_panic_prints_nothing_on_the_host_stderr`].
+const PANIC_CHILD: &str = "BELTRAMI_TEST_PANIC_CHILD";
+
+#[test]
+#[cfg_attr(miri, ignore = "spawns a process")]
+fn a_panic_prints_nothing_on_the_host_stderr() {
+    if std::env::var_os(PANIC_CHILD).is_some() {
+        // The child: a panic inside the core's parallel loop, then its message on stdout.
+        assert_eq!(beltrami_debug_panic(), BELTRAMI_PANIC);
+        println!("last error: {}", last_error());
+        return;
+    }
+    // The test harness captures what the test threads print, but not what the default hook
+    // prints from rayon's threads: run the test in a child, uncaptured, and read its stderr.
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "a_panic_prints_nothing_on_the_host_stderr",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(PANIC_CHILD, "1")
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "child failed: {stdout}\n{stderr}");
+    assert!(
+        stdout.contains("last error: internal error (panic): debug panic at element 37"),
+        "{stdout}"
+    );
+    assert!(
+        !stderr.contains("debug panic"),
+        "printed on stderr: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "printed on stderr: {stderr}");
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! Willmore energy, denoising, constraints, the divergence guard and cancellation.
 
 use beltrami::flow::{
-    evolve, stable_time_step, Constraint, Factorization, Flow, FlowOptions, Stepping,
+    evolve, stable_time_step, Constraint, Factorization, Flow, FlowOptions, StepControl, Stepping,
 };
 use beltrami::geometry::{norm, sub};
 use beltrami::{shapes, Error, Scheme, Topology, TriMesh};
@@ -596,4 +596,179 @@ fn bad_fixed_length_is_an_error() {
         r,
         Err(Error::LengthMismatch { what: "fixed", .. })
     ));
+}
+
+/// The cube of side 2 as 12 triangles, counter-clockwise seen from outside.
+fn cube() -> TriMesh {
+    let v: Vec<[f64; 3]> = (0..8)
+        .map(|k| {
+            let c = |b: usize| if k >> b & 1 == 1 { 1.0 } else { -1.0 };
+            [c(0), c(1), c(2)]
+        })
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let faces = quads
+        .iter()
+        .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
+        .collect();
+    TriMesh::new(v, faces).unwrap()
+}
+
+/// The explicit stability bound shrinks as mean curvature flow shrinks the cube: a dt of half the
+/// first step's bound (the command line's old default) diverges, half of each step's own bound
+/// completes.
+#[test]
+fn explicit_steps_adapted_to_each_steps_bound_complete() {
+    let start = cube();
+    assert!(volume(&start) > 0.0, "the cube is oriented outward");
+    let topology = Topology::new(&start).unwrap();
+    let mut o = options(
+        Flow::MeanCurvature,
+        Scheme::Meyer,
+        Stepping::Explicit,
+        1.0,
+        10,
+    );
+    let bound = stable_time_step(&start, &topology, &o).unwrap();
+    o.dt = 0.5 * bound;
+    let mut mesh = start.clone();
+    assert!(
+        matches!(
+            evolve(&mut mesh, &topology, &o, None, &mut |_, _| true),
+            Err(Error::Diverged { .. })
+        ),
+        "a fixed dt of half the first bound is expected to diverge on the cube"
+    );
+    o.dt = f64::MAX;
+    o.step_control = StepControl::StabilityFraction(0.5);
+    let mut mesh = start.clone();
+    let report = evolve(&mut mesh, &topology, &o, None, &mut |_, _| true).unwrap();
+    assert_eq!(report.steps_taken, 10);
+    assert_eq!(report.time_steps.len(), 10);
+    assert_eq!(report.time_steps[0], 0.5 * bound);
+    assert!(
+        report.time_steps.windows(2).all(|w| w[1] < w[0]),
+        "{:?}",
+        report.time_steps
+    );
+    assert!(
+        report.volume.windows(2).all(|w| w[1] < w[0]),
+        "the cube shrinks"
+    );
+    assert!(mesh.positions().iter().flatten().all(|c| c.is_finite()));
+    // Each step's dt is half the bound on the surface it started from: replaying step by step
+    // with the bound of each intermediate mesh gives the same meshes.
+    let mut replay = start.clone();
+    for &dt in &report.time_steps {
+        let probe = options(
+            Flow::MeanCurvature,
+            Scheme::Meyer,
+            Stepping::Explicit,
+            1.0,
+            1,
+        );
+        let b = stable_time_step(&replay, &topology, &probe).unwrap();
+        assert_eq!(dt, 0.5 * b);
+        let one = options(
+            Flow::MeanCurvature,
+            Scheme::Meyer,
+            Stepping::Explicit,
+            dt,
+            1,
+        );
+        evolve(&mut replay, &topology, &one, None, &mut |_, _| true).unwrap();
+    }
+    assert_eq!(replay, mesh);
+    // The fraction must keep steps below the bound.
+    for bad in [0.0, 1.5, f64::NAN] {
+        o.step_control = StepControl::StabilityFraction(bad);
+        assert!(matches!(
+            evolve(&mut mesh.clone(), &topology, &o, None, &mut |_, _| true),
+            Err(Error::InvalidOption {
+                name: "step_control",
+                ..
+            })
+        ));
+    }
+}
+
+/// Willmore flow needs H and K as curvatures: the schemes whose rows are not divided by an area
+/// are refused before any step, with the reason; the others run.
+#[test]
+fn willmore_refuses_schemes_without_an_area_scale() {
+    let start = noisy_sphere();
+    let topology = Topology::new(&start).unwrap();
+    for scheme in Scheme::ALL {
+        let mut mesh = start.clone();
+        let o = options(Flow::Willmore, scheme, Stepping::SemiImplicit, 1e-6, 1);
+        let result = evolve(&mut mesh, &topology, &o, None, &mut |_, _| true);
+        let unscaled = matches!(
+            scheme,
+            Scheme::UmbrellaUniform
+                | Scheme::UmbrellaArea
+                | Scheme::UmbrellaEdge { .. }
+                | Scheme::UmbrellaCot
+                | Scheme::Polthier
+        );
+        match result {
+            Err(Error::InvalidOption {
+                name: "scheme",
+                message,
+            }) if unscaled => {
+                assert!(message.contains(scheme.name()), "{message}");
+                assert!(message.contains("area"), "{message}");
+                assert_eq!(mesh, start);
+            }
+            Ok(_) if !unscaled => {}
+            // Refusal is the point here; whether Willmore flow converges with each is not.
+            Err(Error::Unsupported(_) | Error::Diverged { .. }) if !unscaled => {}
+            other => panic!("{scheme}: {other:?}"),
+        }
+    }
+}
+
+/// The semi-implicit steps give the same bytes whatever the number of threads: faer's dense
+/// kernels split their work into a fixed number of parts, not one per thread (with one per thread
+/// the LU of surface diffusion differed in the last bit between one and two threads).
+#[test]
+fn semi_implicit_flows_give_the_same_bytes_on_one_and_two_threads() {
+    let start = shapes::jittered_torus(1.0, 0.4, 160, 80, 0.3, 7);
+    let topology = Topology::new(&start).unwrap();
+    let l = beltrami::flow::mean_edge_length(&start, &topology);
+    for (flow, dt) in [
+        (Flow::SurfaceDiffusion, l.powi(4)),
+        (Flow::MeanCurvature, l * l),
+    ] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut mesh = start.clone();
+                let o = options(flow, Scheme::Meyer, Stepping::SemiImplicit, dt, 2);
+                evolve(&mut mesh, &topology, &o, None, &mut |_, _| true).unwrap();
+                mesh
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        let differing = one
+            .positions()
+            .iter()
+            .flatten()
+            .zip(two.positions().iter().flatten())
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            differing, 0,
+            "{flow:?}: coordinates differ between 1 and 2 threads"
+        );
+    }
 }

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use beltrami::flow::{self, Constraint, Flow, FlowOptions, Stepping};
+use beltrami::flow::{self, Constraint, Flow, FlowOptions, StepControl, Stepping};
 use beltrami::{Error, Result, Topology, TriMesh};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -29,7 +29,8 @@ pub struct Args {
     /// Number of time steps.
     #[arg(long, default_value_t = 10)]
     pub steps: usize,
-    /// Time step. Default: half the explicit stability bound (explicit), or five times it (--implicit).
+    /// Time step. Default: explicit, half the stability bound, estimated again before every step;
+    /// --implicit, c·ℓ̄² (c·ℓ̄⁴ for sdf and willmore) with ℓ̄ the mean edge length and c = 1.
     #[arg(long)]
     pub dt: Option<f64>,
     /// Semi-implicit steps (sparse Cholesky or LU) instead of explicit Euler.
@@ -108,17 +109,43 @@ pub fn run(args: Args) -> Result<()> {
     let mut mesh = super::load_mesh(Some(&args.mesh))?;
     let before = mesh.clone();
     let topology = Topology::new(&mesh)?;
+    // With nothing free every step is a no-op: say so, rather than what that does to a default dt.
+    let bound = flow::stable_time_step(&mesh, &topology, &options)?;
+    if !bound.is_finite() {
+        return Err(Error::InvalidOption {
+            name: "mesh",
+            message: format!(
+                "no vertex of {} can move: every vertex is held by --constraint {} or has an \
+                 invalid row of --scheme {} (see `beltrami curvature --csv` for the statuses)",
+                args.mesh.display(),
+                args.constraint,
+                options.scheme
+            ),
+        });
+    }
     options.dt = match args.dt {
         Some(dt) => dt,
-        None => {
-            let bound = flow::stable_time_step(&mesh, &topology, &options)?;
-            let dt = if args.implicit {
-                5.0 * bound
-            } else {
-                0.5 * bound
-            };
-            eprintln!("time step {dt:.3e} (explicit stability bound {bound:.3e})");
+        None if args.implicit => {
+            let dt = flow::implicit_time_step(&mesh, &topology, options.flow);
+            eprintln!(
+                "time step {dt:.3e} ({} x the mean edge length{})",
+                flow::IMPLICIT_DT_FACTOR,
+                if options.flow.is_fourth_order() {
+                    " to the 4th"
+                } else {
+                    " squared"
+                }
+            );
             dt
+        }
+        None => {
+            // Each step takes half of its own stability bound, which shrinks as the flow goes.
+            options.step_control = StepControl::StabilityFraction(0.5);
+            eprintln!(
+                "time step: half the explicit stability bound at each step ({:.3e} at the first)",
+                0.5 * bound
+            );
+            f64::MAX
         }
     };
     let bar = progress_bar(options.steps);
@@ -148,12 +175,17 @@ pub fn run(args: Args) -> Result<()> {
         report.volume[0],
         *report.volume.last().expect("initial volume"),
     );
+    let dt = match (report.time_steps.first(), report.time_steps.last()) {
+        (Some(a), Some(b)) if a != b => format!("dt {a:.3e} .. {b:.3e}"),
+        (Some(a), _) => format!("dt {a:.3e}"),
+        _ => format!("dt {:.3e}", options.dt),
+    };
     println!(
-        "{} steps of {} ({}, dt {:.3e}{}): energy {e0:.6e} -> {e1:.6e}, volume {v0:.6e} -> {v1:.6e} ({:+.3}%), {} vertices held",
+        "{} steps of {} ({}, {}{}): energy {e0:.6e} -> {e1:.6e}, volume {v0:.6e} -> {v1:.6e} ({:+.3}%), {} vertices held",
         report.steps_taken,
         options.flow.name(),
         options.scheme,
-        options.dt,
+        dt,
         report
             .factorization
             .map_or(String::new(), |f| format!(", {}", f.name())),

@@ -5,9 +5,9 @@ use std::ffi::c_void;
 use super::beltrami_status;
 use super::mesh::{beltrami_mesh, invalid_option};
 use super::operator::{scheme_from_raw, scheme_to_c, RawScheme};
-use super::{boundary, check_len, handle, handle_mut, input, non_null, FfiResult};
+use super::{boundary, handle, handle_mut, input, non_null, FfiResult};
 use crate::fairing::{self, Continuity, FairOptions};
-use crate::flow::{self, Constraint, Flow, FlowOptions, Stepping};
+use crate::flow::{self, Constraint, Flow, FlowOptions, StepControl, Stepping};
 
 /// A geometric flow. The values are part of the ABI.
 #[repr(C)]
@@ -146,6 +146,7 @@ fn flow_options(o: &beltrami_flow_options) -> FfiResult<FlowOptions> {
         adaptive: o.adaptive != 0,
         preserve_volume: o.preserve_volume != 0,
         constraint: Constraint::Free,
+        step_control: StepControl::Fixed,
     })
 }
 
@@ -177,8 +178,7 @@ fn progress_of(
 /// # Safety
 /// When non-NULL, `ptr` must point to `len` readable bytes.
 unsafe fn mask(ptr: *const u8, len: usize, n: usize, what: &str) -> FfiResult<Vec<bool>> {
-    let bytes = unsafe { input(ptr, len, what) }?;
-    check_len(what, n, bytes.len())?;
+    let bytes = unsafe { input(ptr, len, Some(n), what) }?;
     Ok(bytes.iter().map(|&b| b != 0).collect())
 }
 
@@ -277,7 +277,7 @@ pub unsafe extern "C" fn beltrami_smooth(
             &mut progress_of(progress, user_data),
         )?;
         // Only a completed flow is kept: on error the caller's mesh is untouched.
-        mesh.mesh = work;
+        mesh.set_moved(work);
         Ok(())
     })
 }
@@ -310,7 +310,7 @@ pub unsafe extern "C" fn beltrami_fair_region(
             &options,
             &mut progress_of(progress, user_data),
         )?;
-        mesh.mesh = work;
+        mesh.set_moved(work);
         Ok(())
     })
 }

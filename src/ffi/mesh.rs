@@ -1,7 +1,7 @@
 //! Mesh handles: construction (which validates connectivity), read-back and one-rings.
 
 use super::beltrami_status::{self, *};
-use super::{boundary, check_len, handle, input, non_null, optional_output, output, Failure};
+use super::{boundary, handle, input, non_null, optional_output, output, release, Failure};
 use crate::mesh::{Topology, TriMesh};
 
 /// A triangle mesh with its connectivity (opaque). Made by `beltrami_mesh_new`, released by
@@ -9,12 +9,34 @@ use crate::mesh::{Topology, TriMesh};
 pub struct beltrami_mesh {
     pub(crate) mesh: TriMesh,
     pub(crate) topology: Topology,
+    /// Which mesh, and which positions of it, this is: unique in the process, renewed whenever the
+    /// positions change. Operators record it, so that one is never used with another mesh of the
+    /// same size, or after the mesh moved.
+    pub(crate) id: u64,
+}
+
+/// A fresh [`beltrami_mesh::id`].
+fn next_mesh_id() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    NEXT.fetch_add(1, Ordering::Relaxed)
 }
 
 impl beltrami_mesh {
     pub(crate) fn new(mesh: TriMesh) -> crate::Result<Self> {
         let topology = Topology::new(&mesh)?;
-        Ok(Self { mesh, topology })
+        Ok(Self {
+            mesh,
+            topology,
+            id: next_mesh_id(),
+        })
+    }
+
+    /// Replaces the mesh by `moved` (the same connectivity, new positions): operators assembled
+    /// before no longer belong to it.
+    pub(crate) fn set_moved(&mut self, moved: TriMesh) {
+        self.mesh = moved;
+        self.id = next_mesh_id();
     }
 }
 
@@ -37,8 +59,8 @@ pub unsafe extern "C" fn beltrami_mesh_new(
 ) -> beltrami_status {
     boundary(|| {
         non_null(out_mesh, "out_mesh")?;
-        let coords = unsafe { input(coords, coords_len, "coords") }?;
-        let indices = unsafe { input(indices, indices_len, "indices") }?;
+        let coords = unsafe { input(coords, coords_len, None, "coords") }?;
+        let indices = unsafe { input(indices, indices_len, None, "indices") }?;
         let mesh = beltrami_mesh::new(TriMesh::from_flat(coords, indices)?)?;
         unsafe { *out_mesh = Box::into_raw(Box::new(mesh)) };
         Ok(())
@@ -51,11 +73,10 @@ pub unsafe extern "C" fn beltrami_mesh_new(
 /// `mesh` must be NULL or a handle from `beltrami_mesh_new` (or `beltrami_fill_holes`) not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn beltrami_mesh_free(mesh: *mut beltrami_mesh) {
-    let _ = boundary(|| {
+    release(|| {
         if !mesh.is_null() {
             drop(unsafe { Box::from_raw(mesh) });
         }
-        Ok(())
     });
 }
 
@@ -105,8 +126,7 @@ pub unsafe extern "C" fn beltrami_mesh_positions(
 ) -> beltrami_status {
     boundary(|| {
         let mesh = unsafe { handle(mesh, "mesh") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
-        check_len("out", 3 * mesh.mesh.vertex_count(), out.len())?;
+        let out = unsafe { output(out, out_len, 3 * mesh.mesh.vertex_count(), "out") }?;
         out.copy_from_slice(mesh.mesh.positions().as_flattened());
         Ok(())
     })
@@ -124,8 +144,7 @@ pub unsafe extern "C" fn beltrami_mesh_faces(
 ) -> beltrami_status {
     boundary(|| {
         let mesh = unsafe { handle(mesh, "mesh") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
-        check_len("out", 3 * mesh.mesh.face_count(), out.len())?;
+        let out = unsafe { output(out, out_len, 3 * mesh.mesh.face_count(), "out") }?;
         out.copy_from_slice(mesh.mesh.faces().as_flattened());
         Ok(())
     })
@@ -143,8 +162,7 @@ pub unsafe extern "C" fn beltrami_mesh_boundary_flags(
 ) -> beltrami_status {
     boundary(|| {
         let mesh = unsafe { handle(mesh, "mesh") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
-        check_len("out", mesh.mesh.vertex_count(), out.len())?;
+        let out = unsafe { output(out, out_len, mesh.mesh.vertex_count(), "out") }?;
         for (i, o) in out.iter_mut().enumerate() {
             *o = mesh.topology.is_boundary(i) as u8;
         }
@@ -175,14 +193,9 @@ pub unsafe extern "C" fn beltrami_mesh_one_rings(
         let mesh = unsafe { handle(mesh, "mesh") }?;
         non_null(out_ring_len, "out_ring_len")?;
         let (all_offsets, all_ring) = mesh.topology.ring_arrays();
-        let offsets = unsafe { optional_output(offsets, offsets_len, "offsets") }?;
-        let ring = unsafe { optional_output(ring, ring_len, "ring") }?;
-        if let Some(o) = &offsets {
-            check_len("offsets", all_offsets.len(), o.len())?;
-        }
-        if let Some(r) = &ring {
-            check_len("ring", all_ring.len(), r.len())?;
-        }
+        let offsets =
+            unsafe { optional_output(offsets, offsets_len, all_offsets.len(), "offsets") }?;
+        let ring = unsafe { optional_output(ring, ring_len, all_ring.len(), "ring") }?;
         if let Some(o) = offsets {
             o.copy_from_slice(all_offsets);
         }

@@ -14,7 +14,10 @@
 //! - Results of variable size are read in two calls: pass NULL buffers to learn the sizes, then
 //!   buffers of those sizes.
 //! - Every entry point runs inside one `catch_unwind` boundary (`boundary`): a Rust panic comes out
-//!   as `BELTRAMI_PANIC` with its message, never as an abort or an unwind into C.
+//!   as `BELTRAMI_PANIC` with its message, never as an abort or an unwind into C, and nothing is
+//!   printed (a panic hook, installed on the first call, stays silent for our calls and passes
+//!   other panics to the hook before it).
+//! - The release functions (`beltrami_*_free`) leave the last error as it was.
 //! - Enumerations taken as arguments are checked: a value outside the enumeration gives
 //!   `BELTRAMI_INVALID_OPTION`, not undefined behaviour (they travel as 32-bit integers).
 //!
@@ -31,9 +34,11 @@ pub use flow::*;
 pub use mesh::*;
 pub use operator::*;
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Once;
 
 use crate::error::Error;
 
@@ -134,10 +139,84 @@ fn clear_last_error() {
     });
 }
 
+/// Calls in progress inside [`boundary`] (any thread), and on this thread.
+static CALLS_IN_PROGRESS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static CALLS_ON_THIS_THREAD: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Whether a panic here belongs to a call of ours: on the calling thread inside the boundary, or on
+/// a rayon worker while some call is in progress (the core's parallel loops run there, and rayon
+/// hands their panics back to the calling thread).
+fn panic_is_ours() -> bool {
+    CALLS_ON_THIS_THREAD.with(Cell::get) > 0
+        || (CALLS_IN_PROGRESS.load(Ordering::Relaxed) > 0
+            && rayon::current_thread_index().is_some())
+}
+
+/// Installs, once, a panic hook that is silent for panics of ours (their message goes to the last
+/// error, via the payload) and hands every other panic to the hook that was there before, so that
+/// the host program's stderr is not written to.
+fn install_panic_hook() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !panic_is_ours() {
+                previous(info);
+            }
+        }));
+    });
+}
+
+/// Marks the calling thread as inside the boundary while it lives.
+struct InBoundary;
+
+impl InBoundary {
+    fn enter() -> Self {
+        install_panic_hook();
+        CALLS_IN_PROGRESS.fetch_add(1, Ordering::Relaxed);
+        CALLS_ON_THIS_THREAD.with(|c| c.set(c.get() + 1));
+        InBoundary
+    }
+}
+
+impl Drop for InBoundary {
+    fn drop(&mut self) {
+        CALLS_ON_THIS_THREAD.with(|c| c.set(c.get() - 1));
+        CALLS_IN_PROGRESS.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+/// The boundary of the release functions (`beltrami_*_free`): like [`boundary`] but without a
+/// status, and leaving the last error as it is, since a caller frees its handles after a failure
+/// and before reading the message.
+pub(crate) fn release(body: impl FnOnce()) {
+    let _inside = InBoundary::enter();
+    if let Err(payload) = catch_unwind(AssertUnwindSafe(body)) {
+        set_last_error(&format!(
+            "internal error (panic) while releasing a handle: {}",
+            panic_text(&*payload)
+        ));
+    }
+}
+
+/// The text of a panic's payload.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic payload".into())
+}
+
 /// The one boundary every entry point goes through: clears the last error, runs `body` under
-/// `catch_unwind`, and turns its outcome into a status (and message).
+/// `catch_unwind` (with the panic hook silent for it), and turns its outcome into a status (and
+/// message).
 pub(crate) fn boundary(body: impl FnOnce() -> FfiResult) -> beltrami_status {
     clear_last_error();
+    let _inside = InBoundary::enter();
     match catch_unwind(AssertUnwindSafe(body)) {
         Ok(Ok(())) => BELTRAMI_OK,
         Ok(Err(failure)) => {
@@ -145,12 +224,10 @@ pub(crate) fn boundary(body: impl FnOnce() -> FfiResult) -> beltrami_status {
             failure.status
         }
         Err(payload) => {
-            let text = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic payload".into());
-            set_last_error(&format!("internal error (panic): {text}"));
+            set_last_error(&format!(
+                "internal error (panic): {}",
+                panic_text(&*payload)
+            ));
             BELTRAMI_PANIC
         }
     }
@@ -197,43 +274,65 @@ fn check_size<T>(what: &str, len: usize) -> FfiResult {
     Ok(())
 }
 
-/// A caller's input buffer as a slice.
+/// Fails with `BELTRAMI_INVALID_LENGTH` unless `len` is `expected` (when given) and `len`
+/// elements of `T` fit in memory: checked before any slice is made of a caller's buffer, so that a
+/// wrong length is reported, never read or written past.
+fn check_buffer<T>(what: &str, len: usize, expected: Option<usize>) -> FfiResult {
+    if let Some(expected) = expected {
+        check_len(what, expected, len)?;
+    }
+    check_size::<T>(what, len)
+}
+
+/// A caller's input buffer as a slice, of `expected` elements when given.
 ///
 /// # Safety
 /// When non-NULL, `ptr` must point to `len` readable elements that stay valid and unchanged for `'a`.
-pub(crate) unsafe fn input<'a, T>(ptr: *const T, len: usize, what: &str) -> FfiResult<&'a [T]> {
+pub(crate) unsafe fn input<'a, T>(
+    ptr: *const T,
+    len: usize,
+    expected: Option<usize>,
+    what: &str,
+) -> FfiResult<&'a [T]> {
     non_null(ptr, what)?;
-    check_size::<T>(what, len)?;
+    check_buffer::<T>(what, len, expected)?;
     // SAFETY: non-NULL, aligned and sized as checked; validity is the caller's contract.
     Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
 }
 
-/// A caller's output buffer as a slice, or `None` for NULL (optional outputs and size queries).
+/// A caller's output buffer as a slice of `expected` elements, or `None` for NULL (optional
+/// outputs and size queries).
 ///
 /// # Safety
 /// When non-NULL, `ptr` must point to `len` writable elements, not aliased by any other argument.
 pub(crate) unsafe fn optional_output<'a, T>(
     ptr: *mut T,
     len: usize,
+    expected: usize,
     what: &str,
 ) -> FfiResult<Option<&'a mut [T]>> {
     if ptr.is_null() {
         return Ok(None);
     }
     non_null(ptr, what)?;
-    check_size::<T>(what, len)?;
+    check_buffer::<T>(what, len, Some(expected))?;
     // SAFETY: as for `input`, with exclusive access promised by the caller.
     Ok(Some(unsafe { std::slice::from_raw_parts_mut(ptr, len) }))
 }
 
-/// A caller's required output buffer.
+/// A caller's required output buffer of `expected` elements.
 ///
 /// # Safety
 /// As for [`optional_output`].
-pub(crate) unsafe fn output<'a, T>(ptr: *mut T, len: usize, what: &str) -> FfiResult<&'a mut [T]> {
+pub(crate) unsafe fn output<'a, T>(
+    ptr: *mut T,
+    len: usize,
+    expected: usize,
+    what: &str,
+) -> FfiResult<&'a mut [T]> {
     non_null(ptr, what)?;
     // SAFETY: forwarded contract.
-    unsafe { optional_output(ptr, len, what) }.map(|o| o.expect("checked non-NULL"))
+    unsafe { optional_output(ptr, len, expected, what) }.map(|o| o.expect("checked non-NULL"))
 }
 
 /// A borrowed handle.

@@ -2,10 +2,11 @@
 
 use std::ffi::{c_char, CStr};
 
-use super::beltrami_status;
+use super::beltrami_status::{self, BELTRAMI_INVALID_LENGTH};
 use super::mesh::{beltrami_mesh, invalid_option};
 use super::{
-    boundary, check_len, handle, input, non_null, optional_output, output, overlaps, FfiResult,
+    boundary, check_len, handle, input, non_null, optional_output, output, overlaps, release,
+    Failure, FfiResult,
 };
 use crate::curvature;
 use crate::operator::{self, gradient, Operator, Scheme};
@@ -154,6 +155,8 @@ pub unsafe extern "C" fn beltrami_scheme_from_name(
 /// An assembled operator (opaque): a sparse matrix and one status per vertex.
 pub struct beltrami_operator {
     pub(crate) op: Operator,
+    /// The [`beltrami_mesh::id`] of the mesh it was assembled on.
+    pub(crate) mesh_id: u64,
 }
 
 /// Assembles the Laplace–Beltrami operator of `scheme` on `mesh` (`N × N`). `alpha` is the
@@ -176,7 +179,11 @@ pub unsafe extern "C" fn beltrami_operator_new(
         non_null(out, "out")?;
         let scheme = scheme_from_raw(scheme, alpha)?;
         let op = operator::assemble(&mesh.mesh, &mesh.topology, scheme)?;
-        unsafe { *out = Box::into_raw(Box::new(beltrami_operator { op })) };
+        let op = beltrami_operator {
+            op,
+            mesh_id: mesh.id,
+        };
+        unsafe { *out = Box::into_raw(Box::new(op)) };
         Ok(())
     })
 }
@@ -209,7 +216,11 @@ pub unsafe extern "C" fn beltrami_gradient_new(
                 )))
             }
         };
-        unsafe { *out = Box::into_raw(Box::new(beltrami_operator { op })) };
+        let op = beltrami_operator {
+            op,
+            mesh_id: mesh.id,
+        };
+        unsafe { *out = Box::into_raw(Box::new(op)) };
         Ok(())
     })
 }
@@ -220,11 +231,10 @@ pub unsafe extern "C" fn beltrami_gradient_new(
 /// `op` must be NULL or a handle from `beltrami_operator_new`/`beltrami_gradient_new` not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn beltrami_operator_free(op: *mut beltrami_operator) {
-    let _ = boundary(|| {
+    release(|| {
         if !op.is_null() {
             drop(unsafe { Box::from_raw(op) });
         }
-        Ok(())
     });
 }
 
@@ -247,7 +257,7 @@ pub unsafe extern "C" fn beltrami_operator_dims(
             (cols, m.ncols(), "cols"),
             (nnz, m.nnz(), "nnz"),
         ] {
-            if let Some(o) = unsafe { optional_output(ptr, 1, what) }? {
+            if let Some(o) = unsafe { optional_output(ptr, 1, 1, what) }? {
                 o[0] = value;
             }
         }
@@ -274,18 +284,10 @@ pub unsafe extern "C" fn beltrami_operator_csr(
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
         let m = op.op.matrix();
-        let ro = unsafe { optional_output(row_offsets, row_offsets_len, "row_offsets") }?;
-        let ci = unsafe { optional_output(col_indices, col_indices_len, "col_indices") }?;
-        let va = unsafe { optional_output(values, values_len, "values") }?;
-        if let Some(o) = &ro {
-            check_len("row_offsets", m.row_offsets().len(), o.len())?;
-        }
-        if let Some(o) = &ci {
-            check_len("col_indices", m.nnz(), o.len())?;
-        }
-        if let Some(o) = &va {
-            check_len("values", m.nnz(), o.len())?;
-        }
+        let (rows, nnz) = (m.row_offsets().len(), m.nnz());
+        let ro = unsafe { optional_output(row_offsets, row_offsets_len, rows, "row_offsets") }?;
+        let ci = unsafe { optional_output(col_indices, col_indices_len, nnz, "col_indices") }?;
+        let va = unsafe { optional_output(values, values_len, nnz, "values") }?;
         if let Some(o) = ro {
             o.copy_from_slice(m.row_offsets());
         }
@@ -314,11 +316,9 @@ pub unsafe extern "C" fn beltrami_operator_apply(
 ) -> beltrami_status {
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
-        let f = unsafe { input(f, f_len, "f") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
         let m = op.op.matrix();
-        check_len("f", m.ncols(), f.len())?;
-        check_len("out", m.nrows(), out.len())?;
+        let f = unsafe { input(f, f_len, Some(m.ncols()), "f") }?;
+        let out = unsafe { output(out, out_len, m.nrows(), "out") }?;
         if overlaps(f, out) {
             return Err(invalid_option("f and out overlap"));
         }
@@ -341,11 +341,9 @@ pub unsafe extern "C" fn beltrami_operator_apply_vec3(
 ) -> beltrami_status {
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
-        let x = unsafe { input(x, x_len, "x") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
         let m = op.op.matrix();
-        check_len("x", 3 * m.ncols(), x.len())?;
-        check_len("out", 3 * m.nrows(), out.len())?;
+        let x = unsafe { input(x, x_len, Some(3 * m.ncols()), "x") }?;
+        let out = unsafe { output(out, out_len, 3 * m.nrows(), "out") }?;
         if overlaps(x, out) {
             return Err(invalid_option("x and out overlap"));
         }
@@ -360,7 +358,8 @@ pub unsafe extern "C" fn beltrami_operator_apply_vec3(
 
 /// One status per vertex (`N` values): below 16 the row is usable (0 = the scheme's formula;
 /// 1–6 fallbacks and `auto` choices), 16 and above the row is zero (16 boundary, 17 near boundary,
-/// 18 degenerate, 19 isolated).
+/// 18 degenerate, 19 isolated, 21 support too large: a two-ring scheme's ball of more than 2,048
+/// vertices).
 ///
 /// # Safety
 /// `op` must be a live handle; `out` must hold `out_len` bytes.
@@ -372,8 +371,7 @@ pub unsafe extern "C" fn beltrami_operator_vertex_status(
 ) -> beltrami_status {
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
-        check_len("out", op.op.status().len(), out.len())?;
+        let out = unsafe { output(out, out_len, op.op.status().len(), "out") }?;
         for (o, s) in out.iter_mut().zip(op.op.status()) {
             *o = *s as u8;
         }
@@ -388,8 +386,9 @@ pub unsafe extern "C" fn beltrami_operator_vertex_status(
 /// `gaussian` (`N`): angle defect over the mixed area (0 at boundary/degenerate vertices);
 /// `status` (`N`): the operator's vertex status (rows with status ≥ 16 give 0 curvature).
 ///
-/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator belongs to
-/// another mesh), `BELTRAMI_INVALID_OPTION` (a gradient operator).
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator was assembled
+/// on another mesh handle, or on this one before `beltrami_smooth`/`beltrami_fair_region` moved
+/// it), `BELTRAMI_INVALID_OPTION` (a gradient operator).
 ///
 /// # Safety
 /// `mesh` and `op` must be live handles; non-NULL outputs must hold their lengths.
@@ -410,6 +409,13 @@ pub unsafe extern "C" fn beltrami_curvature(
         check_len("n", nv, n)?;
         let m = op.op.matrix();
         check_len("operator columns", nv, m.ncols())?;
+        if op.mesh_id != mesh.id {
+            return Err(Failure::new(
+                BELTRAMI_INVALID_LENGTH,
+                "the operator was assembled on another mesh (or on this one before its positions \
+                 changed): assemble it on this mesh",
+            ));
+        }
         if m.nrows() != nv {
             return Err(invalid_option(format!(
                 "operator is {}×{}, not a Laplacian of this mesh (a gradient?)",
@@ -417,10 +423,10 @@ pub unsafe extern "C" fn beltrami_curvature(
                 m.ncols()
             )));
         }
-        let mean = unsafe { optional_output(mean, n, "mean") }?;
-        let mean_normal = unsafe { optional_output(mean_normal, 3 * n, "mean_normal") }?;
-        let gaussian = unsafe { optional_output(gaussian, n, "gaussian") }?;
-        let status = unsafe { optional_output(status, n, "status") }?;
+        let mean = unsafe { optional_output(mean, n, n, "mean") }?;
+        let mean_normal = unsafe { optional_output(mean_normal, 3 * n, 3 * n, "mean_normal") }?;
+        let gaussian = unsafe { optional_output(gaussian, n, n, "gaussian") }?;
+        let status = unsafe { optional_output(status, n, n, "status") }?;
         // Compute everything before writing anything.
         // One product Δx serves both the normal and the signed value.
         let hn = match (&mean, &mean_normal) {

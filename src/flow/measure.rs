@@ -2,7 +2,7 @@
 //! volume gradients (area-weighted normals), signed mean curvature from `Δx`, Willmore energy.
 
 use crate::geometry::{add, cross, dot, norm, scale, sub};
-use crate::mesh::TriMesh;
+use crate::mesh::{Topology, TriMesh};
 use crate::operator::Operator;
 
 /// Barycentric vertex areas: a third of the area of the faces around each vertex.
@@ -98,4 +98,25 @@ pub fn willmore_energy(h: &[f64], areas: &[f64], op: &Operator) -> f64 {
 /// Unit vertex normals (area-weighted) of `mesh`.
 pub fn unit_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
     crate::curvature::vertex_normals(mesh)
+}
+
+/// The mean length of the mesh's edges (each edge once; 0 without edges): the length scale of
+/// [`super::implicit_time_step`].
+pub fn mean_edge_length(mesh: &TriMesh, topology: &Topology) -> f64 {
+    let pos = mesh.positions();
+    let (mut sum, mut count) = (0.0, 0usize);
+    for i in 0..topology.vertex_count() {
+        for &j in topology.one_ring(i) {
+            // Each edge once, from its lower end (boundary edges are in both rings as well).
+            if (j as usize) > i {
+                sum += norm(sub(pos[j as usize], pos[i]));
+                count += 1;
+            }
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        sum / count as f64
+    }
 }

@@ -49,9 +49,19 @@
 //! [`Constraint::FixedBoundaryRing`] the fixed ring has valid rows, so `H` there comes from the
 //! surface and the result joins it with G¹ continuity.
 //!
+//! With [`StepControl::StabilityFraction`] every explicit step takes that fraction of its own
+//! bound (at most `dt`): the bound is estimated again before each step, since it shrinks as the flow
+//! makes triangles smaller.
+//!
+//! Willmore flow needs `H` and `K` as curvatures, so it refuses the schemes whose rows are not
+//! divided by a vertex area (the umbrellas and Polthier's):
+//! with them `H² − K` mixes units and the flow blows up in its first step.
+//!
 //! # Divergence guard
 //! An explicit step above the stability bound, a step producing a non-finite position, one moving a
-//! vertex by more than half the bounding-box diagonal, or one raising the energy (area; `∫H²dA` for
+//! vertex by more than half the bounding-box diagonal, one moving a vertex away from its neighbours'
+//! mean motion by more than [`LOCAL_JUMP`] times its mean edge length (a spike growing from one
+//! vertex, which the global tests miss on a large mesh), or one raising the energy (area; `∫H²dA` for
 //! Willmore) by more than 5 % (100 % for surface diffusion with held vertices, whose area may
 //! legitimately grow to meet G¹ data) stops with [`Error::Diverged`] naming the step and a suggested dt; the
 //! mesh is left at the last good positions. A progress callback returning `false` stops with
@@ -62,8 +72,9 @@ mod ordering;
 mod solver;
 mod step;
 
-pub use measure::{area, vertex_areas, volume, willmore_energy};
+pub use measure::{area, mean_edge_length, vertex_areas, volume, willmore_energy};
 pub use solver::{Factorization, SparseSolver};
+pub use step::LOCAL_JUMP;
 
 use crate::error::{Error, Result};
 use crate::mesh::{Topology, TriMesh};
@@ -140,6 +151,19 @@ pub enum Stepping {
     SemiImplicit,
 }
 
+/// How explicit steps choose their time step.
+#[non_exhaustive]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepControl {
+    /// Every step takes [`FlowOptions::dt`]; a step above the stability bound stops with
+    /// [`Error::Diverged`].
+    Fixed,
+    /// Every step takes `min(dt, fraction × bound)`, with the stability bound estimated again on
+    /// the current surface before the step (it shrinks as a flow makes triangles smaller). With
+    /// `0 < fraction ≤ 1` no explicit step exceeds the bound. Semi-implicit steps ignore it.
+    StabilityFraction(f64),
+}
+
 /// Which vertices are held besides the caller's.
 #[non_exhaustive]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -174,6 +198,8 @@ pub struct FlowOptions {
     pub preserve_volume: bool,
     /// Vertices held besides the caller's. Default: [`Constraint::Free`].
     pub constraint: Constraint,
+    /// How explicit steps choose their time step. Default: [`StepControl::Fixed`].
+    pub step_control: StepControl,
 }
 
 impl Default for FlowOptions {
@@ -187,6 +213,7 @@ impl Default for FlowOptions {
             adaptive: false,
             preserve_volume: false,
             constraint: Constraint::Free,
+            step_control: StepControl::Fixed,
         }
     }
 }
@@ -210,6 +237,8 @@ pub struct FlowReport {
     pub symbolic_factorizations: usize,
     /// Vertices held fixed in the last step (caller's, constraint's and invalid rows).
     pub held_fixed: usize,
+    /// The time step of each step taken ([`FlowOptions::dt`] unless [`StepControl`] adapted it).
+    pub time_steps: Vec<f64>,
 }
 
 /// Evolves `mesh` by the flow of `options`. `fixed` (one flag per vertex) holds vertices in place;
@@ -254,6 +283,25 @@ pub fn stable_time_step(mesh: &TriMesh, topology: &Topology, options: &FlowOptio
     Ok(step::explicit_bound(&state, options, &held, None))
 }
 
+/// The factor `c` of the default semi-implicit time step `dt = c·ℓ̄²` (`c·ℓ̄⁴` for the fourth-order
+/// flows), `ℓ̄` the mean edge length: [`implicit_time_step`].
+pub const IMPLICIT_DT_FACTOR: f64 = 1.0;
+
+/// A semi-implicit time step set by the mesh's own length scale: `IMPLICIT_DT_FACTOR · ℓ̄²` for
+/// the second-order flows, `IMPLICIT_DT_FACTOR · ℓ̄⁴` for the fourth-order ones, `ℓ̄` the mean edge
+/// length. A semi-implicit step is stable at any dt, so dt is chosen by what it removes: a step
+/// damps a wave of length `λ` on the surface by about `1/(1 + dt·(2π/λ)²)` (mean curvature flow),
+/// so this one all but removes noise at the scale of an edge and visibly smooths features a few
+/// edges wide, in a few steps, at any size of the mesh.
+pub fn implicit_time_step(mesh: &TriMesh, topology: &Topology, flow: Flow) -> f64 {
+    let l = mean_edge_length(mesh, topology);
+    if flow.is_fourth_order() {
+        IMPLICIT_DT_FACTOR * l * l * l * l
+    } else {
+        IMPLICIT_DT_FACTOR * l * l
+    }
+}
+
 /// [`evolve`] with vertices where `H` is prescribed as 0 (`h_zero`, fourth-order flows): the G⁰
 /// condition of fairing.
 pub(crate) fn evolve_with(
@@ -269,6 +317,26 @@ pub(crate) fn evolve_with(
         return Err(Error::InvalidOption {
             name: "dt",
             message: format!("must be positive and finite, got {}", options.dt),
+        });
+    }
+    if let StepControl::StabilityFraction(f) = options.step_control {
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(Error::InvalidOption {
+                name: "step_control",
+                message: format!("the fraction of the stability bound must be in (0, 1], got {f}"),
+            });
+        }
+    }
+    if options.flow == Flow::Willmore && !is_area_normalized(options.scheme) {
+        return Err(Error::InvalidOption {
+            name: "scheme",
+            message: format!(
+                "willmore flow needs a Δ scaled like the Laplace–Beltrami operator (rows divided by \
+                 a vertex area), so that H and H² − K are curvatures; the rows of {} are not \
+                 (its H has the wrong unit and the flow blows up at once): use meyer, desbrun, \
+                 mayer, fitting or auto",
+                options.scheme
+            ),
         });
     }
     let n = mesh.vertex_count();
@@ -299,6 +367,7 @@ pub(crate) fn evolve_with(
         factorization: None,
         symbolic_factorizations: 0,
         held_fixed: 0,
+        time_steps: Vec::new(),
     };
     // Surface diffusion decreases the area only without held vertices (with G¹ data on a rim the
     // patch may have to grow): there the guard allows the area to double in one step.
@@ -309,8 +378,17 @@ pub(crate) fn evolve_with(
     } else {
         0.05
     };
+    let lengths = step::LocalLengths::new(topology);
+    let mut step_options = options.clone();
     for k in 0..options.steps {
         let last_good = mesh.positions().to_vec();
+        step_options.dt = match (options.stepping, options.step_control) {
+            (Stepping::Explicit, StepControl::StabilityFraction(f)) => options
+                .dt
+                .min(f * step::explicit_bound(&state, options, &held, h_zero)),
+            _ => options.dt,
+        };
+        let options = &step_options;
         let (mut next, moving) = engine.step(mesh, &state, options, &held, h_zero, k)?;
         report.held_fixed = moving.iter().filter(|&&m| !m).count();
         let target = if options.preserve_volume {
@@ -328,7 +406,9 @@ pub(crate) fn evolve_with(
         } else {
             0.25 * options.dt
         };
-        if let Some(reason) = step::check_positions(&last_good, &next, diagonal) {
+        if let Some(reason) = step::check_positions(&last_good, &next, diagonal)
+            .or_else(|| lengths.check_local(&last_good, &next))
+        {
             return Err(Error::Diverged {
                 step: k,
                 reason,
@@ -372,6 +452,7 @@ pub(crate) fn evolve_with(
             None => state.energy = new_energy,
         }
         report.steps_taken = k + 1;
+        report.time_steps.push(options.dt);
         report.energy.push(state.energy);
         report.volume.push(volume(mesh.positions(), mesh.faces()));
         report.area.push(new_area);
@@ -382,6 +463,19 @@ pub(crate) fn evolve_with(
         }
     }
     Ok(report)
+}
+
+/// Whether the scheme's rows are divided by a vertex area, so that `Lx ≈ −2H n` in units of
+/// curvature: not the umbrellas (weights summing to one) nor Polthier's cotangents (no area).
+fn is_area_normalized(scheme: Scheme) -> bool {
+    !matches!(
+        scheme,
+        Scheme::UmbrellaUniform
+            | Scheme::UmbrellaArea
+            | Scheme::UmbrellaEdge { .. }
+            | Scheme::UmbrellaCot
+            | Scheme::Polthier
+    )
 }
 
 /// The caller's fixed vertices plus those of the constraint.

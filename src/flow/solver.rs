@@ -9,13 +9,12 @@
 //! pattern, or a Cholesky that finds the matrix not positive definite, triggers a new analysis.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::solvers::Solve;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymmetricOrdering,
 };
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Side};
 
@@ -47,7 +46,20 @@ const NESTED_DISSECTION_MIN: usize = 20_000;
 
 enum Symbolic {
     Llt(Box<SymbolicCholesky<usize>>),
-    Lu(SymbolicLu<usize>),
+    Lu(Box<SymbolicLu<usize>>),
+}
+
+/// How many parts faer's dense kernels split their work into: a number fixed here rather than the
+/// thread pool's size, since the split decides the order of the sums and so the last bits of the
+/// result. With it a flow gives the same bytes on any number of threads (the pool still runs the
+/// parts in parallel); the global setting still turns parallelism off.
+const PARALLEL_PARTS: usize = 8;
+
+fn parallelism() -> faer::Par {
+    match faer::get_global_parallelism() {
+        faer::Par::Seq => faer::Par::Seq,
+        _ => faer::Par::rayon(PARALLEL_PARTS),
+    }
 }
 
 // Boxing would save stack space for an object that exists once per solver: not worth the indirection.
@@ -55,7 +67,7 @@ enum Symbolic {
 enum Numeric {
     /// The values of `L`, laid out by the symbolic factorisation.
     Llt,
-    Lu(Lu<usize, f64>),
+    Lu(NumericLu<usize, f64>),
 }
 
 /// Factorises square sparse systems that share one pattern: symbolic analysis once, numeric
@@ -193,7 +205,8 @@ impl SparseSolver {
                 CholeskySymbolicParams::default(),
             )
             .map(|s| Symbolic::Llt(Box::new(s))),
-            Factorization::Lu => SymbolicLu::try_new(pattern).map(Symbolic::Lu),
+            Factorization::Lu => factorize_symbolic_lu(pattern, Default::default())
+                .map(|s| Symbolic::Lu(Box::new(s))),
         }
         .map_err(|e| Error::FactorizationFailed {
             message: format!("symbolic analysis: {e:?}"),
@@ -212,7 +225,7 @@ impl SparseSolver {
             &self.cols,
         );
         let mat = SparseColMatRef::new(pattern, values);
-        let par = faer::get_global_parallelism();
+        let par = parallelism();
         let numeric = match &self.symbolic {
             Some((_, Symbolic::Llt(s))) => {
                 self.l_values.clear();
@@ -231,9 +244,22 @@ impl SparseSolver {
                 .map(|_| Numeric::Llt)
                 .map_err(|e| format!("{e:?}"))
             }
-            Some((_, Symbolic::Lu(s))) => Lu::try_new_with_symbolic(s.clone(), mat)
-                .map(Numeric::Lu)
-                .map_err(|e| format!("{e:?}")),
+            Some((_, Symbolic::Lu(s))) => {
+                let mut numeric = NumericLu::new();
+                let req = s.factorize_numeric_lu_scratch::<f64>(par, Default::default());
+                grow(&mut self.scratch, req);
+                let done = s
+                    .factorize_numeric_lu::<f64>(
+                        &mut numeric,
+                        mat,
+                        par,
+                        MemStack::new(&mut self.scratch.0),
+                        Default::default(),
+                    )
+                    .map(|_| ())
+                    .map_err(|e| format!("{e:?}"));
+                done.map(|()| Numeric::Lu(numeric))
+            }
             None => Err("no symbolic factorisation".to_string()),
         }
         .map_err(|message| Error::FactorizationFailed { message })?;
@@ -260,7 +286,7 @@ impl SparseSolver {
                 let Some((_, Symbolic::Llt(s))) = &self.symbolic else {
                     unreachable!("a Cholesky factor has a Cholesky analysis")
                 };
-                let par = faer::get_global_parallelism();
+                let par = parallelism();
                 let mut scratch = MemBuffer::new(s.solve_in_place_scratch::<f64>(ncols, par));
                 LltRef::new(s, &self.l_values).solve_in_place_with_conj(
                     Conj::No,
@@ -270,7 +296,20 @@ impl SparseSolver {
                 );
             }
             // The stored pattern is CSC of Aᵀ, so A x = b is the transposed solve.
-            Some(Numeric::Lu(f)) => f.solve_transpose_in_place(b),
+            Some(Numeric::Lu(f)) => {
+                let Some((_, Symbolic::Lu(s))) = &self.symbolic else {
+                    unreachable!("an LU factor has an LU analysis")
+                };
+                let par = parallelism();
+                let mut scratch =
+                    MemBuffer::new(s.solve_transpose_in_place_scratch::<f64>(ncols, par));
+                LuRef::new_unchecked(s, f).solve_transpose_in_place_with_conj(
+                    Conj::No,
+                    b,
+                    par,
+                    MemStack::new(&mut scratch),
+                );
+            }
             None => {
                 return Err(Error::FactorizationFailed {
                     message: "solve before factorisation".into(),

@@ -452,6 +452,59 @@ pub(crate) fn restore_volume(
     }
 }
 
+/// The local test of the divergence guard: a step may move a vertex away from the mean motion of
+/// its neighbours by at most this many times its mean edge length. A smoothing step moves
+/// neighbours alike (a noisy vertex by a fraction of an edge); a spike growing from one vertex
+/// does not.
+pub const LOCAL_JUMP: f64 = 2.0;
+
+/// The local test of the divergence guard ([`LOCAL_JUMP`]) on a topology.
+pub(crate) struct LocalLengths<'a> {
+    topology: &'a Topology,
+}
+
+impl<'a> LocalLengths<'a> {
+    pub fn new(topology: &'a Topology) -> Self {
+        Self { topology }
+    }
+
+    /// The first vertex that moved from `old` to `new` away from its neighbours' mean motion by
+    /// more than [`LOCAL_JUMP`] times its mean edge length (at `old`), as a reason.
+    pub fn check_local(&self, old: &[[f64; 3]], new: &[[f64; 3]]) -> Option<String> {
+        use rayon::prelude::*;
+        let t = self.topology;
+        let ratio = |i: usize| {
+            let ring = t.one_ring(i);
+            if ring.is_empty() {
+                return 0.0;
+            }
+            let motion = |j: usize| sub(new[j], old[j]);
+            let (mut mean, mut h) = ([0.0; 3], 0.0);
+            for &j in ring {
+                mean = add(mean, motion(j as usize));
+                h += norm(sub(old[j as usize], old[i]));
+            }
+            let k = 1.0 / ring.len() as f64;
+            let away = norm(sub(motion(i), scale(mean, k)));
+            if away == 0.0 {
+                0.0
+            } else {
+                away / (h * k)
+            }
+        };
+        let worst = (0..old.len())
+            .into_par_iter()
+            .map(|i| (ratio(i), i))
+            .filter(|&(r, _)| r > LOCAL_JUMP)
+            .min_by_key(|&(_, i)| i)?;
+        Some(format!(
+            "vertex {} moved {:.3} times its mean edge length away from its neighbours' motion \
+             (a spike; the limit is {LOCAL_JUMP})",
+            worst.1, worst.0
+        ))
+    }
+}
+
 /// The position checks of the divergence guard: finite, and no jump larger than half the diagonal.
 pub(crate) fn check_positions(old: &[[f64; 3]], new: &[[f64; 3]], diagonal: f64) -> Option<String> {
     for (i, (p, q)) in old.iter().zip(new).enumerate() {
@@ -466,4 +519,48 @@ pub(crate) fn check_positions(old: &[[f64; 3]], new: &[[f64; 3]], diagonal: f64)
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    #[test]
+    fn the_local_guard_catches_one_vertex_leaving_its_neighbours() {
+        let mesh = shapes::icosphere(1.0, 3);
+        let topology = Topology::new(&mesh).unwrap();
+        let lengths = LocalLengths::new(&topology);
+        let old = mesh.positions().to_vec();
+        let ring = topology.one_ring(7);
+        let h = ring
+            .iter()
+            .map(|&j| norm(sub(old[j as usize], old[7])))
+            .sum::<f64>()
+            / ring.len() as f64;
+        // A rigid motion, a shrinking by a tenth and noise of a third of an edge pass.
+        let moved: Vec<[f64; 3]> = old
+            .iter()
+            .map(|&p| add(scale(p, 0.9), [5.0, 0.0, -3.0]))
+            .collect();
+        assert_eq!(lengths.check_local(&old, &moved), None);
+        let noisy: Vec<[f64; 3]> = old
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                add(
+                    p,
+                    scale([1.0, 0.5, -0.25], h / 3.0 * ((i % 3) as f64 - 1.0)),
+                )
+            })
+            .collect();
+        assert_eq!(lengths.check_local(&old, &noisy), None);
+        // One vertex pulled out by three edge lengths: a spike, named.
+        let mut spike = old.clone();
+        spike[7] = add(spike[7], scale(old[7], 3.0 * h));
+        let reason = lengths.check_local(&old, &spike).expect("caught");
+        assert!(reason.contains("vertex 7"), "{reason}");
+        // The global test alone misses it: far less than half the diagonal.
+        assert_eq!(check_positions(&old, &spike, 2.0 * 3f64.sqrt()), None);
+    }
 }
