@@ -30,6 +30,7 @@ non-contiguous one is rejected in Python before C sees it.
 """
 
 import ctypes
+import operator
 import os
 import sys
 import threading
@@ -321,6 +322,9 @@ def _triangles_array(triangles):
     t = np.asarray(triangles)
     if t.ndim != 2 or t.shape[1] != 3:
         raise ValueError("triangles must have shape (F, 3), got %r" % (t.shape,))
+    # Indices are never rounded: a float (or bool) array is refused, not truncated.
+    if t.size and t.dtype.kind not in "iu":
+        raise TypeError("triangles must hold integer indices, got dtype %s" % t.dtype)
     if t.size and (t.min() < 0 or t.max() > 0xFFFFFFFF):
         raise ValueError("triangle indices must fit in uint32")
     return np.ascontiguousarray(t, dtype=np.uint32)
@@ -329,10 +333,38 @@ def _triangles_array(triangles):
 def _mask_array(mask, n, what):
     if mask is None:
         return None
-    m = np.ascontiguousarray(mask).astype(np.uint8, copy=False).ravel()
+    m = np.asarray(mask).ravel()
+    if m.size and m.dtype.kind not in "biu":
+        raise TypeError("%s must hold booleans or integers, got dtype %s" % (what, m.dtype))
     if m.size != n:
         raise ValueError("%s has %d entries for %d vertices" % (what, m.size, n))
+    # Non-zero is set, whatever the integer type (no cast to uint8 first, where 256 would be 0).
     return np.ascontiguousarray(m != 0, dtype=np.uint8)
+
+
+_SIZE_MAX = 2 ** (8 * ctypes.sizeof(ctypes.c_size_t)) - 1
+
+
+def _count(value, what):
+    """A non-negative integer that fits in size_t; floats and bools are refused, not rounded."""
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError("%s must be an integer, got %r" % (what, value))
+    try:
+        v = operator.index(value)
+    except TypeError:
+        raise TypeError("%s must be an integer, got %r" % (what, value)) from None
+    if v < 0 or v > _SIZE_MAX:
+        raise ValueError("%s must be in 0..%d, got %d" % (what, _SIZE_MAX, v))
+    return v
+
+
+def _name(value, what):
+    """A name for the C side: a str without NUL (C would read only up to it)."""
+    if not isinstance(value, str):
+        raise TypeError("%s must be a str, got %r" % (what, value))
+    if "\0" in value:
+        raise ValueError("%s must not contain a NUL character, got %r" % (what, value))
+    return value.lower()
 
 
 class _Mesh:
@@ -388,7 +420,7 @@ class _Mesh:
 
 
 def _scheme_value(lib, scheme):
-    name = str(scheme).lower()
+    name = _name(scheme, "scheme")
     if "beltrami_scheme_from_name" in lib.fn:
         value = _enum()
         lib.check(lib.scheme_from_name(name.encode(), ctypes.byref(value)))
@@ -475,6 +507,7 @@ def _flow_options(lib, flow, scheme, alpha, steps, dt, implicit, adaptive, prese
     opts = FlowOptions()
     lib.check(lib.flow_options_default(ctypes.byref(opts)))
     if flow is not None:
+        flow = _name(flow, "flow")
         if flow not in FLOWS:
             raise BeltramiError(4, "unknown flow '%s'; known: %s" % (flow, ", ".join(FLOWS)))
         opts.flow = FLOWS.index(flow)
@@ -483,9 +516,7 @@ def _flow_options(lib, flow, scheme, alpha, steps, dt, implicit, adaptive, prese
     if alpha is not None:
         opts.alpha = float(alpha)
     if steps is not None:
-        if int(steps) < 0:
-            raise BeltramiError(4, "steps must not be negative")
-        opts.steps = int(steps)
+        opts.steps = _count(steps, "steps")
     if dt is not None:
         opts.dt = float(dt)
     if implicit is not None:
@@ -495,7 +526,7 @@ def _flow_options(lib, flow, scheme, alpha, steps, dt, implicit, adaptive, prese
     if preserve_volume is not None:
         opts.preserve_volume = 1 if preserve_volume else 0
     if continuity is not None:
-        c = str(continuity).lower()
+        c = _name(continuity, "continuity")
         if c not in _CONTINUITY:
             raise BeltramiError(4, "unknown continuity '%s'; known: g0, g1" % continuity)
         opts.continuity = _CONTINUITY.index(c)
@@ -529,7 +560,9 @@ class _Progress:
 
     def _call(self, step, total, _user):
         try:
-            return 0 if self.progress(int(step), int(total)) is not False else 1
+            # None (no return value) goes on; anything else by its truth, numpy booleans included.
+            result = self.progress(int(step), int(total))
+            return 0 if result is None or bool(result) else 1
         except BaseException as e:  # an exception must not unwind through C
             self.error = e
             return 1

@@ -70,18 +70,41 @@ def press_esc():
            "jobs %d, step %s of %s" % (len(jobs), jobs[0].step if jobs else "-", jobs[0].total if jobs else "-"))
     bpy.context.window_manager.windows[0].event_simulate(type="ESC", value="PRESS")
     bpy.context.window_manager.windows[0].event_simulate(type="ESC", value="RELEASE")
-    bpy.app.timers.register(after_esc, first_interval=2.0)
+    state["esc_at"] = time.time()
+    bpy.app.timers.register(wait_for_cancel, first_interval=0.1)
+
+
+# The cancel takes effect at the job's next step and the modal's next timer tick: fast on an idle
+# machine, much slower on a loaded one. Poll for the job's end instead of waiting a fixed time.
+CANCEL_DEADLINE = 120.0
+
+
+def wait_for_cancel():
+    if operators_module().RUNNING and time.time() - state["esc_at"] < CANCEL_DEADLINE:
+        return 0.1
+    after_esc()
+    return None
 
 
 def after_esc():
     unchanged = (harness.positions(state["obj"]) == state["p0"]).all()
     ended = not operators_module().RUNNING
     record("esc_cancels_and_leaves_mesh", bool(unchanged) and ended,
-           "mesh %s, job %s" % ("unchanged" if unchanged else "changed", "ended" if ended else "still running"))
+           "mesh %s, job %s after %.1f s" % ("unchanged" if unchanged else "changed",
+                                              "ended" if ended else "still running",
+                                              time.time() - state["esc_at"]))
     with bpy.context.temp_override(**view3d_override()):
         r = bpy.ops.mesh.beltrami_smooth("INVOKE_DEFAULT", flow="mcf", steps=3, dt=1e-3)
-    state["r2"] = r
-    bpy.app.timers.register(after_short, first_interval=3.0)
+    state["r2"], state["short_at"] = r, time.time()
+    bpy.app.timers.register(wait_for_short, first_interval=0.1)
+
+
+def wait_for_short():
+    if operators_module().RUNNING and time.time() - state["short_at"] < CANCEL_DEADLINE:
+        return 0.1
+    # The modal writes the mesh in the same call that ends the job.
+    after_short()
+    return None
 
 
 def after_short():
