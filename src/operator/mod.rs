@@ -45,6 +45,7 @@ pub(crate) mod sparse;
 pub mod umbrella;
 
 pub use mass::{MassKind, MassMatrix};
+pub use crate::mesh::two_ring::MAX_TWO_RING_SUPPORT;
 pub use sparse::SparseMatrix;
 
 use rayon::prelude::*;
@@ -236,6 +237,9 @@ pub enum VertexStatus {
     /// built on fans, the row's support reaches such a vertex; row is zero. The per-face schemes
     /// never give it: they have a natural row there.
     NonManifold = 20,
+    /// A two-ring scheme's support (the two-ring ball) has more than
+    /// [`MAX_TWO_RING_SUPPORT`] vertices (next to a vertex of very high valence); row is zero.
+    SupportTooLarge = 21,
 }
 
 impl VertexStatus {
@@ -259,6 +263,7 @@ impl VertexStatus {
             VertexStatus::Degenerate => "degenerate",
             VertexStatus::Isolated => "isolated",
             VertexStatus::NonManifold => "non-manifold",
+            VertexStatus::SupportTooLarge => "support-too-large",
         }
     }
 }
