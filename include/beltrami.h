@@ -182,6 +182,11 @@ typedef enum beltrami_flow {
    * Willmore flow ("willmore").
    */
   BELTRAMI_FLOW_WILLMORE = 3,
+  /**
+   * Fairing and hole filling only: the steady state `Δᵏx = 0` solved directly (k = 1, 2, 3 for
+   * G0, G1, G2), no time step; the default of `beltrami_fair_options_default`.
+   */
+  BELTRAMI_FLOW_STEADY_STATE = 4,
 } beltrami_flow;
 
 /**
@@ -196,6 +201,10 @@ typedef enum beltrami_continuity {
    * Tangent planes match too: the ring just outside the region stays fixed as well.
    */
   BELTRAMI_CONTINUITY_G1 = 1,
+  /**
+   * Curvature matches too (steady state only; a flow treats it as G1).
+   */
+  BELTRAMI_CONTINUITY_G2 = 2,
 } beltrami_continuity;
 
 /**
@@ -515,8 +524,9 @@ enum beltrami_status beltrami_flow_options_default(struct beltrami_flow_options 
 
 /**
  * Fills `*out` with the default options of `beltrami_fair_region` and `beltrami_fill_holes`
- * (those of the Rust `FairOptions`): surface diffusion with Meyer's operator, 20 semi-implicit
- * steps, `dt = 0` (chosen from the region's size), G1 continuity.
+ * (those of the Rust `FairOptions`): the steady state solved directly
+ * (`BELTRAMI_FLOW_STEADY_STATE`), G1 continuity; for a flow: Meyer's operator, 20 semi-implicit
+ * steps, `dt = 0` (chosen from each hole's size).
  *
  * # Safety
  * `out` must be writable.
@@ -568,6 +578,40 @@ enum beltrami_status beltrami_fair_region(struct beltrami_mesh *mesh,
 enum beltrami_status beltrami_fill_holes(const struct beltrami_mesh *mesh,
                                          const struct beltrami_flow_options *options,
                                          struct beltrami_mesh **out);
+
+/**
+ * Number of boundary loops (holes) of `mesh`, in the order `beltrami_fill_selected_holes` names
+ * them.
+ *
+ * # Safety
+ * `mesh` must be a live handle; `out` writable.
+ */
+enum beltrami_status beltrami_mesh_boundary_loop_count(const struct beltrami_mesh *mesh,
+                                                       size_t *out);
+
+/**
+ * Fills the holes listed in `holes` (`holes_len` boundary-loop indices; NULL: every hole), each
+ * on its own, giving a new mesh in `*out`; holes with more than `max_hole_vertices` vertices are
+ * skipped (0: no limit). `outcomes` (may be NULL) receives one `beltrami_hole_outcome` per hole
+ * filled or not, in the order of `holes` (or of the loops); it must then hold that many bytes. A
+ * hole that fails is left open and does not fail the call: the call fails only for bad
+ * arguments or a bad mesh, and then writes neither `*out` nor `outcomes`.
+ *
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_INVALID_OPTION` (a hole
+ * index that is not a loop, or named twice).
+ *
+ * # Safety
+ * `mesh` must be a live handle; `options` readable; `holes`, when non-NULL, `holes_len` readable
+ * integers; `outcomes`, when non-NULL, `outcomes_len` writable bytes; `out` writable.
+ */
+enum beltrami_status beltrami_fill_selected_holes(const struct beltrami_mesh *mesh,
+                                                  const struct beltrami_flow_options *options,
+                                                  const uint32_t *holes,
+                                                  size_t holes_len,
+                                                  size_t max_hole_vertices,
+                                                  uint8_t *outcomes,
+                                                  size_t outcomes_len,
+                                                  struct beltrami_mesh **out);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -1,11 +1,12 @@
-//! `beltrami fair`: fill every hole of a mesh with a patch faired by a geometric flow, joining the
-//! surface with G⁰ or G¹ continuity. Original vertices keep their index and position.
+//! `beltrami fair`: fill the holes of a mesh with patches that join the surface with G⁰, G¹ or G²
+//! continuity, by default the steady state `Δᵏx = 0` solved directly. Original vertices keep
+//! their index and position; each hole's outcome is printed.
 
 use std::path::PathBuf;
 
-use beltrami::fairing::{self, Continuity, FairOptions};
+use beltrami::fairing::{self, Continuity, FairOptions, Hole, HoleOutcome};
 use beltrami::flow::Flow;
-use beltrami::{Result, Topology};
+use beltrami::{Error, Result};
 
 /// Arguments of `beltrami fair`.
 #[derive(Debug, clap::Args)]
@@ -15,24 +16,32 @@ pub struct Args {
     /// Output mesh file (format from the extension).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// The fairing flow: sdf (surface diffusion), willmore (also mcf, amcf).
-    #[arg(long, default_value = "sdf")]
-    pub flow: String,
-    /// Continuity with the surrounding surface: g0 or g1.
+    /// Fair by one of the paper's flows (sdf, willmore, mcf, amcf) instead of solving the steady
+    /// state directly.
+    #[arg(long)]
+    pub flow: Option<String>,
+    /// Continuity with the surrounding surface: g0, g1 or g2.
     #[arg(long, default_value = "g1")]
     pub continuity: String,
-    /// Discretization of the Laplace–Beltrami operator.
-    #[arg(long, default_value = super::DEFAULT_SCHEME)]
+    /// Discretization of the Laplace–Beltrami operator of the flows (the steady state always
+    /// uses the cotangent Laplacian with the mixed-area mass, i.e. meyer).
+    #[arg(long, default_value = "meyer")]
     pub scheme: String,
     /// Exponent α of the `umbrella-edge` weights.
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
     pub alpha: f64,
-    /// Semi-implicit steps.
+    /// Semi-implicit steps of a flow.
     #[arg(long, default_value_t = 20)]
     pub steps: usize,
-    /// Time step (default: chosen from the size of the holes).
+    /// Time step of a flow (default: chosen from each hole's own size).
     #[arg(long)]
     pub dt: Option<f64>,
+    /// Fill only these holes (boundary loop indices, as `info` lists them), comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub holes: Vec<usize>,
+    /// Skip holes with more vertices than this.
+    #[arg(long)]
+    pub max_hole_vertices: Option<usize>,
     /// Write a before/after picture (PNG).
     #[arg(long)]
     pub png: Option<PathBuf>,
@@ -41,34 +50,54 @@ pub struct Args {
 /// Runs `beltrami fair`.
 pub fn run(args: Args) -> Result<()> {
     let mut options = FairOptions::default();
-    options.flow = Flow::from_name(&args.flow)?;
+    options.flow = args.flow.as_deref().map(Flow::from_name).transpose()?;
     options.continuity = Continuity::from_name(&args.continuity)?;
     options.scheme = super::parse_scheme(&args.scheme, args.alpha)?;
     options.steps = args.steps;
-    options.dt = args.dt.unwrap_or(0.0);
-    let mesh = super::load_mesh(Some(&args.mesh))?;
-    let holes = Topology::new(&mesh)?.boundary_loops().len();
-    let (mut filled, original) = fairing::initial_patch(&mesh)?;
-    if holes > 0 {
-        let topology = Topology::new(&filled)?;
-        let region: Vec<bool> = (0..filled.vertex_count()).map(|i| i >= original).collect();
-        let bar = super::smooth::progress_bar(options.steps);
-        bar.set_message(options.flow.name());
-        let result =
-            fairing::fair_region(&mut filled, &topology, &region, &options, &mut |k, _| {
-                bar.set_position(k as u64);
-                true
+    if let Some(dt) = args.dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::InvalidOption {
+                name: "dt",
+                message: format!("{dt}: the time step must be positive and finite"),
             });
-        bar.finish_and_clear();
-        result?;
+        }
+        options.dt = dt;
     }
+    options.max_hole_vertices = args.max_hole_vertices.unwrap_or(0);
+    let mesh = super::load_mesh(Some(&args.mesh))?;
+    let holes: Vec<Hole> = args.holes.iter().map(|&h| Hole::new(h)).collect();
+    let selection = (!holes.is_empty()).then_some(holes.as_slice());
+    let (filled, reports) = fairing::fill_holes_report(&mesh, selection, &options)?;
     beltrami::io::write(&args.output, &filled)?;
+    let mut count = 0;
+    for r in &reports {
+        match &r.outcome {
+            HoleOutcome::Filled {
+                new_vertices,
+                new_faces,
+                continuity,
+            } => {
+                count += 1;
+                println!(
+                    "hole {} ({} vertices): filled with {new_vertices} new vertices and {new_faces} faces at {continuity:?}",
+                    r.hole, r.vertices
+                );
+            }
+            HoleOutcome::Skipped(why) => {
+                println!("hole {} ({} vertices): skipped, {why}", r.hole, r.vertices)
+            }
+            HoleOutcome::Failed(why) => {
+                println!(
+                    "hole {} ({} vertices): NOT filled, {why}",
+                    r.hole, r.vertices
+                )
+            }
+        }
+    }
     println!(
-        "filled {holes} hole(s) with {} new vertices and {} new faces ({}, {:?}); wrote {}",
-        filled.vertex_count() - original,
-        filled.face_count() - mesh.face_count(),
-        options.flow.name(),
-        options.continuity,
+        "filled {count} of {} hole(s) ({}); wrote {}",
+        reports.len(),
+        options.flow.map_or("steady state", |f| f.name()),
         args.output.display()
     );
     if let Some(path) = &args.png {

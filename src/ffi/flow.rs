@@ -21,6 +21,9 @@ pub enum beltrami_flow {
     BELTRAMI_FLOW_SURFACE_DIFFUSION = 2,
     /// Willmore flow ("willmore").
     BELTRAMI_FLOW_WILLMORE = 3,
+    /// Fairing and hole filling only: the steady state `Δᵏx = 0` solved directly (k = 1, 2, 3 for
+    /// G0, G1, G2), no time step; the default of `beltrami_fair_options_default`.
+    BELTRAMI_FLOW_STEADY_STATE = 4,
 }
 
 /// How a faired region joins the fixed mesh.
@@ -31,6 +34,8 @@ pub enum beltrami_continuity {
     BELTRAMI_CONTINUITY_G0 = 0,
     /// Tangent planes match too: the ring just outside the region stays fixed as well.
     BELTRAMI_CONTINUITY_G1 = 1,
+    /// Curvature matches too (steady state only; a flow treats it as G1).
+    BELTRAMI_CONTINUITY_G2 = 2,
 }
 
 /// A `beltrami_flow` as it crosses the boundary (checked; see `RawScheme`).
@@ -76,6 +81,11 @@ pub type beltrami_progress_fn =
 fn flow_of(raw: RawFlow) -> FfiResult<Flow> {
     use beltrami_flow::*;
     Ok(match raw.0 {
+        v if v == BELTRAMI_FLOW_STEADY_STATE as u32 => {
+            return Err(invalid_option(
+                "BELTRAMI_FLOW_STEADY_STATE is for fairing and hole filling only",
+            ))
+        }
         v if v == BELTRAMI_FLOW_MEAN_CURVATURE as u32 => Flow::MeanCurvature,
         v if v == BELTRAMI_FLOW_AVERAGED_MEAN_CURVATURE as u32 => Flow::AveragedMeanCurvature,
         v if v == BELTRAMI_FLOW_SURFACE_DIFFUSION as u32 => Flow::SurfaceDiffusion,
@@ -93,6 +103,7 @@ fn continuity_of(raw: RawContinuity) -> FfiResult<Continuity> {
     Ok(match raw.0 {
         v if v == BELTRAMI_CONTINUITY_G0 as u32 => Continuity::G0,
         v if v == BELTRAMI_CONTINUITY_G1 as u32 => Continuity::G1,
+        v if v == BELTRAMI_CONTINUITY_G2 as u32 => Continuity::G2,
         v => {
             return Err(invalid_option(format!(
                 "continuity value {v} is not a beltrami_continuity"
@@ -119,6 +130,7 @@ fn continuity_to_raw(c: Continuity) -> RawContinuity {
     #[allow(unreachable_patterns)]
     let c = match c {
         Continuity::G0 => BELTRAMI_CONTINUITY_G0,
+        Continuity::G2 => BELTRAMI_CONTINUITY_G2,
         _ => BELTRAMI_CONTINUITY_G1,
     };
     RawContinuity(c as u32)
@@ -150,13 +162,19 @@ fn flow_options(o: &beltrami_flow_options) -> FfiResult<FlowOptions> {
 }
 
 fn fair_options(o: &beltrami_flow_options) -> FfiResult<FairOptions> {
-    let f = flow_options(o)?;
+    let steady = o.flow.0 == beltrami_flow::BELTRAMI_FLOW_STEADY_STATE as u32;
+    let mut raw = *o;
+    if steady {
+        raw.flow = flow_to_raw(Flow::SurfaceDiffusion);
+    }
+    let f = flow_options(&raw)?;
     Ok(FairOptions {
-        flow: f.flow,
+        flow: (!steady).then_some(f.flow),
         continuity: continuity_of(o.continuity)?,
         scheme: f.scheme,
         steps: f.steps,
         dt: f.dt,
+        ..FairOptions::default()
     })
 }
 
@@ -212,8 +230,9 @@ pub unsafe extern "C" fn beltrami_flow_options_default(
 }
 
 /// Fills `*out` with the default options of `beltrami_fair_region` and `beltrami_fill_holes`
-/// (those of the Rust `FairOptions`): surface diffusion with Meyer's operator, 20 semi-implicit
-/// steps, `dt = 0` (chosen from the region's size), G1 continuity.
+/// (those of the Rust `FairOptions`): the steady state solved directly
+/// (`BELTRAMI_FLOW_STEADY_STATE`), G1 continuity; for a flow: Meyer's operator, 20 semi-implicit
+/// steps, `dt = 0` (chosen from each hole's size).
 ///
 /// # Safety
 /// `out` must be writable.
@@ -225,7 +244,10 @@ pub unsafe extern "C" fn beltrami_fair_options_default(
         non_null(out, "out")?;
         let f = FairOptions::default();
         let options = beltrami_flow_options {
-            flow: flow_to_raw(f.flow),
+            flow: f.flow.map_or(
+                RawFlow(beltrami_flow::BELTRAMI_FLOW_STEADY_STATE as u32),
+                flow_to_raw,
+            ),
             scheme: scheme_to_c(f.scheme)?.into(),
             alpha: -1.0,
             steps: f.steps,
@@ -331,6 +353,103 @@ pub unsafe extern "C" fn beltrami_fill_holes(
         let options = fair_options(unsafe { handle(options, "options") }?)?;
         non_null(out, "out")?;
         let filled = beltrami_mesh::new(fairing::fill_holes(&mesh.mesh, &options)?)?;
+        unsafe { *out = Box::into_raw(Box::new(filled)) };
+        Ok(())
+    })
+}
+
+/// What became of one hole in `beltrami_fill_selected_holes`. The values are part of the ABI.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum beltrami_hole_outcome {
+    /// Closed by a patch.
+    BELTRAMI_HOLE_FILLED = 0,
+    /// Not attempted (longer than `max_hole_vertices`, or a lone triangle's own loop).
+    BELTRAMI_HOLE_SKIPPED = 1,
+    /// Attempted and left open as it was (no patch passed the checks).
+    BELTRAMI_HOLE_FAILED = 2,
+}
+
+/// Number of boundary loops (holes) of `mesh`, in the order `beltrami_fill_selected_holes` names
+/// them.
+///
+/// # Safety
+/// `mesh` must be a live handle; `out` writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_mesh_boundary_loop_count(
+    mesh: *const beltrami_mesh,
+    out: *mut usize,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        non_null(out, "out")?;
+        unsafe { *out = mesh.topology.boundary_loops().len() };
+        Ok(())
+    })
+}
+
+/// Fills the holes listed in `holes` (`holes_len` boundary-loop indices; NULL: every hole), each
+/// on its own, giving a new mesh in `*out`; holes with more than `max_hole_vertices` vertices are
+/// skipped (0: no limit). `outcomes` (may be NULL) receives one `beltrami_hole_outcome` per hole
+/// filled or not, in the order of `holes` (or of the loops); it must then hold that many bytes. A
+/// hole that fails is left open and does not fail the call: the call fails only for bad
+/// arguments or a bad mesh, and then writes neither `*out` nor `outcomes`.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_INVALID_OPTION` (a hole
+/// index that is not a loop, or named twice).
+///
+/// # Safety
+/// `mesh` must be a live handle; `options` readable; `holes`, when non-NULL, `holes_len` readable
+/// integers; `outcomes`, when non-NULL, `outcomes_len` writable bytes; `out` writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_fill_selected_holes(
+    mesh: *const beltrami_mesh,
+    options: *const beltrami_flow_options,
+    holes: *const u32,
+    holes_len: usize,
+    max_hole_vertices: usize,
+    outcomes: *mut u8,
+    outcomes_len: usize,
+    out: *mut *mut beltrami_mesh,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        let mut options = fair_options(unsafe { handle(options, "options") }?)?;
+        options.max_hole_vertices = max_hole_vertices;
+        non_null(out, "out")?;
+        let selection: Option<Vec<fairing::Hole>> = if holes.is_null() {
+            None
+        } else {
+            let list = unsafe { input(holes, holes_len, "holes") }?;
+            Some(
+                list.iter()
+                    .map(|&h| fairing::Hole::new(h as usize))
+                    .collect(),
+            )
+        };
+        let count = selection
+            .as_ref()
+            .map_or(mesh.topology.boundary_loops().len(), Vec::len);
+        let outcomes = unsafe { super::optional_output(outcomes, outcomes_len, "outcomes") }?;
+        if let Some(o) = &outcomes {
+            check_len("outcomes", count, o.len())?;
+        }
+        let (filled, reports) =
+            fairing::fill_holes_report(&mesh.mesh, selection.as_deref(), &options)?;
+        let filled = beltrami_mesh::new(filled)?;
+        if let Some(o) = outcomes {
+            for (slot, r) in o.iter_mut().zip(&reports) {
+                *slot = match r.outcome {
+                    fairing::HoleOutcome::Filled { .. } => {
+                        beltrami_hole_outcome::BELTRAMI_HOLE_FILLED
+                    }
+                    fairing::HoleOutcome::Skipped(_) => {
+                        beltrami_hole_outcome::BELTRAMI_HOLE_SKIPPED
+                    }
+                    fairing::HoleOutcome::Failed(_) => beltrami_hole_outcome::BELTRAMI_HOLE_FAILED,
+                } as u8;
+            }
+        }
         unsafe { *out = Box::into_raw(Box::new(filled)) };
         Ok(())
     })
