@@ -1,0 +1,71 @@
+//! Every scheme's assembly on small damaged meshes: no panic, no error once the topology is
+//! built, and the operator contract of `beltrami_fuzz::check_operator` (finite values, zero
+//! unusable rows, `L·1 = 0` on usable rows); curvature from each operator is finite.
+#![no_main]
+
+use arbitrary::Arbitrary;
+use beltrami::{assemble, curvature, Scheme, Topology};
+use beltrami_fuzz::{check_operator, SmallMesh};
+use libfuzzer_sys::fuzz_target;
+
+#[derive(Debug, Arbitrary)]
+struct Input {
+    mesh: SmallMesh,
+    /// The exponent α of the edge-length umbrella, in sixteenths.
+    alpha: i8,
+}
+
+fuzz_target!(|input: Input| {
+    let Some(mesh) = input.mesh.mesh() else {
+        return;
+    };
+    let Ok(topology) = Topology::new(&mesh) else {
+        return;
+    };
+    let mut schemes = Scheme::ALL.to_vec();
+    schemes.push(Scheme::UmbrellaEdge {
+        alpha: f64::from(input.alpha) / 16.0,
+    });
+    for scheme in schemes {
+        let op = assemble(&mesh, &topology, scheme)
+            .unwrap_or_else(|e| panic!("{scheme}: assembly failed on a valid topology: {e}"));
+        check_operator(&mesh, &op);
+        // Twice on one topology: Δᴬ and Δᴸ switch to the cached two-ring pattern the second time.
+        if matches!(scheme, Scheme::AveragedGradient | Scheme::LoopGradient) {
+            let again = assemble(&mesh, &topology, scheme).expect("second assembly");
+            assert_eq!(again.status(), op.status(), "{scheme}: statuses on reuse");
+            let (a, b) = (again.matrix(), op.matrix());
+            assert_eq!(
+                a.row_offsets(),
+                b.row_offsets(),
+                "{scheme}: pattern on reuse"
+            );
+            assert_eq!(
+                a.col_indices(),
+                b.col_indices(),
+                "{scheme}: pattern on reuse"
+            );
+            for (x, y) in a.values().iter().zip(b.values()) {
+                assert!(
+                    (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                    "{scheme}: values on reuse {x:e} vs {y:e}"
+                );
+            }
+        }
+        let h = curvature::mean_curvature(&mesh, &topology, &op)
+            .unwrap_or_else(|e| panic!("{scheme}: mean curvature: {e}"));
+        assert_eq!(h.len(), mesh.vertex_count());
+        assert!(
+            h.iter().all(|v| v.is_finite()),
+            "{scheme}: a mean curvature is not finite"
+        );
+        let hn = curvature::mean_curvature_normal(&mesh, &op).expect("lengths agree");
+        assert!(hn.iter().flatten().all(|v| v.is_finite()), "{scheme}: Hn");
+    }
+    let (k, usable) = curvature::gaussian_curvature(&mesh, &topology);
+    assert_eq!(k.len(), mesh.vertex_count());
+    assert_eq!(usable.len(), mesh.vertex_count());
+    for (i, (k, ok)) in k.iter().zip(&usable).enumerate() {
+        assert!(!ok || k.is_finite(), "K at v{i} is usable but {k}");
+    }
+});
