@@ -1,6 +1,7 @@
 //! Every scheme's assembly on small damaged meshes: no panic, no error once the topology is
 //! built, and the operator contract of `beltrami_fuzz::check_operator` (finite values, zero
-//! unusable rows, `L·1 = 0` on usable rows); curvature from each operator is finite.
+//! unusable rows, `L·1 = 0` on usable rows), Polthier's exact symmetry; curvature from each
+//! operator is finite.
 #![no_main]
 
 use arbitrary::Arbitrary;
@@ -30,6 +31,23 @@ fuzz_target!(|input: Input| {
         let op = assemble(&mesh, &topology, scheme)
             .unwrap_or_else(|e| panic!("{scheme}: assembly failed on a valid topology: {e}"));
         check_operator(&mesh, &op);
+        if scheme == Scheme::Polthier {
+            // ½(cot α + cot β) from bit-identical shared face quantities: exactly symmetric
+            // between usable rows.
+            let m = op.matrix();
+            for i in (0..mesh.vertex_count()).filter(|&i| op.is_valid(i)) {
+                let (cols, vals) = m.row(i);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    if op.is_valid(j as usize) {
+                        assert_eq!(
+                            v,
+                            m.get(j as usize, i),
+                            "polthier: L[{i}][{j}] ≠ L[{j}][{i}]"
+                        );
+                    }
+                }
+            }
+        }
         // Twice on one topology: Δᴬ and Δᴸ switch to the cached two-ring pattern the second time.
         if matches!(scheme, Scheme::AveragedGradient | Scheme::LoopGradient) {
             let again = assemble(&mesh, &topology, scheme).expect("second assembly");

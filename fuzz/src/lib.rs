@@ -175,7 +175,7 @@ pub fn take<'a, T: Arbitrary<'a>>(u: &mut Unstructured<'a>) -> Option<T> {
 
 /// The contract of every assembled Δ operator (see the crate's "Validity" conventions): `n × n`,
 /// one status per vertex, every stored value finite, unusable rows all zero, and on usable rows
-/// `L·1 = 0` up to rounding relative to the row's absolute sum.
+/// `L·1 = 0` up to rounding relative to the row's absolute sum (or to `1/R²` if larger).
 pub fn check_operator(mesh: &TriMesh, op: &Operator) {
     let n = mesh.vertex_count();
     let m = op.matrix();
@@ -199,8 +199,23 @@ pub fn check_operator(mesh: &TriMesh, op: &Operator) {
         );
         let abs: f64 = vals.iter().map(|v| v.abs()).sum();
         if op.is_valid(i) {
+            // A Δ row's entries are of order 1/R², R the radius of its support; a row far smaller
+            // than that (a rank-deficient fit) is judged against 1/R², not against its own noise.
+            let p = mesh.positions()[i];
+            let r2 = cols
+                .iter()
+                .map(|&j| {
+                    let q = mesh.positions()[j as usize];
+                    (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>()
+                })
+                .fold(0.0, f64::max);
+            let scale = if r2 > 0.0 && (1.0 / r2).is_finite() {
+                abs + 1.0 / r2
+            } else {
+                abs
+            };
             assert!(
-                l1[i].abs() <= ROW_SUM_TOLERANCE * abs,
+                l1[i].abs() <= ROW_SUM_TOLERANCE * scale,
                 "{name}: row {i} ({:?}) L·1 = {:e}, row |sum| {abs:e}",
                 op.status()[i],
                 l1[i]
