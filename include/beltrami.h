@@ -220,6 +220,30 @@ typedef struct beltrami_mesh beltrami_mesh;
 typedef struct beltrami_operator beltrami_operator;
 
 /**
+ * One connectivity defect of a mesh (see `beltrami_mesh_defects`).
+ */
+typedef struct beltrami_defect {
+  /**
+   * 1 non-manifold vertex, 2 non-manifold edge (three or more faces), 3 edge whose two faces
+   * traverse it the same way, 4 exact duplicate face (left out of every fan), 5 face repeating
+   * another with the opposite orientation.
+   */
+  uint8_t kind;
+  /**
+   * The vertex (1), the edge's lower end (2, 3), or the later face (4, 5).
+   */
+  uint64_t first;
+  /**
+   * The number of fans (1), the edge's higher end (2, 3), or the earlier face (4, 5).
+   */
+  uint64_t second;
+  /**
+   * The number of fans (1) or faces (2: on the edge; 3, 4, 5: two).
+   */
+  uint64_t count;
+} beltrami_defect;
+
+/**
  * Options of `beltrami_smooth`, `beltrami_fair_region` and `beltrami_fill_holes`. Start from
  * `beltrami_flow_options_default` and change what you need.
  */
@@ -279,6 +303,13 @@ extern "C" {
 const char *beltrami_version_string(void);
 
 /**
+ * The name of a vertex status (`beltrami_operator_vertex_status`): "valid", "reduced-basis",
+ * …, "non-manifold" (20); "unknown" for a value that is not one. The string is static; do not
+ * free it.
+ */
+const char *beltrami_vertex_status_name(uint8_t status);
+
+/**
  * The message of the last failed call on this thread, `""` when the last call succeeded.
  * The pointer stays valid until the next `beltrami_` call on the same thread; do not free it.
  */
@@ -292,11 +323,13 @@ enum beltrami_status beltrami_debug_panic(void);
 
 /**
  * Builds a mesh from `coords` (x0 y0 z0 x1 …, `3·N` values) and `indices` (counter-clockwise
- * triangles, `3·F` values), checking indices, finiteness, manifoldness and orientation.
- * On success `*out_mesh` receives a new handle.
+ * triangles, `3·F` values), checking indices and finiteness. Connectivity defects (non-manifold
+ * vertices and edges, faces that disagree in orientation, duplicate faces) are not refused: they
+ * are confined to the vertices they touch (status 20, non-manifold, in the fan-based operators)
+ * and listed by `beltrami_mesh_defects`. On success `*out_mesh` receives a new handle.
  *
  * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (a length not a multiple of 3),
- * `BELTRAMI_INVALID_MESH` (the message names the face, edge or vertex at fault).
+ * `BELTRAMI_INVALID_MESH` (the message names the face or vertex at fault).
  *
  * # Safety
  * `coords` and `indices` must point to `coords_len` and `indices_len` readable elements.
@@ -379,6 +412,49 @@ enum beltrami_status beltrami_mesh_one_rings(const struct beltrami_mesh *mesh,
                                              uint32_t *ring,
                                              size_t ring_len,
                                              size_t *out_ring_len);
+
+/**
+ * The mesh's connectivity defects, ordered by the vertex that found them. Two calls: with `out`
+ * NULL, `*out_count` receives their number; then pass `out` of that length.
+ *
+ * # Safety
+ * `mesh` must be a live handle; a non-NULL `out` must hold `out_len` elements; `out_count`
+ * must be writable.
+ */
+enum beltrami_status beltrami_mesh_defects(const struct beltrami_mesh *mesh,
+                                           struct beltrami_defect *out,
+                                           size_t out_len,
+                                           size_t *out_count);
+
+/**
+ * Writes 1 for non-manifold vertices (several fans, or an edge with three or more faces or with
+ * faces that disagree in orientation) and 0 for the others (`N` values).
+ *
+ * # Safety
+ * `mesh` must be a live handle; `out` must point to `out_len` writable bytes.
+ */
+enum beltrami_status beltrami_mesh_non_manifold_flags(const struct beltrami_mesh *mesh,
+                                                      uint8_t *out,
+                                                      size_t out_len);
+
+/**
+ * Orients every connected component of the triangles `indices` consistently (closed components
+ * outward), writing the triangles to `out_indices` (`3·F` values, the same faces, some with two
+ * corners swapped) and the number of faces turned to `*out_flipped`, and the number of components
+ * that cannot be oriented (left as they were) to `*out_non_orientable`.
+ *
+ * # Safety
+ * `coords`, `indices` and `out_indices` must hold their stated lengths; the out-pointers must be
+ * writable; `out_indices` must not overlap the inputs.
+ */
+enum beltrami_status beltrami_orient(const double *coords,
+                                     size_t coords_len,
+                                     const uint32_t *indices,
+                                     size_t indices_len,
+                                     uint32_t *out_indices,
+                                     size_t out_indices_len,
+                                     size_t *out_flipped,
+                                     size_t *out_non_orientable);
 
 /**
  * Parses a command-line scheme name ("meyer", "fitting-2ring", …) into `*out`.
@@ -482,8 +558,8 @@ enum beltrami_status beltrami_operator_apply_vec3(const struct beltrami_operator
 /**
  * One status per vertex (`N` values): below 16 the row is usable (0 = the scheme's formula;
  * 1–6 fallbacks and `auto` choices), 16 and above the row is zero (16 boundary, 17 near boundary,
- * 18 degenerate, 19 isolated, 21 support too large: a two-ring scheme's ball of more than 2,048
- * vertices).
+ * 18 degenerate, 19 isolated, 20 non-manifold, 21 support too large: a two-ring scheme's ball of
+ * more than 2,048 vertices). `beltrami_vertex_status_name` names them.
  *
  * # Safety
  * `op` must be a live handle; `out` must hold `out_len` bytes.

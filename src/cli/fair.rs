@@ -93,7 +93,8 @@ pub fn run(args: Args) -> Result<()> {
             HoleOutcome::Failed(why) => {
                 super::say!(
                     "hole {} ({} vertices): NOT filled, {why}",
-                    r.hole, r.vertices
+                    r.hole,
+                    r.vertices
                 )
             }
         }

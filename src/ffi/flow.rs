@@ -420,7 +420,7 @@ pub unsafe extern "C" fn beltrami_fill_selected_holes(
         let selection: Option<Vec<fairing::Hole>> = if holes.is_null() {
             None
         } else {
-            let list = unsafe { input(holes, holes_len, "holes") }?;
+            let list = unsafe { input(holes, holes_len, None, "holes") }?;
             Some(
                 list.iter()
                     .map(|&h| fairing::Hole::new(h as usize))
@@ -430,10 +430,8 @@ pub unsafe extern "C" fn beltrami_fill_selected_holes(
         let count = selection
             .as_ref()
             .map_or(mesh.topology.boundary_loops().len(), Vec::len);
-        let outcomes = unsafe { super::optional_output(outcomes, outcomes_len, "outcomes") }?;
-        if let Some(o) = &outcomes {
-            check_len("outcomes", count, o.len())?;
-        }
+        let outcomes =
+            unsafe { super::optional_output(outcomes, outcomes_len, count, "outcomes") }?;
         let (filled, reports) =
             fairing::fill_holes_report(&mesh.mesh, selection.as_deref(), &options)?;
         let filled = beltrami_mesh::new(filled)?;

@@ -242,8 +242,7 @@ pub unsafe extern "C" fn beltrami_mesh_defects(
         let mesh = unsafe { handle(mesh, "mesh") }?;
         non_null(out_count, "out_count")?;
         let defects = mesh.topology.defects();
-        if let Some(out) = unsafe { optional_output(out, out_len, "out") }? {
-            check_len("out", defects.len(), out.len())?;
+        if let Some(out) = unsafe { optional_output(out, out_len, defects.len(), "out") }? {
             for (o, d) in out.iter_mut().zip(defects) {
                 let (first, second, count) = d.elements();
                 *o = beltrami_defect {
@@ -272,8 +271,7 @@ pub unsafe extern "C" fn beltrami_mesh_non_manifold_flags(
 ) -> beltrami_status {
     boundary(|| {
         let mesh = unsafe { handle(mesh, "mesh") }?;
-        let out = unsafe { output(out, out_len, "out") }?;
-        check_len("out", mesh.mesh.vertex_count(), out.len())?;
+        let out = unsafe { output(out, out_len, mesh.mesh.vertex_count(), "out") }?;
         out.fill(0);
         for v in mesh.topology.non_manifold_vertices() {
             out[v] = 1;
@@ -304,10 +302,9 @@ pub unsafe extern "C" fn beltrami_orient(
     boundary(|| {
         non_null(out_flipped, "out_flipped")?;
         non_null(out_non_orientable, "out_non_orientable")?;
-        let coords = unsafe { input(coords, coords_len, "coords") }?;
-        let indices = unsafe { input(indices, indices_len, "indices") }?;
-        let out = unsafe { output(out_indices, out_indices_len, "out_indices") }?;
-        check_len("out_indices", indices.len(), out.len())?;
+        let coords = unsafe { input(coords, coords_len, None, "coords") }?;
+        let indices = unsafe { input(indices, indices_len, None, "indices") }?;
+        let out = unsafe { output(out_indices, out_indices_len, indices.len(), "out_indices") }?;
         let mesh = TriMesh::from_flat(coords, indices)?;
         let (oriented, report) = crate::mesh::repair::orient(&mesh);
         out.copy_from_slice(oriented.faces().as_flattened());

@@ -44,8 +44,8 @@ pub mod robust;
 pub(crate) mod sparse;
 pub mod umbrella;
 
-pub use mass::{MassKind, MassMatrix};
 pub use crate::mesh::two_ring::MAX_TWO_RING_SUPPORT;
+pub use mass::{MassKind, MassMatrix};
 pub use sparse::SparseMatrix;
 
 use rayon::prelude::*;
