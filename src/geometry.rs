@@ -43,16 +43,72 @@ pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// Area of the triangle `(a, b, c)`.
+/// Area of the triangle `(a, b, c)`; `+∞` when it exceeds `f64::MAX` (edges beyond about 1e154), `0` below about 1e-162.
 #[inline]
 pub fn triangle_area(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    if let Some(([a, b, c], unit)) = rescaled(a, b, c) {
+        return 0.5 * norm(cross(sub(b, a), sub(c, a))) * unit * unit;
+    }
     0.5 * norm(cross(sub(b, a), sub(c, a)))
+}
+
+/// Edge components whose fourth powers (the squared cross product in a doubled area) stay normal
+/// doubles: beyond these `dot`/`cross` over- or underflow and ratios of them (cotangents, the
+/// degeneracy test) are lost.
+const SAFE_EDGE_MIN: f64 = 1e-70;
+const SAFE_EDGE_MAX: f64 = 1e70;
+
+/// The triangle `(a, b, c)` moved to `a = 0` and scaled by a power of two so its largest edge
+/// component is in `[1, 2)`, with the length unit to scale results back (`edge = scaled · unit`);
+/// `None` when its edges are safe as they are, so ordinary meshes keep bit-identical results.
+///
+/// Powers of two scale exactly, so the scaled triangle is the same triangle up to one rounding of
+/// the translated corners; the first halving keeps `b − a` finite for corners near `±f64::MAX`.
+#[inline]
+fn rescaled(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Option<([[f64; 3]; 3], f64)> {
+    let largest = |v: [f64; 3]| v[0].abs().max(v[1].abs()).max(v[2].abs());
+    let (ab, ac) = (sub(b, a), sub(c, a));
+    let m = largest(ab).max(largest(ac)).max(largest(sub(c, b)));
+    if m < SAFE_EDGE_MAX && (m > SAFE_EDGE_MIN || m == 0.0) {
+        return None;
+    }
+    if !m.is_finite() && !(a.iter().chain(&b).chain(&c).all(|x| x.is_finite())) {
+        return None; // non-finite input: leave it to the plain formulas (NaN counts as degenerate)
+    }
+    let (ab, ac) = if m.is_finite() {
+        (ab, ac)
+    } else {
+        let h = |v: [f64; 3]| scale(v, 0.5);
+        (sub(h(b), h(a)), sub(h(c), h(a)))
+    };
+    let halved = if m.is_finite() { 1.0 } else { 2.0 };
+    let largest_edge =
+        |ab: [f64; 3], ac: [f64; 3]| largest(ab).max(largest(ac)).max(largest(sub(ac, ab)));
+    // Subnormal edges are first lifted, so the exponent below is read from a normal double.
+    let lift = 2f64.powi(600);
+    let (ab, ac, unlift) = if largest_edge(ab, ac) < f64::MIN_POSITIVE {
+        (scale(ab, lift), scale(ac, lift), 1.0 / lift)
+    } else {
+        (ab, ac, 1.0)
+    };
+    // e with 2^e ≤ m < 2^(e+1); the factor 2^-e applied in two halves so each stays a normal double.
+    let e = ((largest_edge(ab, ac).to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    let (e1, e2) = (e / 2, e - e / 2);
+    let down = |v: [f64; 3]| scale(scale(v, 2f64.powi(-e1)), 2f64.powi(-e2));
+    let unit = 2f64.powi(e1) * 2f64.powi(e2) * halved * unlift;
+    Some(([[0.0; 3], down(ab), down(ac)], unit))
 }
 
 /// Whether the triangle's doubled area is below `1e-14` times its longest edge squared: below that no
 /// cotangent, normal or gradient of it is trustworthy.
 #[inline]
 pub fn is_degenerate(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> bool {
+    // The test is a ratio, so it can be taken on the rescaled triangle when the squares would
+    // overflow (coordinates beyond about 1e154) or underflow.
+    let (a, b, c) = match rescaled(a, b, c) {
+        Some(([a, b, c], _)) => (a, b, c),
+        None => (a, b, c),
+    };
     let (ab, bc, ca) = (sub(b, a), sub(c, b), sub(a, c));
     // Plain comparisons, not `f64::max`: a squared length is never NaN (finite coordinates differ
     // by at most infinity), so `max`'s NaN handling would only cost instructions.
@@ -65,6 +121,10 @@ pub fn is_degenerate(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> bool {
 /// Cotangent of the angle at `apex` in the triangle `(apex, b, c)`.
 #[inline]
 pub fn cot_at(apex: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    if let Some(([apex, b, c], _)) = rescaled(apex, b, c) {
+        let (u, v) = (sub(b, apex), sub(c, apex));
+        return dot(u, v) / norm(cross(u, v));
+    }
     let (u, v) = (sub(b, apex), sub(c, apex));
     dot(u, v) / norm(cross(u, v))
 }
@@ -72,6 +132,10 @@ pub fn cot_at(apex: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
 /// Angle at `apex` in the triangle `(apex, b, c)`, in radians; robust for tiny and obtuse angles.
 #[inline]
 pub fn angle_at(apex: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    if let Some(([apex, b, c], _)) = rescaled(apex, b, c) {
+        let (u, v) = (sub(b, apex), sub(c, apex));
+        return norm(cross(u, v)).atan2(dot(u, v));
+    }
     let (u, v) = (sub(b, apex), sub(c, apex));
     norm(cross(u, v)).atan2(dot(u, v))
 }
@@ -98,6 +162,10 @@ pub fn mixed_area_at(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> f64 {
 /// Unit normal of the triangle `(a, b, c)` by the right-hand rule (zero for a degenerate one).
 #[inline]
 pub fn unit_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let (a, b, c) = match rescaled(a, b, c) {
+        Some(([a, b, c], _)) => (a, b, c),
+        None => (a, b, c),
+    };
     let n = cross(sub(b, a), sub(c, a));
     let l = norm(n);
     if l > 0.0 {

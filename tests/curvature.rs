@@ -257,3 +257,68 @@ fn gauss_bonnet_sum_of_angle_defects_is_two_pi_chi() {
         );
     }
 }
+
+/// Mean curvature is `1/length`: on the same mesh scaled by `s`, every row either gives `H/s` (to
+/// 1e-12 relative) or is [`beltrami::VertexStatus::Degenerate`] because the scheme's weights (1/area)
+/// or the powers of edge lengths behind them leave the doubles; no face of the scaled mesh is ever
+/// called degenerate ("zero area"), and between 1e-50 and 1e50 every row is valid.
+#[test]
+fn mean_curvature_scales_inversely_with_the_mesh_up_to_huge_coordinates() {
+    let base = shapes::jittered_torus(1.0, 0.4, 24, 16, 0.2, 7);
+    let t = Topology::new(&base).unwrap();
+    for scheme in [Scheme::Meyer, Scheme::Fitting] {
+        let op = assemble(&base, &t, scheme).unwrap();
+        let h = curvature::mean_curvature(&base, &t, &op).unwrap();
+        assert!(op.status().iter().all(|s| s.is_valid()));
+        for s in [
+            1e-300, 1e-200, 1e-100, 1e-50, 1e50, 1e100, 1e160, 1e200, 1e300,
+        ] {
+            let positions: Vec<[f64; 3]> =
+                base.positions().iter().map(|p| p.map(|x| x * s)).collect();
+            let scaled = beltrami::TriMesh::new(positions, base.faces().to_vec()).unwrap();
+            scaled
+                .check_geometry()
+                .unwrap_or_else(|e| panic!("scale {s:e}: {e}"));
+            // The area itself is s² times the base one: 0 or ∞ only where that leaves the doubles.
+            let area = curvature::surface_area(&scaled);
+            assert!(area > 0.0 || s < 1e-154, "scale {s:e}: area {area}");
+            let op = assemble(&scaled, &t, scheme).unwrap();
+            let hs = curvature::mean_curvature(&scaled, &t, &op).unwrap();
+            let mut valid = 0;
+            for (i, (&h0, &h1)) in h.iter().zip(&hs).enumerate() {
+                let status = op.status()[i];
+                if status.is_valid() {
+                    valid += 1;
+                    let relative = (h1 * s - h0).abs() / h0.abs();
+                    assert!(
+                        relative < 1e-12,
+                        "{scheme} scale {s:e} vertex {i}: H·s {} vs H {h0} ({relative:.2e})",
+                        h1 * s
+                    );
+                } else {
+                    assert_eq!(
+                        status,
+                        beltrami::VertexStatus::Degenerate,
+                        "{scheme} scale {s:e} vertex {i}"
+                    );
+                    assert_eq!(
+                        h1, 0.0,
+                        "{scheme} scale {s:e} vertex {i}: an invalid row gives 0"
+                    );
+                }
+            }
+            println!(
+                "{scheme} scale {s:e}: {valid} of {} rows valid ({:?})",
+                h.len(),
+                op.status().iter().find(|s| !s.is_valid())
+            );
+            if (1e-50..=1e50).contains(&s) {
+                assert_eq!(
+                    valid,
+                    h.len(),
+                    "{scheme} scale {s:e}: weights are representable"
+                );
+            }
+        }
+    }
+}

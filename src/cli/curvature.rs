@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use beltrami::io::Format;
-use beltrami::{assemble, curvature, Error, Result, Scheme, Topology};
+use beltrami::{assemble, curvature, Error, Result, Scheme, Topology, VertexStatus};
 
 use super::render;
 
@@ -138,6 +138,17 @@ pub fn run(args: Args) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if status_counts.contains_key(VertexStatus::Degenerate.name()) && mesh.check_geometry().is_ok()
+    {
+        // No face is degenerate, so the rows failed on scale: the weights (1/area, 1/h²) of a mesh
+        // with edges beyond about 1e±75 (or their fourth powers) leave the doubles.
+        let (lo, hi) = mesh.bounding_box();
+        let diagonal = beltrami::geometry::norm(beltrami::geometry::sub(hi, lo));
+        super::say!(
+            "note: no face is degenerate; the degenerate rows come from the mesh's scale (bounding box \
+             diagonal {diagonal:.3e}), at which the scheme's weights over- or underflow: rescale the mesh"
+        );
+    }
 
     if let Some(path) = &args.csv {
         super::write_output(path, |out| {

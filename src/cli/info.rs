@@ -19,7 +19,14 @@ pub fn run(args: Args) -> Result<()> {
     println!("faces {}", mesh.face_count());
     let area = beltrami::curvature::surface_area(&mesh);
     let (lo, hi) = mesh.bounding_box();
-    println!("area {area:.6e}");
+    if area.is_finite() {
+        println!("area {area:.6e}");
+    } else {
+        println!(
+            "area beyond {:.6e} (not representable as a double)",
+            f64::MAX
+        );
+    }
     println!(
         "bounding box [{:.4}, {:.4}, {:.4}] – [{:.4}, {:.4}, {:.4}]",
         lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]

@@ -92,7 +92,8 @@ pub(crate) fn fan_face(
         cross(sub(p, pb), sub(pa, pb))
     };
     let twice_area = dot(c, c).sqrt();
-    if !(twice_area > 1e-14 * l1.max(l2).max(l3)) {
+    // Infinite when the edges' fourth powers overflow: cotangents would come out zero.
+    if !(twice_area > 1e-14 * l1.max(l2).max(l3) && twice_area < f64::INFINITY) {
         return None;
     }
     let inv = 1.0 / twice_area;
@@ -227,8 +228,10 @@ pub(crate) fn fan_face_pair(
         e1[0] * e2[1] - e1[1] * e2[0],
     ];
     let twice_area = dot(normal, normal).sqrt();
-    // NaN compares false, so it is degenerate too.
-    let sound = twice_area.cmp_gt(f64x2::splat(1e-14) * l1.max(l2).max(l3));
+    // NaN compares false, so it is degenerate too; an infinite doubled area (edges beyond about
+    // 1e75, whose cross product squared overflows) would give zero cotangents, so it is refused.
+    let sound = twice_area.cmp_gt(f64x2::splat(1e-14) * l1.max(l2).max(l3))
+        & twice_area.cmp_lt(f64x2::splat(f64::INFINITY));
     if sound.move_mask() != 0b11 {
         return None;
     }
