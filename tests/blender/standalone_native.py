@@ -101,6 +101,44 @@ def inputs_are_checked_in_python():
 
 
 @test
+def coercions_are_refused_with_the_argument_named():
+    p, t = icosphere(1.0, 1)
+    n = len(p)
+
+    def refused(exc, needle, fn, *args, **kwargs):
+        try:
+            fn(*args, **kwargs)
+        except exc as e:
+            check(needle in str(e), "%s: message %r should name %r" % (exc.__name__, str(e), needle))
+        else:
+            raise AssertionError("%s(%r) accepted" % (fn.__name__, kwargs or args[2:]))
+
+    refused(TypeError, "triangles", native.curvature, p, t.astype(np.float64) + 0.4)
+    refused(ValueError, "steps", native.smooth, p, t, steps=2**64)
+    refused(ValueError, "steps", native.smooth, p, t, steps=-1)
+    refused(TypeError, "steps", native.smooth, p, t, steps=2.5)
+    refused(ValueError, "scheme", native.curvature, p, t, scheme="meyer\0x")
+    refused(TypeError, "scheme", native.curvature, p, t, scheme=7)
+    refused(TypeError, "fixed", native.smooth, p, t, steps=1, fixed=np.full(n, 0.5))
+    # A mask value of 256 pins its vertex (non-zero), as 1 does.
+    pinned = np.zeros(n, dtype=np.int64)
+    pinned[3] = 256
+    out = native.smooth(p, t, steps=1, dt=1e-3, fixed=pinned)
+    check((out[3] == p[3]).all(), "mask value 256 did not pin its vertex")
+    check(not (out[4] == p[4]).all(), "an unpinned vertex did not move")
+    # Callbacks returning numpy booleans or 0 cancel; None goes on.
+    for stop in (np.False_, 0, False):
+        try:
+            native.smooth(p, t, steps=5, dt=1e-4, progress=lambda step, total, stop=stop: stop)
+        except native.Cancelled:
+            pass
+        else:
+            raise AssertionError("progress returning %r did not cancel" % (stop,))
+    native.smooth(p, t, steps=2, dt=1e-4, progress=lambda step, total: None)
+    native.smooth(p, t, steps=2, dt=1e-4, progress=lambda step, total: np.True_)
+
+
+@test
 def missing_library_is_reported_not_a_crash():
     code = ("import sys; sys.path.insert(0, %r); from beltrami import native; "
             "print(native.available()); print(native.unavailable_reason())\n"
