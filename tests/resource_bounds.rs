@@ -9,16 +9,16 @@
 //! costs, and fails anything quadratic by a wide margin.
 //!
 //! Heap use is counted by the global allocator of this test binary, for the threads of the test
-//! being measured only: each test takes one lock and runs in its own two-thread rayon pool whose
-//! workers are the counted threads (so the per-thread scratch is the same on every machine, and
-//! the harness's threads are not counted). The allocator also refuses to let those threads hold more
+//! being measured only: each test takes one lock and runs in its own one-thread rayon pool whose
+//! worker is the counted thread (so allocations come in the same order on every run and machine,
+//! and the harness's threads are not counted). The allocator also refuses to let those threads hold more
 //! than [`HEAP_CAP`] at once, so a command that blows up aborts this binary instead of exhausting
 //! the machine.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicIsize, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use beltrami::fairing::{fill_holes, FairOptions};
 use beltrami::flow::{evolve, FlowOptions, Stepping};
@@ -138,22 +138,36 @@ struct Usage {
 
 static MEASURING: Mutex<()> = Mutex::new(());
 
-/// Runs each test body alone (see the module docs) in a two-thread pool.
+/// Runs each test body alone (see the module docs) in a one-thread pool.
 fn exclusive<T>(body: impl FnOnce() -> T + Send) -> T
 where
     T: Send,
 {
     let _alone = MEASURING.lock().unwrap_or_else(|e| e.into_inner());
+    let exited = Arc::new(AtomicUsize::new(0));
+    let on_exit = Arc::clone(&exited);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
+        .num_threads(THREADS)
         .start_handler(|_| COUNTED.with(|c| c.set(true)))
+        // A worker's thread-locals (the dense kernels' buffers) are freed after it exits, maybe
+        // while the next test measures: they must not count there.
+        .exit_handler(move |_| {
+            COUNTED.with(|c| c.set(false));
+            on_exit.fetch_add(1, Ordering::SeqCst);
+        })
         .build()
         .expect("a thread pool");
-    COUNTED.with(|c| c.set(true));
     let out = pool.install(body);
-    COUNTED.with(|c| c.set(false));
+    drop(pool);
+    while exited.load(Ordering::SeqCst) < THREADS {
+        std::thread::yield_now();
+    }
     out
 }
+
+/// Workers of each test's pool: one, so the order of allocations, and with it the peak, is the same
+/// on every run.
+const THREADS: usize = 1;
 
 /// Measures the heap use of `f` (call it inside [`exclusive`]). `f` runs once unmeasured first:
 /// the dense kernels under the sparse factorisations keep scratch buffers for the process's
