@@ -25,8 +25,8 @@ use crate::operator::Scheme;
 
 /// The cotangent stiffness matrix `C` of `mesh` (symmetric, negative semi-definite, `C·1 = 0`).
 ///
-/// Each face's weights are computed as libigl's `cotmatrix` computes them (squared edge lengths over
-/// the doubled area taken at the third corner), so the two agree to rounding even on needles.
+/// Each face's weights are computed as libigl's `cotmatrix` computes them (edge lengths, and the
+/// doubled area from them by Kahan's formula), so the two agree to rounding even on needles.
 pub fn cotan_stiffness(mesh: &TriMesh) -> SparseMatrix {
     let p = mesh.positions();
     let mut edges: Vec<(u32, u32, f64)> = Vec::with_capacity(3 * mesh.face_count());
@@ -41,19 +41,23 @@ pub fn cotan_stiffness(mesh: &TriMesh) -> SparseMatrix {
     laplacian_from_edges(mesh.vertex_count(), &edges)
 }
 
-/// `½ cot` of each corner of a face, or `None` when its area is zero (or not finite).
+/// `½ cot` of each corner of a face, or `None` when its area is zero (or not finite): libigl's
+/// `cotmatrix_entries`, with the doubled area from the edge lengths by Kahan's stable Heron formula.
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as degenerate
 pub(crate) fn face_half_cotangents(q: [[f64; 3]; 3]) -> Option<[f64; 3]> {
-    let l2 = [0, 1, 2].map(|k| {
-        let e = sub(q[(k + 1) % 3], q[(k + 2) % 3]);
-        dot(e, e)
-    });
-    let (r, s) = (sub(q[0], q[2]), sub(q[1], q[2]));
-    let twice_area = norm(cross(r, s));
+    let l = [0, 1, 2].map(|k| norm(sub(q[(k + 1) % 3], q[(k + 2) % 3])));
+    let mut s = l;
+    s.sort_unstable_by(|x, y| y.total_cmp(x));
+    let (a, b, c) = (s[0], s[1], s[2]);
+    let arg = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+    let twice_area = 2.0 * 0.25 * arg.sqrt();
     if !(twice_area > 0.0) || !twice_area.is_finite() {
         return None;
     }
-    Some([0, 1, 2].map(|k| (l2[(k + 1) % 3] + l2[(k + 2) % 3] - l2[k]) / twice_area / 4.0))
+    Some([0, 1, 2].map(|k| {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        (l[i] * l[i] + l[j] * l[j] - l[k] * l[k]) / twice_area / 4.0
+    }))
 }
 
 /// The mass matrix of `kind` on `mesh` (every face, whatever its connectivity).
