@@ -16,7 +16,7 @@
 //! `C` (libigl's weights would be infinite there); a needle adds its large, finite weights.
 
 use crate::error::{Error, Result};
-use crate::geometry::{cross, dot, norm, sub};
+use crate::geometry::{norm, sub};
 use crate::mesh::TriMesh;
 use crate::operator::intrinsic_delaunay::laplacian_from_edges;
 use crate::operator::mass::{mass_from_faces, MassKind, MassMatrix};
@@ -65,12 +65,14 @@ pub fn mass_matrix(mesh: &TriMesh, kind: MassKind) -> MassMatrix {
     let p = mesh.positions();
     let faces = mesh.faces().iter().map(|f| {
         let q = f.map(|v| p[v as usize]);
-        let l2 = [0, 1, 2].map(|k| {
-            let e = sub(q[(k + 2) % 3], q[(k + 1) % 3]);
-            dot(e, e)
-        });
-        let area = 0.5 * norm(cross(sub(q[1], q[0]), sub(q[2], q[0])));
-        (*f, l2, area)
+        // As libigl's massmatrix: edge lengths, and the area from them by Kahan's formula.
+        let l = [0, 1, 2].map(|k| norm(sub(q[(k + 2) % 3], q[(k + 1) % 3])));
+        let mut s = l;
+        s.sort_unstable_by(|x, y| y.total_cmp(x));
+        let (a, b, c) = (s[0], s[1], s[2]);
+        let arg = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+        let area = 0.25 * arg.max(0.0).sqrt();
+        (*f, l.map(|x| x * x), area)
     });
     mass_from_faces(mesh.vertex_count(), faces, kind)
 }
