@@ -192,7 +192,9 @@ fn lumped_masses_of_an_obtuse_triangle() {
     .unwrap();
     let get = |k| mass_matrix(&tri, k).diagonal().unwrap().to_vec();
     let area = 0.5;
-    assert_eq!(get(MassKind::Barycentric), vec![area / 3.0; 3]);
+    assert!(get(MassKind::Barycentric)
+        .iter()
+        .all(|m| (m - area / 3.0).abs() < 1e-15));
     let mixed = get(MassKind::Mixed);
     assert!((mixed[2] - area / 2.0).abs() < 1e-15 && (mixed[0] - area / 4.0).abs() < 1e-15);
     // Voronoi: corner 0 gets (|p0p1|² cot∠2 + |p0p2|² cot∠1)/8; cot∠2 = −3/4, cot∠1 = 2.
