@@ -701,9 +701,9 @@ fn flow_entry_points_check_their_options() {
     let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_INVALID_OPTION, "flow value 9");
     let mut bad = good;
-    bad.continuity = RawContinuity(2);
+    bad.continuity = RawContinuity(7);
     let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
-    expect(s, BELTRAMI_INVALID_OPTION, "continuity value 2");
+    expect(s, BELTRAMI_INVALID_OPTION, "continuity value 7");
     let mut bad = good;
     bad.dt = -1.0;
     let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };

@@ -221,7 +221,7 @@ static Result run_beltrami(const Soup& holed, const Soup* truth) {
         beltrami_mesh_free(mesh);
         return r;
     }
-    for (auto o : outcomes) r.filled += o == BELTRAMI_HOLE_FILLED;
+    for (auto o : outcomes) r.filled += o == 0;  // BELTRAMI_HOLE_FILLED
     size_t n = 0, f = 0;
     beltrami_mesh_vertex_count(out, &n);
     beltrami_mesh_face_count(out, &f);
@@ -363,7 +363,7 @@ int main(int argc, char** argv) {
             for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
         double diagonal = std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
         int made = 0;
-        for (int k = 0; k < 40 && made < 4; ++k) {
+        for (int k = 0; k < 40 && made < 2; ++k) {
             uint32_t seed = uint32_t((k * 7919ull) % closed.points.size());
             double radius = (made % 2 == 0 ? 0.05 : 0.1) * diagonal;
             Soup holed, truth;

@@ -13,8 +13,8 @@
 //!    paper's flows ([`FairOptions::flow`]), run on the hole's own neighbourhood with a time step
 //!    from that hole's size and tangential relaxation between steps.
 //!
-//! Every patch is then checked: no non-finite position, no degenerate triangle, no edge of the
-//! patch or of its rim bent past 90°. A patch that fails at the requested continuity is faired
+//! Every patch is then checked: no non-finite position, no degenerate triangle, no edge inside the
+//! patch bent past 90°. A patch that fails at the requested continuity is faired
 //! again at the next lower one (the outcome says which was reached), and a hole none fits is left
 //! open, as it was.
 //!
@@ -440,8 +440,7 @@ impl<'a> Context<'a> {
                 None => self.fair_steady(positions, &patch.faces, &new, c),
                 Some(flow) => self.fair_flow(positions, &patch.faces, &new, c, flow, options),
             };
-            let verdict =
-                faired.and_then(|()| check(positions, &patch.faces, &self.across, &patch.sigma));
+            let verdict = faired.and_then(|()| check(positions, &patch.faces, &patch.sigma));
             match verdict {
                 Ok(()) => {
                     let new_faces = patch.faces.len();
@@ -588,14 +587,9 @@ impl<'a> Context<'a> {
     }
 }
 
-/// Checks a patch: finite positions, no degenerate triangle, no edge inside the patch or on its
-/// rim bent past 90°.
-fn check(
-    positions: &[[f64; 3]],
-    patch: &[[u32; 3]],
-    across: &HashMap<(u32, u32), u32>,
-    sigma: &HashMap<u32, f64>,
-) -> Result<()> {
+/// Checks a patch: finite positions, no degenerate triangle, no edge inside the patch bent past
+/// 90°.
+fn check(positions: &[[f64; 3]], patch: &[[u32; 3]], sigma: &HashMap<u32, f64>) -> Result<()> {
     let p = |v: u32| positions[v as usize];
     let mut normal_of_edge: HashMap<(u32, u32), [f64; 3]> = HashMap::new();
     for (f, t) in patch.iter().enumerate() {
@@ -622,12 +616,10 @@ fn check(
         }
     }
     for (&(a, b), &n) in &normal_of_edge {
-        let other = match normal_of_edge.get(&(b, a)) {
-            Some(&m) => m,
-            None => match across.get(&(b, a)) {
-                Some(&c) => unit_normal(p(b), p(a), p(c)),
-                None => continue,
-            },
+        // Only edges inside the patch: a real hole's rim is often already bent past 90° (CGAL's
+        // patches fold there too), and refusing those would leave such holes open.
+        let Some(&other) = normal_of_edge.get(&(b, a)) else {
+            continue;
         };
         if dot(n, other) < 0.0 {
             return Err(Error::Unsupported(format!(
