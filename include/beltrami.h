@@ -146,6 +146,10 @@ typedef enum beltrami_scheme {
    * Per-vertex choice by the convergence theorems: "auto".
    */
   BELTRAMI_SCHEME_AUTO = 13,
+  /**
+   * The weighted quartic osculating jet on the two-ring: "jet".
+   */
+  BELTRAMI_SCHEME_JET = 14,
 } beltrami_scheme;
 
 /**

@@ -366,8 +366,8 @@ fn schemes_round_trip_through_names_and_bad_values_are_rejected() {
 
     let mesh = CMesh::new(&shapes::icosahedron(1.0));
     let mut op = null_mut();
-    let s = unsafe { beltrami_operator_new(mesh.0, RawScheme(14), -1.0, &mut op) };
-    expect(s, BELTRAMI_INVALID_OPTION, "scheme value 14");
+    let s = unsafe { beltrami_operator_new(mesh.0, RawScheme(15), -1.0, &mut op) };
+    expect(s, BELTRAMI_INVALID_OPTION, "scheme value 15");
     let s = unsafe {
         beltrami_operator_new(
             mesh.0,

@@ -8,13 +8,17 @@ use beltrami::{assemble, curvature, Error, Result, Scheme, Topology};
 
 use super::render;
 
+/// The default `--scheme` of `curvature`: the most accurate on irregular meshes
+/// (`scripts/compare-curvature`, docs/accuracy.md).
+pub const CURVATURE_SCHEME: &str = "jet";
+
 /// Arguments of `beltrami curvature`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Mesh file (OBJ, PLY, OFF, STL). Without it, a built-in torus (R = 1, r = 0.6, 4,608 vertices).
     pub mesh: Option<PathBuf>,
     /// Discretization of the Laplace–Beltrami operator (see `--scheme help` for the list).
-    #[arg(long, default_value = super::DEFAULT_SCHEME)]
+    #[arg(long, default_value = CURVATURE_SCHEME)]
     pub scheme: String,
     /// Exponent α of the `umbrella-edge` weights ‖p_i − p_j‖^α (Fujiwara: −1).
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
@@ -22,8 +26,10 @@ pub struct Args {
     /// Write the mesh as PLY with per-vertex `mean_curvature`, `gaussian_curvature`, `valid` and colours.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Write one CSV row per vertex: vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature
-    /// (hx..hz = the mean curvature normal ½Δx; mean_curvature = signed H = (κ₁+κ₂)/2).
+    /// Write one CSV row per vertex: vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature,
+    /// k1,k2,d1x,d1y,d1z,d2x,d2y,d2z (hx..hz = the mean curvature normal ½Δx; mean_curvature =
+    /// signed H = (κ₁+κ₂)/2; k1 ≥ k2 and their directions d1, d2 from the jet fit, whatever the
+    /// scheme, zero where it is invalid).
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Render the mesh shaded and coloured by mean curvature (blue < 0 < red) into a PNG.
@@ -122,15 +128,30 @@ pub fn run(args: Args) -> Result<()> {
         let mut out = std::io::BufWriter::new(file);
         writeln!(
             out,
-            "vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature"
+            "vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature,k1,k2,d1x,d1y,d1z,d2x,d2y,d2z"
         )
         .map_err(io_err)?;
+        let pc = beltrami::operator::jet::principal_curvatures(&mesh, &topology)?;
         for i in 0..mesh.vertex_count() {
             let kg = if k_valid[i] { k[i] } else { 0.0 };
+            let (d1, d2) = (pc.d1[i], pc.d2[i]);
             writeln!(
                 out,
-                "{i},{},{:e},{:e},{:e},{:e},{:e}",
-                valid[i] as u8, hn[i][0], hn[i][1], hn[i][2], h[i], kg
+                "{i},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                valid[i] as u8,
+                hn[i][0],
+                hn[i][1],
+                hn[i][2],
+                h[i],
+                kg,
+                pc.k1[i],
+                pc.k2[i],
+                d1[0],
+                d1[1],
+                d1[2],
+                d2[0],
+                d2[1],
+                d2[2]
             )
             .map_err(io_err)?;
         }

@@ -43,6 +43,8 @@ pub enum beltrami_scheme {
     BELTRAMI_SCHEME_FITTING_2RING = 12,
     /// Per-vertex choice by the convergence theorems: "auto".
     BELTRAMI_SCHEME_AUTO = 13,
+    /// The weighted quartic osculating jet on the two-ring: "jet".
+    BELTRAMI_SCHEME_JET = 14,
 }
 
 /// A discrete surface gradient (`3N × N` operator, rows `3i, 3i+1, 3i+2` = x, y, z at vertex `i`).
@@ -82,7 +84,7 @@ impl From<beltrami_gradient> for RawGradient {
     }
 }
 
-const SCHEMES: [(beltrami_scheme, Scheme); 14] = {
+const SCHEMES: [(beltrami_scheme, Scheme); 15] = {
     use beltrami_scheme::*;
     [
         (BELTRAMI_SCHEME_UMBRELLA_UNIFORM, Scheme::UmbrellaUniform),
@@ -102,6 +104,7 @@ const SCHEMES: [(beltrami_scheme, Scheme); 14] = {
         (BELTRAMI_SCHEME_FITTING, Scheme::Fitting),
         (BELTRAMI_SCHEME_FITTING_2RING, Scheme::Fitting2Ring),
         (BELTRAMI_SCHEME_AUTO, Scheme::Auto),
+        (BELTRAMI_SCHEME_JET, Scheme::Jet),
     ]
 };
 

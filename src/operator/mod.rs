@@ -27,6 +27,7 @@
 //! | `direct` | [`direct`] | Δᴰ (3.5)–(3.9) |
 //! | `fitting`, `fitting-2ring` | [`fitting`] | Δᶠ (3.11) |
 //! | `auto` | [`auto`] | per-vertex choice by the convergence theorems |
+//! | `jet` | [`jet`] | weighted osculating jet (Cazals–Pouget), not in the paper |
 
 pub mod auto;
 pub mod desbrun;
@@ -34,6 +35,7 @@ pub mod direct;
 pub mod fitting;
 pub mod gradient;
 pub mod indirect;
+pub mod jet;
 pub mod mayer;
 pub mod meyer;
 pub(crate) mod sparse;
@@ -81,11 +83,14 @@ pub enum Scheme {
     Fitting2Ring,
     /// Per vertex, an operator whose convergence theorem's conditions hold there: `auto`.
     Auto,
+    /// The Laplace–Beltrami operator of a weighted quartic osculating jet on the two-ring
+    /// (Cazals–Pouget): `jet`.
+    Jet,
 }
 
 impl Scheme {
     /// Every scheme, with Fujiwara's α = −1 for the edge-length umbrella.
-    pub const ALL: [Scheme; 14] = [
+    pub const ALL: [Scheme; 15] = [
         Scheme::UmbrellaUniform,
         Scheme::UmbrellaArea,
         Scheme::UmbrellaEdge { alpha: -1.0 },
@@ -100,6 +105,7 @@ impl Scheme {
         Scheme::Fitting,
         Scheme::Fitting2Ring,
         Scheme::Auto,
+        Scheme::Jet,
     ];
 
     /// The CLI name (`--scheme`).
@@ -119,6 +125,7 @@ impl Scheme {
             Scheme::Fitting => "fitting",
             Scheme::Fitting2Ring => "fitting-2ring",
             Scheme::Auto => "auto",
+            Scheme::Jet => "jet",
         }
     }
 
@@ -348,6 +355,7 @@ pub fn assemble(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<O
         Scheme::Fitting => fitting::fitting(mesh, topology),
         Scheme::Fitting2Ring => fitting::fitting_two_ring(mesh, topology),
         Scheme::Auto => auto::auto(mesh, topology),
+        Scheme::Jet => jet::jet(mesh, topology),
     }
 }
 

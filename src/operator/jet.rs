@@ -1,0 +1,550 @@
+//! `jet`: curvature and the Laplace–Beltrami operator of a weighted least-squares osculating jet —
+//! Cazals and Pouget, *Estimating differential quantities using polynomial fitting of osculating
+//! jets*, CAGD 22 (2005), the height-function fit of their Section 3 (equation (3): `z = J_{B,d}(x, y)`,
+//! the degree-`d` polynomial in a frame whose `z` is the estimated normal), by default of degree 4
+//! on the two-ring with a Gaussian distance kernel on the samples.
+//!
+//! # The fit at vertex `i`
+//! 1. Samples: `p_i` and its `rings`-ring (grown by up to two rings when it has fewer than
+//!    1.5 × the number of coefficients, e.g. a valence-3 vertex).
+//! 2. Frame: origin `p_i`, `z` along the area-weighted fan normal, coordinates divided by the mean
+//!    one-ring edge length `h` (so conditioning tests are scale-invariant).
+//! 3. Weighted least squares for `z = Σ c_m x^a y^b` (`a + b ≤ d`), weights
+//!    `ω = exp(−r²/(2σ²))`, `r` the distance to `p_i`, `σ = KERNEL_WIDTH · max r`.
+//! 4. Optionally ([`JetOptions::refit_normal`]), the frame is turned to the jet's normal at the
+//!    origin and step 3 repeated (their Section 4.2 "Monge basis"); it measured no better, since
+//!    step 5 is exact for any tilt, so it is off by default.
+//! 5. Curvature: the shape operator `S = G⁻¹B` of the graph `(x, y, z(x, y))` at the origin, with
+//!    `G` and `B` from the jet's first and second derivatives (exact for the graph, not assuming
+//!    `∇z = 0`). `k1 ≥ k2`, positive where the surface bends away from the normal (a sphere with
+//!    outward normals), `H = (k1 + k2)/2`, `K = k1·k2`.
+//!
+//! A degree-`d` jet of a smooth surface sampled at spacing `h` gives curvatures with error
+//! `O(h^{d−1})` (Cazals–Pouget, Theorem 2), whatever the mesh's connectivity: the fit sees only
+//! positions, so valence and diagonals do not enter it.
+//!
+//! # The Laplace–Beltrami row
+//! The same fit applied to a function `f` gives its jet `f̃`; the row is `Δf̃` at the origin on the
+//! fitted graph, `Δf = g^{ij}(∂ᵢⱼf − Γᵏᵢⱼ∂ₖf)` with `Γᵏᵢⱼ = g^{kl}⟨t_l, t_ij⟩` (the paper's (2.4),
+//! as Δᶠ's (3.11) uses it for its quadric). It is linear in `f`: `w_k = ω_k λᵀ M⁻¹ B(q_k)`, with
+//! `M = Σ ω B Bᵀ` and `λ` the functional taking the coefficients to `Δf̃(0)`. Rows sum to zero
+//! (`λ` ignores the constant) and `Δx = −2H n` for the jet's own `H` and normal.
+//!
+//! # Statuses
+//! - Boundary, isolated vertices and degenerate fans: the crate's usual statuses, zero rows.
+//! - A fit whose weighted normal equations are singular (reciprocal 1-norm condition below
+//!   [`crate::operator::fitting::MIN_RCOND`]) drops a degree: [`VertexStatus::ReducedBasis`].
+//!   When even the quadric is singular: [`VertexStatus::Degenerate`].
+//!
+//! # Cost
+//! O(support) per vertex plus two Cholesky factorisations of at most 15 × 15: O(N) in all,
+//! parallel over vertices, no per-vertex allocation.
+#![allow(clippy::needless_range_loop)]
+
+use std::cell::RefCell;
+
+use nalgebra::{SMatrix, SVector};
+use rayon::prelude::*;
+
+use crate::error::Result;
+use crate::geometry::{add, cross, dot, norm, scale, sub};
+use crate::mesh::{Topology, TriMesh};
+use crate::operator::fitting::MIN_RCOND;
+use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
+
+/// Width of the Gaussian kernel relative to the largest sample distance.
+pub const KERNEL_WIDTH: f64 = 0.4;
+
+/// How the jet is fitted. [`JetOptions::default`] is the measured choice (see `docs/accuracy.md`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JetOptions {
+    /// Polynomial degree, 2 to 4.
+    pub degree: usize,
+    /// Rings of samples around the vertex (grown where too few).
+    pub rings: usize,
+    /// Kernel width relative to the largest sample distance; `None` for equal weights.
+    pub kernel: Option<f64>,
+    /// Whether to refit in the frame of the jet's normal.
+    pub refit_normal: bool,
+}
+
+impl Default for JetOptions {
+    fn default() -> Self {
+        Self {
+            degree: 4,
+            rings: 2,
+            kernel: Some(KERNEL_WIDTH),
+            refit_normal: false,
+        }
+    }
+}
+
+/// Per-vertex principal curvatures as a struct of arrays (invalid vertices hold zeros; read
+/// `status`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PrincipalCurvatureField {
+    /// The larger principal curvature `κ₁`.
+    pub k1: Vec<f64>,
+    /// The smaller principal curvature `κ₂ ≤ κ₁`.
+    pub k2: Vec<f64>,
+    /// Mean curvature `H = (κ₁ + κ₂)/2`.
+    pub mean: Vec<f64>,
+    /// Gaussian curvature `K = κ₁κ₂`.
+    pub gaussian: Vec<f64>,
+    /// Unit direction of `κ₁`, tangent to the fit.
+    pub d1: Vec<[f64; 3]>,
+    /// Unit direction of `κ₂`: `normal × d1`.
+    pub d2: Vec<[f64; 3]>,
+    /// Unit normal of the fit (on the side of the mesh's orientation).
+    pub normal: Vec<[f64; 3]>,
+    /// How each vertex's fit was obtained.
+    pub status: Vec<VertexStatus>,
+}
+
+const MAX_COEFFS: usize = 15;
+type Coeffs = SVector<f64, MAX_COEFFS>;
+type Normal = SMatrix<f64, MAX_COEFFS, MAX_COEFFS>;
+
+fn coefficient_count(degree: usize) -> usize {
+    (degree + 1) * (degree + 2) / 2
+}
+
+/// Monomials `x^a y^b`, by total degree then falling `a`; unused slots zero.
+#[inline]
+fn monomials(x: f64, y: f64, degree: usize) -> Coeffs {
+    let mut b = Coeffs::zeros();
+    let mut k = 0;
+    let mut xp = [1.0; 5];
+    let mut yp = [1.0; 5];
+    for e in 1..=degree {
+        xp[e] = xp[e - 1] * x;
+        yp[e] = yp[e - 1] * y;
+    }
+    for total in 0..=degree {
+        for a in (0..=total).rev() {
+            b[k] = xp[a] * yp[total - a];
+            k += 1;
+        }
+    }
+    b
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    d: [f64; 3],
+    col: u32,
+}
+
+#[derive(Default)]
+struct Scratch {
+    marks: Vec<bool>,
+    ring: Vec<u32>,
+    samples: Vec<Sample>,
+    /// Per sample: the monomials and the weight, in the final frame.
+    rows: Vec<(Coeffs, f64)>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// The fitted jet at one vertex, in the final frame.
+struct VertexFit {
+    e1: [f64; 3],
+    e2: [f64; 3],
+    n: [f64; 3],
+    h: f64,
+    /// Jet of the height, scaled coordinates.
+    c: Coeffs,
+    /// Inverse of the weighted normal matrix (unused block zero).
+    minv: Normal,
+    reduced: bool,
+}
+
+fn gather(topology: &Topology, i: usize, options: &JetOptions, s: &mut Scratch, pos: &[[f64; 3]]) {
+    if s.marks.len() != topology.vertex_count() {
+        s.marks = vec![false; topology.vertex_count()];
+    }
+    let need = coefficient_count(options.degree) * 3 / 2;
+    let mut rings = options.rings.max(1);
+    loop {
+        topology.k_ring(i, rings, &mut s.marks, &mut s.ring);
+        if s.ring.len() + 1 >= need || rings >= options.rings.max(1) + 2 {
+            break;
+        }
+        rings += 1;
+    }
+    s.samples.clear();
+    s.samples.push(Sample {
+        d: [0.0; 3],
+        col: i as u32,
+    });
+    let p = pos[i];
+    for &j in &s.ring {
+        s.samples.push(Sample {
+            d: sub(pos[j as usize], p),
+            col: j,
+        });
+    }
+}
+
+/// Solves the weighted fit of the heights in frame `(e1, e2, n)`; `None` when singular.
+fn solve_in_frame(
+    s: &mut Scratch,
+    frame: ([f64; 3], [f64; 3], [f64; 3]),
+    inv_h: f64,
+    degree: usize,
+    kernel: Option<f64>,
+) -> Option<(Coeffs, Normal)> {
+    let (e1, e2, n) = frame;
+    let ncoef = coefficient_count(degree);
+    let rmax2 = s
+        .samples
+        .iter()
+        .map(|q| dot(q.d, q.d))
+        .fold(0.0f64, f64::max)
+        * inv_h
+        * inv_h;
+    let inv_two_sigma2 = kernel.map(|w| 1.0 / (2.0 * w * w * rmax2.max(1e-300)));
+    let mut m = Normal::zeros();
+    let mut rhs = Coeffs::zeros();
+    s.rows.clear();
+    for q in &s.samples {
+        let d = scale(q.d, inv_h);
+        let (x, y, z) = (dot(d, e1), dot(d, e2), dot(d, n));
+        let w = inv_two_sigma2.map_or(1.0, |k| (-(dot(d, d)) * k).exp());
+        let b = monomials(x, y, degree);
+        m.ger(w, &b, &b, 1.0);
+        rhs.axpy(w * z, &b, 1.0);
+        s.rows.push((b, w));
+    }
+    if s.samples.len() < ncoef {
+        return None;
+    }
+    for k in ncoef..MAX_COEFFS {
+        m[(k, k)] = 1.0;
+    }
+    let inv = m.cholesky()?.inverse();
+    let rcond = 1.0 / (norm1(&m, ncoef) * norm1(&inv, ncoef));
+    if !(rcond >= MIN_RCOND) {
+        return None;
+    }
+    let mut inv = inv;
+    for k in ncoef..MAX_COEFFS {
+        inv[(k, k)] = 0.0;
+    }
+    Some((inv * rhs, inv))
+}
+
+fn norm1(m: &Normal, n: usize) -> f64 {
+    (0..n)
+        .map(|c| (0..n).map(|r| m[(r, c)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+fn tangent_frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let seed = if n[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else if n[1].abs() < 0.6 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let t = sub(seed, scale(n, dot(seed, n)));
+    let e1 = scale(t, 1.0 / norm(t));
+    (e1, cross(n, e1))
+}
+
+fn fit_vertex(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    options: &JetOptions,
+    s: &mut Scratch,
+) -> std::result::Result<VertexFit, VertexStatus> {
+    if let Some(status) = one_ring_status(mesh, topology, i) {
+        return Err(status);
+    }
+    let pos = mesh.positions();
+    let ring = topology.one_ring(i);
+    let m = ring.len();
+    let p = pos[i];
+    let at = |k: usize| pos[ring[k % m] as usize];
+    let mut nn = [0.0; 3];
+    let mut h = 0.0;
+    for k in 0..m {
+        nn = add(nn, cross(sub(at(k), p), sub(at(k + 1), p)));
+        h += norm(sub(at(k), p));
+    }
+    h /= m as f64;
+    let l = norm(nn);
+    if !(l > 0.0) || !(h > 0.0) {
+        return Err(VertexStatus::Degenerate);
+    }
+    let mut n = scale(nn, 1.0 / l);
+    let inv_h = 1.0 / h;
+    gather(topology, i, options, s, pos);
+    let top = options.degree.clamp(2, 4);
+    for degree in (2..=top).rev() {
+        let (mut e1, mut e2) = tangent_frame(n);
+        let Some((mut c, mut minv)) = solve_in_frame(s, (e1, e2, n), inv_h, degree, options.kernel)
+        else {
+            continue;
+        };
+        if options.refit_normal {
+            let w = (1.0 + c[1] * c[1] + c[2] * c[2]).sqrt();
+            let n2 = scale(add(n, add(scale(e1, -c[1]), scale(e2, -c[2]))), 1.0 / w);
+            let (f1, f2) = tangent_frame(n2);
+            match solve_in_frame(s, (f1, f2, n2), inv_h, degree, options.kernel) {
+                Some((c2, m2)) => {
+                    (e1, e2, n, c, minv) = (f1, f2, n2, c2, m2);
+                }
+                None => {
+                    // Keep the first fit, but its rows need the first frame's monomials again.
+                    solve_in_frame(s, (e1, e2, n), inv_h, degree, options.kernel);
+                }
+            }
+        }
+        return Ok(VertexFit {
+            e1,
+            e2,
+            n,
+            h,
+            c,
+            minv,
+            reduced: degree < top,
+        });
+    }
+    Err(VertexStatus::Degenerate)
+}
+
+/// First and second derivatives of the height at the origin: `(zx, zy, zxx, zxy, zyy)`.
+#[inline]
+fn derivatives(c: &Coeffs) -> (f64, f64, f64, f64, f64) {
+    (c[1], c[2], 2.0 * c[3], c[4], 2.0 * c[5])
+}
+
+/// One vertex's principal curvatures (physical units) from its fit.
+struct Principal {
+    k1: f64,
+    k2: f64,
+    d1: [f64; 3],
+    d2: [f64; 3],
+    normal: [f64; 3],
+}
+
+fn principal(fit: &VertexFit) -> Principal {
+    let (zx, zy, zxx, zxy, zyy) = derivatives(&fit.c);
+    let (g11, g12, g22) = (1.0 + zx * zx, zx * zy, 1.0 + zy * zy);
+    let det = g11 * g22 - g12 * g12;
+    let (gi11, gi12, gi22) = (g22 / det, -g12 / det, g11 / det);
+    let w = det.sqrt();
+    let (b11, b12, b22) = (-zxx / w, -zxy / w, -zyy / w);
+    let (s11, s12, s21, s22) = (
+        gi11 * b11 + gi12 * b12,
+        gi11 * b12 + gi12 * b22,
+        gi12 * b11 + gi22 * b12,
+        gi12 * b12 + gi22 * b22,
+    );
+    let half = 0.5 * (s11 + s22);
+    let disc = (0.25 * (s11 - s22) * (s11 - s22) + s12 * s21)
+        .max(0.0)
+        .sqrt();
+    let (k1, k2) = (half + disc, half - disc);
+    let t1 = add(fit.e1, scale(fit.n, zx));
+    let t2 = add(fit.e2, scale(fit.n, zy));
+    let normal = scale(
+        add(fit.n, add(scale(fit.e1, -zx), scale(fit.e2, -zy))),
+        1.0 / w,
+    );
+    let va = [s12, k1 - s11];
+    let vb = [k1 - s22, s21];
+    let v = if va[0].hypot(va[1]) >= vb[0].hypot(vb[1]) {
+        va
+    } else {
+        vb
+    };
+    let d = add(scale(t1, v[0]), scale(t2, v[1]));
+    let dl = norm(d);
+    let d1 = if dl > 1e-300 && v[0].hypot(v[1]) > 1e-12 * (s11.abs() + s22.abs() + 1e-300) {
+        scale(d, 1.0 / dl)
+    } else {
+        // Umbilic: every direction is principal.
+        scale(t1, 1.0 / norm(t1))
+    };
+    let inv_h = 1.0 / fit.h;
+    Principal {
+        k1: k1 * inv_h,
+        k2: k2 * inv_h,
+        d1,
+        d2: cross(normal, d1),
+        normal,
+    }
+}
+
+fn status_of(fit: &VertexFit) -> VertexStatus {
+    if fit.reduced {
+        VertexStatus::ReducedBasis
+    } else {
+        VertexStatus::Valid
+    }
+}
+
+/// Principal curvatures, directions and normals of the jet at every vertex, with
+/// [`JetOptions::default`].
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+///
+/// # Examples
+/// ```
+/// use beltrami::{operator::jet, Topology};
+/// let mesh = beltrami::shapes::icosphere(2.0, 3);
+/// let topology = Topology::new(&mesh)?;
+/// let pc = jet::principal_curvatures(&mesh, &topology)?;
+/// // κ₁ = κ₂ = 1/r on the sphere of radius 2.
+/// assert!(pc.k1.iter().chain(&pc.k2).all(|k| (k - 0.5).abs() < 5e-3));
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn principal_curvatures(
+    mesh: &TriMesh,
+    topology: &Topology,
+) -> Result<PrincipalCurvatureField> {
+    principal_curvatures_with(mesh, topology, &JetOptions::default())
+}
+
+/// [`principal_curvatures`] with chosen fitting options.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+pub fn principal_curvatures_with(
+    mesh: &TriMesh,
+    topology: &Topology,
+    options: &JetOptions,
+) -> Result<PrincipalCurvatureField> {
+    crate::operator::check_topology(mesh, topology)?;
+    let n = mesh.vertex_count();
+    let per_vertex: Vec<(Principal, VertexStatus)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            SCRATCH.with(|cell| {
+                let s = &mut cell.borrow_mut();
+                match fit_vertex(mesh, topology, i, options, s) {
+                    Ok(fit) => {
+                        let pc = principal(&fit);
+                        let finite = [pc.k1, pc.k2]
+                            .iter()
+                            .chain(&pc.d1)
+                            .chain(&pc.normal)
+                            .all(|v| v.is_finite());
+                        if finite {
+                            (pc, status_of(&fit))
+                        } else {
+                            (zero_principal(), VertexStatus::Degenerate)
+                        }
+                    }
+                    Err(status) => (zero_principal(), status),
+                }
+            })
+        })
+        .collect();
+    let mut out = PrincipalCurvatureField {
+        k1: Vec::with_capacity(n),
+        k2: Vec::with_capacity(n),
+        mean: Vec::with_capacity(n),
+        gaussian: Vec::with_capacity(n),
+        d1: Vec::with_capacity(n),
+        d2: Vec::with_capacity(n),
+        normal: Vec::with_capacity(n),
+        status: Vec::with_capacity(n),
+    };
+    for (pc, status) in per_vertex {
+        out.k1.push(pc.k1);
+        out.k2.push(pc.k2);
+        out.mean.push(0.5 * (pc.k1 + pc.k2));
+        out.gaussian.push(pc.k1 * pc.k2);
+        out.d1.push(pc.d1);
+        out.d2.push(pc.d2);
+        out.normal.push(pc.normal);
+        out.status.push(status);
+    }
+    Ok(out)
+}
+
+fn zero_principal() -> Principal {
+    Principal {
+        k1: 0.0,
+        k2: 0.0,
+        d1: [0.0; 3],
+        d2: [0.0; 3],
+        normal: [0.0; 3],
+    }
+}
+
+/// Writes the jet's Laplace–Beltrami row at vertex `i` and returns its status.
+pub(crate) fn jet_row(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    options: &JetOptions,
+    row: &mut RowBuilder,
+) -> VertexStatus {
+    SCRATCH.with(|cell| {
+        let s = &mut cell.borrow_mut();
+        let fit = match fit_vertex(mesh, topology, i, options, s) {
+            Ok(fit) => fit,
+            Err(status) => return status,
+        };
+        let (zx, zy, zxx, zxy, zyy) = derivatives(&fit.c);
+        let (g11, g12, g22) = (1.0 + zx * zx, zx * zy, 1.0 + zy * zy);
+        let det = g11 * g22 - g12 * g12;
+        let (gi11, gi12, gi22) = (g22 / det, -g12 / det, g11 / det);
+        // ⟨t_l, t_ij⟩ = z_l z_ij on a graph, so s_l = g^{ij}⟨t_l, t_ij⟩ = z_l · trace.
+        let trace = gi11 * zxx + 2.0 * gi12 * zxy + gi22 * zyy;
+        let (s1, s2) = (zx * trace, zy * trace);
+        let mut lambda = Coeffs::zeros();
+        lambda[1] = -(gi11 * s1 + gi12 * s2);
+        lambda[2] = -(gi12 * s1 + gi22 * s2);
+        lambda[3] = 2.0 * gi11;
+        lambda[4] = 2.0 * gi12;
+        lambda[5] = 2.0 * gi22;
+        let u = fit.minv * lambda;
+        let inv_h2 = 1.0 / (fit.h * fit.h);
+        for (q, (b, w)) in s.samples.iter().zip(&s.rows) {
+            row.push(q.col, w * u.dot(b) * inv_h2);
+        }
+        status_of(&fit)
+    })
+}
+
+/// The jet's Laplace–Beltrami operator (`Scheme::Jet`), with [`JetOptions::default`].
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+///
+/// # Examples
+/// ```
+/// use beltrami::{assemble, Scheme, Topology};
+/// let mesh = beltrami::shapes::icosphere(1.0, 3);
+/// let topology = Topology::new(&mesh)?;
+/// let op = assemble(&mesh, &topology, Scheme::Jet)?;
+/// let dx = op.apply_vec3(mesh.positions())?;
+/// // κ₁ + κ₂ = 2 on the unit sphere.
+/// assert!((beltrami::geometry::norm(dx[100]) - 2.0).abs() < 0.01);
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn jet(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    jet_with(mesh, topology, &JetOptions::default())
+}
+
+/// [`jet`] with chosen fitting options.
+///
+/// # Errors
+/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+pub fn jet_with(mesh: &TriMesh, topology: &Topology, options: &JetOptions) -> Result<Operator> {
+    crate::operator::check_topology(mesh, topology)?;
+    let n = mesh.vertex_count();
+    let (matrix, status) =
+        assemble_rows(n, n, 1, |i, row| jet_row(mesh, topology, i, options, row));
+    Ok(Operator::new(Scheme::Jet, matrix, status))
+}
