@@ -27,6 +27,7 @@
 //! | `direct` | [`direct`] | Δᴰ (3.5)–(3.9) |
 //! | `fitting`, `fitting-2ring` | [`fitting`] | Δᶠ (3.11) |
 //! | `auto` | [`auto`] | per-vertex choice by the convergence theorems |
+//! | `jet` | [`jet`] | weighted osculating jet (Cazals–Pouget), not in the paper |
 
 pub mod auto;
 pub mod cotan_pair;
@@ -38,6 +39,7 @@ pub mod gradient;
 pub mod indirect;
 pub mod intrinsic_delaunay;
 pub mod mass;
+pub mod jet;
 pub mod mayer;
 pub mod meyer;
 pub mod robust;
@@ -94,11 +96,14 @@ pub enum Scheme {
     /// Bobenko and Springborn's intrinsic Delaunay cotangent Laplacian of a manifold mesh:
     /// `intrinsic-delaunay` ([`intrinsic_delaunay`]).
     IntrinsicDelaunay,
+    /// The Laplace–Beltrami operator of a weighted quartic osculating jet on the two-ring
+    /// (Cazals–Pouget): `jet`.
+    Jet,
 }
 
 impl Scheme {
     /// Every scheme, with Fujiwara's α = −1 for the edge-length umbrella.
-    pub const ALL: [Scheme; 14] = [
+    pub const ALL: [Scheme; 15] = [
         Scheme::UmbrellaUniform,
         Scheme::UmbrellaArea,
         Scheme::UmbrellaEdge { alpha: -1.0 },
@@ -113,6 +118,7 @@ impl Scheme {
         Scheme::Fitting,
         Scheme::Fitting2Ring,
         Scheme::Auto,
+        Scheme::Jet,
     ];
 
     /// The intrinsic schemes, which assemble a stiffness/mass pair on an intrinsic triangulation.
@@ -138,6 +144,7 @@ impl Scheme {
             Scheme::Auto => "auto",
             Scheme::Robust => "robust",
             Scheme::IntrinsicDelaunay => "intrinsic-delaunay",
+            Scheme::Jet => "jet",
         }
     }
 
@@ -411,6 +418,7 @@ pub fn assemble(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<O
         Scheme::Robust | Scheme::IntrinsicDelaunay => {
             assemble_pair(mesh, scheme, MassKind::Barycentric)
         }
+        Scheme::Jet => jet::jet(mesh, topology),
     }
 }
 
