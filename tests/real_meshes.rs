@@ -43,19 +43,6 @@ fn files(dir: &Path) -> Vec<PathBuf> {
 /// error like those of `data/points_3/`.
 const POINT_CLOUDS: &[&str] = &["b9.ply"];
 
-/// Meshes on which no vertex has a valid row (every vertex on the boundary, or degenerate), where
-/// `smooth`'s default step, a multiple of the explicit stability bound over the valid rows, comes
-/// out infinite and is refused. Smoothing's default step is being reworked; this list goes then.
-const NOTHING_TO_SMOOTH: &[&str] = &[
-    "degtri_sliding.off",
-    "in.off",
-    "mesh_with_colors.off",
-    "quad.off",
-    "quads_to_stitch.off",
-    "triangle.off",
-    "triangular_hole.off",
-];
-
 /// `vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature` rows: (vertices, valid, all finite).
 fn read_csv(path: &Path) -> (usize, usize, bool) {
     let text = std::fs::read_to_string(path).unwrap();
@@ -154,10 +141,7 @@ fn every_cgal_mesh_runs_through_info_curvature_and_smooth() {
                 below.push(format!("{name} {scheme}: {valid}/{interior}"));
             }
         }
-        // One step of the default smoothing.
-        if NOTHING_TO_SMOOTH.contains(&name.as_str()) {
-            continue;
-        }
+        // One step of the default smoothing (a mesh where nothing can move is written unchanged).
         let (code, _, err) = beltrami(&[
             "smooth",
             p,

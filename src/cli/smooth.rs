@@ -113,19 +113,21 @@ pub fn run(args: Args) -> Result<()> {
     let mut mesh = super::load_repaired(Some(&args.mesh), &args.repair)?;
     let before = mesh.clone();
     let topology = Topology::new(&mesh)?;
-    // With nothing free every step is a no-op: say so, rather than what that does to a default dt.
+    // With nothing free every step is a no-op: the output is the input, and the user is told why
+    // (rather than what that does to a default dt).
     let bound = flow::stable_time_step(&mesh, &topology, &options)?;
     if !bound.is_finite() {
-        return Err(Error::InvalidOption {
-            name: "mesh",
-            message: format!(
-                "no vertex of {} can move: every vertex is held by --constraint {} or has an \
-                 invalid row of --scheme {} (see `beltrami curvature --csv` for the statuses)",
-                args.mesh.display(),
-                args.constraint,
-                options.scheme
-            ),
-        });
+        eprintln!(
+            "note: no vertex of {} can move: every vertex is held by --constraint {} or has an \
+             invalid row of --scheme {} (see `beltrami curvature --csv` for the statuses); \
+             the mesh is written unchanged",
+            args.mesh.display(),
+            args.constraint,
+            options.scheme
+        );
+        beltrami::io::write(&args.output, &mesh)?;
+        super::say!("wrote {}", args.output.display());
+        return Ok(());
     }
     options.dt = match args.dt {
         Some(dt) => dt,
