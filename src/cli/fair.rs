@@ -25,7 +25,7 @@ pub struct Args {
     pub continuity: String,
     /// Discretization of the Laplace–Beltrami operator of the flows (the steady state always
     /// uses the cotangent Laplacian with the mixed-area mass, i.e. meyer).
-    #[arg(long, default_value = "meyer")]
+    #[arg(long, default_value = super::DEFAULT_SCHEME)]
     pub scheme: String,
     /// Exponent α of the `umbrella-edge` weights.
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]

@@ -61,8 +61,9 @@ pub fn quiet_on_closed_pipe() {
     }));
 }
 
-/// The scheme used when `--scheme` is not given.
-pub const DEFAULT_SCHEME: &str = "fitting";
+/// The scheme `smooth` and `fair` use when `--scheme` is not given: Δ⁴'s rows are symmetric negative
+/// semi-definite up to the mass, so semi-implicit steps of any size stay stable (docs/flows.md).
+pub const DEFAULT_SCHEME: &str = "meyer";
 
 /// Discrete Laplace–Beltrami operators on triangle meshes.
 ///
