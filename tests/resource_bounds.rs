@@ -422,7 +422,6 @@ fn hole_filling_is_linear_in_the_patch_on_small_holes() {
 }
 
 #[test]
-#[ignore = "hole filling makes about n²/12 vertices for a hole of n, 10.5 GB at n = 10,000 (issue 16, finding 1)"]
 fn a_hole_of_10000_vertices_is_filled_or_refused_in_bounded_memory() {
     exclusive(|| {
         let usage = assert_hole_filling_near_linear(&open_fan(1_000), &open_fan(10_000));
@@ -488,7 +487,6 @@ fn one_ring_schemes_are_linear_at_a_vertex_of_valence_10000() {
 }
 
 #[test]
-#[ignore = "the two-ring schemes cost O(valence³) at one vertex, 2.7 GB at valence 10,000 (issue 16, finding 2)"]
 fn two_ring_schemes_are_near_linear_at_a_vertex_of_valence_10000() {
     exclusive(|| assert_high_valence_near_linear(&TWO_RING));
 }
