@@ -103,6 +103,8 @@ fn outside_the_two_ring_every_scheme_is_unchanged_by_a_pinch() {
     // `auto` decides Δᴬ by its neighbours' symmetry, which reads their neighbours' fans: its
     // support is three rings.
     let inside_auto = within_rings(&t, pinch, 3);
+    // `jet` grows its two-ring where it has too few points, which here reaches the third ring.
+    let inside_jet = within_rings(&t, pinch, 3);
     let (k, kv) = curvature::gaussian_curvature(&mesh, &t);
     let (kr, krv) = curvature::gaussian_curvature(&reference, &tr);
     for scheme in Scheme::ALL {
@@ -112,10 +114,10 @@ fn outside_the_two_ring_every_scheme_is_unchanged_by_a_pinch() {
         let hr = curvature::mean_curvature(&reference, &tr, &opr).unwrap();
         let mut compared = 0;
         for i in 0..mesh.vertex_count() {
-            let skip = if scheme == Scheme::Auto {
-                inside_auto[i]
-            } else {
-                inside[i]
+            let skip = match scheme {
+                Scheme::Auto => inside_auto[i],
+                Scheme::Jet => inside_jet[i],
+                _ => inside[i],
             };
             if skip {
                 continue;

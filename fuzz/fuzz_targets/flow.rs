@@ -45,7 +45,8 @@ fuzz_target!(|input: Input| {
     };
     if input.fill {
         let mut options = FairOptions::default();
-        options.flow = flow;
+        // Half the inputs take the default steady-state fairing, the others one of the flows.
+        options.flow = (input.steps % 2 == 1).then_some(flow);
         options.scheme = scheme;
         options.steps = steps;
         options.dt = if input.dt_exponent.is_some() { dt } else { 0.0 };
