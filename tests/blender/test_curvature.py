@@ -169,7 +169,8 @@ def suzanne_matches_command_line():
             run_cli("curvature", path, "--csv", out, "--scheme", scheme)
             with open(out) as f:
                 rows = list(csv.DictReader(f))
-            check(list(rows[0].keys()) == ["vertex", "valid", "hx", "hy", "hz", "mean_curvature", "gaussian_curvature"],
+            # New columns are appended after these, so existing readers keep working.
+            check(list(rows[0].keys())[:7] == ["vertex", "valid", "hx", "hy", "hz", "mean_curvature", "gaussian_curvature"],
                   "CSV header %s" % list(rows[0].keys()))
             check([int(r["vertex"]) for r in rows] == list(range(len(p))), "CSV rows are not vertices 0..N-1")
             cli_h = np.array([float(r["mean_curvature"]) for r in rows])
