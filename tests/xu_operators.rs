@@ -1049,3 +1049,39 @@ fn two_ring_rows_stop_at_the_support_bound_and_auto_falls_back_to_one_ring_rows(
         );
     }
 }
+
+/// A rank-deficient fit (the lower apex of a three-segment bipyramid whose vertex 0 sits right
+/// above it, so two of its samples share their tangent coordinates) falls back to the
+/// minimum-norm solution; its row must still annihilate constants. Found by the `assemble` fuzz
+/// target: the pseudo-inverse dropped the constant from the kept eigenspace.
+#[test]
+fn minimum_norm_rows_annihilate_constants() {
+    let mut mesh = shapes::bipyramid(3);
+    let mut p = mesh.positions().to_vec();
+    p[0][0] = 0.0;
+    mesh.set_positions(p).unwrap();
+    let topology = Topology::new(&mesh).unwrap();
+    let mut checked = 0;
+    for scheme in [Scheme::Fitting, Scheme::Fitting2Ring] {
+        let op = assemble(&mesh, &topology, scheme).unwrap();
+        let ones = vec![1.0; mesh.vertex_count()];
+        let l1 = op.apply(&ones).unwrap();
+        for i in 0..mesh.vertex_count() {
+            if op.status()[i] != VertexStatus::MinimumNorm {
+                continue;
+            }
+            checked += 1;
+            let (_, vals) = op.matrix().row(i);
+            let abs: f64 = vals.iter().map(|v| v.abs()).sum();
+            assert!(
+                l1[i].abs() <= 1e-12 * abs,
+                "{scheme} row {i}: L·1 = {:e} of {abs:e}",
+                l1[i]
+            );
+        }
+    }
+    assert!(
+        checked > 0,
+        "no minimum-norm row: the case no longer tests the fallback"
+    );
+}

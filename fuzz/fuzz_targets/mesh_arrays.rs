@@ -38,11 +38,42 @@ fuzz_target!(|input: Input| {
     };
     let _ = validate(&mesh);
     let _ = mesh.check_geometry();
-    let Ok(t) = Topology::new(&mesh) else {
-        return;
-    };
-    check(&mesh, &t);
+    // Any soup with valid indices gets a topology; a manifold one (the strict checks pass) must
+    // get exactly the manifold connectivity, and the others keep their defects to their vertices.
+    let t = Topology::new(&mesh).expect("valid indices and finite coordinates");
+    if Topology::strict(&mesh).is_ok() {
+        assert!(t.defects().is_empty(), "defects on a manifold mesh");
+        check(&mesh, &t);
+    } else {
+        check_soup(&mesh, &t);
+    }
 });
+
+/// What holds on any soup: rings of distinct in-range neighbours, and the fan structure of every
+/// vertex that is not flagged non-manifold.
+fn check_soup(mesh: &TriMesh, t: &Topology) {
+    let n = mesh.vertex_count();
+    assert_eq!(t.vertex_count(), n);
+    for i in 0..n {
+        let ring = t.one_ring(i);
+        let distinct: HashSet<u32> = ring.iter().copied().collect();
+        assert_eq!(distinct.len(), ring.len(), "v{i}: repeated neighbour");
+        assert!(ring.iter().all(|&j| (j as usize) < n && j as usize != i));
+        if t.is_non_manifold(i) {
+            let fans = t.fans(i).expect("a non-manifold vertex keeps its fans");
+            assert!(!fans.is_empty(), "v{i}: no fans");
+            continue;
+        }
+        let fan = t.fan_faces(i);
+        assert_eq!(fan.len(), ring.len(), "v{i}: fan faces");
+        for &f in fan {
+            assert!(
+                f == NO_VERTEX || (f as usize) < mesh.face_count(),
+                "v{i}: face {f}"
+            );
+        }
+    }
+}
 
 /// A face up to rotation of its corners (orientation kept).
 fn key(f: [u32; 3]) -> [u32; 3] {

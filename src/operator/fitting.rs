@@ -367,7 +367,16 @@ thread_local! {
 }
 
 fn push_weights(fit: &Fit, samples: &[Sample], row: &mut RowBuilder) {
-    let u = fit.minv * fit.geometry.laplacian_functional(fit.basis);
+    let mut u = fit.minv * fit.geometry.laplacian_functional(fit.basis);
+    if fit.min_norm && !samples.is_empty() {
+        // A pseudo-inverse reproduces constants only where the constant lies in the kept
+        // eigenspace; shifting the constant coefficient restores Δ1 = 0 (every basis starts with 1).
+        let sum: f64 = samples
+            .iter()
+            .map(|s| u.dot(&basis(s.eta, fit.basis)))
+            .sum();
+        u[0] -= sum / samples.len() as f64;
+    }
     for s in samples {
         row.push(s.col, u.dot(&basis(s.eta, fit.basis)));
     }
