@@ -43,13 +43,14 @@ fn files(dir: &Path) -> Vec<PathBuf> {
 /// error like those of `data/points_3/`.
 const POINT_CLOUDS: &[&str] = &["b9.ply"];
 
-/// `vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature` rows: (vertices, valid, all finite).
+/// `vertex,valid,hx,hy,hz,mean_curvature,gaussian_curvature,k1,k2,d1x..d2z` rows: (vertices,
+/// valid, all finite).
 fn read_csv(path: &Path) -> (usize, usize, bool) {
     let text = std::fs::read_to_string(path).unwrap();
     let (mut rows, mut valid, mut finite) = (0, 0, true);
     for line in text.lines().skip(1) {
         let fields: Vec<&str> = line.split(',').collect();
-        assert_eq!(fields.len(), 7, "{line}");
+        assert_eq!(fields.len(), 15, "{line}");
         rows += 1;
         valid += usize::from(fields[1] == "1");
         finite &= fields[2..]
@@ -266,7 +267,9 @@ fn shuffled_meshes_give_the_curvature_of_their_originals() {
                 .collect();
             for (a, b) in h[0].iter().zip(&h[1]) {
                 assert_eq!(a.0, b.0, "{shuffled}: the same vertices");
-                for (c, (x, y)) in a.1.iter().zip(&b.1).enumerate() {
+                // The operator's own columns (valid, ½Δx, H, K); the appended principal directions
+                // are arbitrary where the surface is umbilic (the cube's flat faces).
+                for (c, (x, y)) in a.1.iter().zip(&b.1).enumerate().take(6) {
                     assert!(
                         (x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(scale[c]),
                         "{shuffled} {scheme}: {x} vs {y}"
@@ -340,7 +343,8 @@ fn polygon_mesh_is_unchanged_outside_the_two_rings_of_its_defects() {
         .collect();
     let cut = TriMesh::new(mesh.positions().to_vec(), faces).unwrap();
     let tc = Topology::new(&cut).unwrap();
-    // Within two rings of a defect; `auto`'s choice of Δᴬ reads three.
+    // Within two rings of a defect; `auto`'s choice of Δᴬ reads three, and so does `jet`, which
+    // grows its two-ring where it has too few points.
     let within = |rings: usize| {
         let mut near = vec![false; mesh.vertex_count()];
         let (mut scratch, mut ball) = (vec![false; mesh.vertex_count()], Vec::new());
@@ -355,7 +359,11 @@ fn polygon_mesh_is_unchanged_outside_the_two_rings_of_its_defects() {
     };
     let (two, three) = (within(2), within(3));
     for scheme in Scheme::ALL {
-        let near = if scheme == Scheme::Auto { &three } else { &two };
+        let near = if matches!(scheme, Scheme::Auto | Scheme::Jet) {
+            &three
+        } else {
+            &two
+        };
         let (op, opc) = (
             assemble(&mesh, &t, scheme).unwrap(),
             assemble(&cut, &tc, scheme).unwrap(),
