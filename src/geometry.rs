@@ -174,3 +174,44 @@ pub fn unit_normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
         [0.0; 3]
     }
 }
+
+/// Principal curvatures `k1 ≥ k2` and the unit direction of `k1` of a parametric surface patch
+/// with tangents `t1`, `t2`, inverse metric `ginv = [g¹¹, g¹², g²²]` and second fundamental form
+/// `b = [b₁₁, b₁₂, b₂₂]`: the eigen-decomposition of the shape operator `S = G⁻¹B` (real
+/// eigenvalues, since G and B are symmetric and G > 0). At an umbilic every direction is
+/// principal, and `t1`'s is returned.
+pub fn principal_from_forms(
+    ginv: [f64; 3],
+    b: [f64; 3],
+    t1: [f64; 3],
+    t2: [f64; 3],
+) -> (f64, f64, [f64; 3]) {
+    let [gi11, gi12, gi22] = ginv;
+    let [b11, b12, b22] = b;
+    let (s11, s12, s21, s22) = (
+        gi11 * b11 + gi12 * b12,
+        gi11 * b12 + gi12 * b22,
+        gi12 * b11 + gi22 * b12,
+        gi12 * b12 + gi22 * b22,
+    );
+    let half = 0.5 * (s11 + s22);
+    let disc = (0.25 * (s11 - s22) * (s11 - s22) + s12 * s21)
+        .max(0.0)
+        .sqrt();
+    let (k1, k2) = (half + disc, half - disc);
+    let va = [s12, k1 - s11];
+    let vb = [k1 - s22, s21];
+    let v = if va[0].hypot(va[1]) >= vb[0].hypot(vb[1]) {
+        va
+    } else {
+        vb
+    };
+    let d = add(scale(t1, v[0]), scale(t2, v[1]));
+    let dl = norm(d);
+    let d1 = if dl > 1e-300 && v[0].hypot(v[1]) > 1e-12 * (s11.abs() + s22.abs() + 1e-300) {
+        scale(d, 1.0 / dl)
+    } else {
+        scale(t1, 1.0 / norm(t1))
+    };
+    (k1, k2, d1)
+}

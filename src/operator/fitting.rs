@@ -50,7 +50,7 @@ use std::cell::RefCell;
 use nalgebra::{Matrix6, Matrix6x3, Vector6};
 
 use crate::error::Result;
-use crate::geometry::{add, angle_at, cross, dot, norm, scale, sub};
+use crate::geometry::{add, angle_at, cross, dot, norm, principal_from_forms, scale, sub};
 use crate::mesh::two_ring::support_too_large;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
@@ -223,34 +223,7 @@ impl LocalGeometry {
             -dot(self.t12, normal),
             -dot(self.t22, normal),
         );
-        let [gi11, gi12, gi22] = self.ginv;
-        // Shape operator S = G⁻¹ B (real eigenvalues: G, B symmetric, G > 0).
-        let (s11, s12, s21, s22) = (
-            gi11 * b11 + gi12 * b12,
-            gi11 * b12 + gi12 * b22,
-            gi12 * b11 + gi22 * b12,
-            gi12 * b12 + gi22 * b22,
-        );
-        let half = 0.5 * (s11 + s22);
-        let disc = (0.25 * (s11 - s22) * (s11 - s22) + s12 * s21)
-            .max(0.0)
-            .sqrt();
-        let (k1, k2) = (half + disc, half - disc);
-        let va = [s12, k1 - s11];
-        let vb = [k1 - s22, s21];
-        let v = if va[0].hypot(va[1]) >= vb[0].hypot(vb[1]) {
-            va
-        } else {
-            vb
-        };
-        let d = add(scale(self.t1, v[0]), scale(self.t2, v[1]));
-        let dl = norm(d);
-        let d1 = if dl > 1e-300 && v[0].hypot(v[1]) > 1e-12 * (s11.abs() + s22.abs() + 1e-300) {
-            scale(d, 1.0 / dl)
-        } else {
-            // Umbilic: every direction is principal.
-            scale(self.t1, 1.0 / norm(self.t1))
-        };
+        let (k1, k2, d1) = principal_from_forms(self.ginv, [b11, b12, b22], self.t1, self.t2);
         PrincipalCurvatures {
             k1,
             k2,

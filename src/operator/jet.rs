@@ -47,7 +47,7 @@ use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::geometry::{add, cross, dot, norm, scale, sub};
+use crate::geometry::{add, cross, dot, norm, principal_from_forms, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::fitting::MIN_RCOND;
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
@@ -340,38 +340,13 @@ fn principal(fit: &VertexFit) -> Principal {
     let (gi11, gi12, gi22) = (g22 / det, -g12 / det, g11 / det);
     let w = det.sqrt();
     let (b11, b12, b22) = (-zxx / w, -zxy / w, -zyy / w);
-    let (s11, s12, s21, s22) = (
-        gi11 * b11 + gi12 * b12,
-        gi11 * b12 + gi12 * b22,
-        gi12 * b11 + gi22 * b12,
-        gi12 * b12 + gi22 * b22,
-    );
-    let half = 0.5 * (s11 + s22);
-    let disc = (0.25 * (s11 - s22) * (s11 - s22) + s12 * s21)
-        .max(0.0)
-        .sqrt();
-    let (k1, k2) = (half + disc, half - disc);
     let t1 = add(fit.e1, scale(fit.n, zx));
     let t2 = add(fit.e2, scale(fit.n, zy));
     let normal = scale(
         add(fit.n, add(scale(fit.e1, -zx), scale(fit.e2, -zy))),
         1.0 / w,
     );
-    let va = [s12, k1 - s11];
-    let vb = [k1 - s22, s21];
-    let v = if va[0].hypot(va[1]) >= vb[0].hypot(vb[1]) {
-        va
-    } else {
-        vb
-    };
-    let d = add(scale(t1, v[0]), scale(t2, v[1]));
-    let dl = norm(d);
-    let d1 = if dl > 1e-300 && v[0].hypot(v[1]) > 1e-12 * (s11.abs() + s22.abs() + 1e-300) {
-        scale(d, 1.0 / dl)
-    } else {
-        // Umbilic: every direction is principal.
-        scale(t1, 1.0 / norm(t1))
-    };
+    let (k1, k2, d1) = principal_from_forms([gi11, gi12, gi22], [b11, b12, b22], t1, t2);
     let inv_h = 1.0 / fit.h;
     Principal {
         k1: k1 * inv_h,
