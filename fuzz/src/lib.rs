@@ -8,7 +8,7 @@
 //! inputs still get past `Topology::new`.
 
 use arbitrary::{Arbitrary, Unstructured};
-use beltrami::{shapes, Operator, TriMesh, VertexStatus};
+use beltrami::{shapes, Operator, TriMesh};
 
 /// The largest mesh the structured targets build, so that every input runs in milliseconds.
 pub const MAX_VERTICES: usize = 160;
@@ -214,15 +214,8 @@ pub fn check_operator(mesh: &TriMesh, op: &Operator) {
             } else {
                 abs
             };
-            // A minimum-norm row comes from a pseudo-inverse that drops singular values below
-            // 1e-10 of the largest, so constants are reproduced only to about ε/1e-10.
-            let tolerance = if op.status()[i] == VertexStatus::MinimumNorm {
-                MINIMUM_NORM_ROW_SUM_TOLERANCE
-            } else {
-                ROW_SUM_TOLERANCE
-            };
             assert!(
-                l1[i].abs() <= tolerance * scale,
+                l1[i].abs() <= ROW_SUM_TOLERANCE * scale,
                 "{name}: row {i} ({:?}) L·1 = {:e}, row |sum| {abs:e}",
                 op.status()[i],
                 l1[i]
@@ -240,6 +233,3 @@ pub fn check_operator(mesh: &TriMesh, op: &Operator) {
 /// `|L·1|ᵢ ≤ this · Σⱼ|Lᵢⱼ|` on usable rows: a few hundred ulps, room for the least-squares
 /// solves of the fitting schemes on ill-conditioned fans.
 pub const ROW_SUM_TOLERANCE: f64 = 1e-9;
-
-/// The same for `minimum-norm` rows: machine precision over the pseudo-inverse's 1e-10 cut-off.
-pub const MINIMUM_NORM_ROW_SUM_TOLERANCE: f64 = 1e-6;
