@@ -28,10 +28,10 @@ separate_arguments(_cargo_flags UNIX_COMMAND "${BELTRAMI_CARGO_FLAGS}")
 # Always run cargo: it knows when the library is up to date.
 add_custom_target(beltrami_cargo ALL
     COMMAND ${CMAKE_COMMAND} -E env CARGO_TARGET_DIR=${BELTRAMI_CARGO_TARGET_DIR}
-            ${CARGO} build --release --lib ${_cargo_flags}
+            ${CARGO} build --release -p beltrami-ffi ${_cargo_flags}
     WORKING_DIRECTORY "${BELTRAMI_REPO}"
     BYPRODUCTS "${BELTRAMI_RUST_LIB}"
-    COMMENT "cargo build --release --lib"
+    COMMENT "cargo build --release -p beltrami-ffi"
     USES_TERMINAL VERBATIM)
 
 add_library(beltrami_c SHARED IMPORTED GLOBAL)

@@ -6,8 +6,9 @@
 //! Triangular Surfaces*. Each is assembled once into a sparse matrix; curvature, flows, fairing and the
 //! C ABI are built on "assemble `L`, apply it".
 //!
-//! Layers go one way: [`mesh`] (connectivity) → [`geometry`] → [`operator`] → [`curvature`], [`flow`];
-//! [`io`], [`ffi`] and the CLI sit on top.
+//! Layers go one way: [`mesh`] (connectivity) → [`geometry`] → [`operator`] → [`curvature`], [`flow`],
+//! [`fairing`]; [`io`] beside them. The C ABI (`beltrami-ffi`), the command-line program
+//! (`beltrami-cli`) and the paper's experiment (`beltrami-paper`) are crates of their own on top.
 //!
 //! ```
 //! use beltrami::{assemble, curvature, Scheme, Topology};
@@ -23,11 +24,9 @@
 
 #[cfg(any(feature = "opensubdiv", feature = "openmesh"))]
 pub mod bridges;
-pub mod convergence;
 pub mod curvature;
 pub mod error;
 pub mod fairing;
-pub mod ffi;
 pub mod flow;
 pub mod geometry;
 #[cfg(feature = "io")]

@@ -7,7 +7,7 @@
 //! order — the fitted one rounded to the nearest integer when within [`ROUNDING`] of it — so that it
 //! is comparable with the paper's `C` in `C·h²`.
 
-use crate::error::{Error, Result};
+use beltrami::error::{Error, Result};
 
 /// Number of finest mesh sizes the slope is fitted on.
 pub const TAIL: usize = 3;
@@ -123,7 +123,7 @@ impl std::fmt::Display for Law {
 ///
 /// # Examples
 /// ```
-/// use beltrami::convergence::{fit_law, Law};
+/// use beltrami_paper::{fit_law, Law};
 /// let h: Vec<f64> = (3..10).map(|k| 0.5f64.powi(k)).collect();
 /// let e: Vec<f64> = h.iter().map(|h| 0.123 * h * h).collect();
 /// let law = fit_law(&h, &e)?;

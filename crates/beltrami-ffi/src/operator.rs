@@ -8,8 +8,8 @@ use super::{
     boundary, check_len, handle, input, non_null, optional_output, output, overlaps, release,
     Failure, FfiResult,
 };
-use crate::curvature;
-use crate::operator::{self, gradient, Operator, Scheme};
+use beltrami::curvature;
+use beltrami::operator::{self, gradient, Operator, Scheme};
 
 /// A discretization of the Laplace–Beltrami operator. The values are part of the ABI; the names are
 /// the command line's `--scheme` names (see `beltrami_scheme_from_name`).

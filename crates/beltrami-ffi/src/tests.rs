@@ -7,12 +7,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::ptr::{null, null_mut};
 
-use beltrami::ffi::beltrami_status::{self, *};
-use beltrami::ffi::*;
+use crate::beltrami_status::{self, *};
+use crate::*;
 use beltrami::{assemble, curvature, shapes, Scheme, Topology, TriMesh};
 
+/// The workspace root, where `include/` and the root `Cargo.toml` are.
 fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 fn last_error() -> String {
@@ -103,7 +104,7 @@ fn find_cbindgen(want: &str) -> Option<PathBuf> {
 
 #[test]
 fn committed_header_matches_cbindgen_output() {
-    let config = std::fs::read_to_string(root().join("cbindgen.toml")).unwrap();
+    let config = std::fs::read_to_string(root().join("crates/beltrami-ffi/cbindgen.toml")).unwrap();
     let want = config
         .lines()
         .find_map(|l| l.strip_prefix("# CBINDGEN_VERSION = "))
@@ -133,7 +134,7 @@ fn committed_header_matches_cbindgen_output() {
         .arg(&cfg)
         .arg("--output")
         .arg(&out)
-        .arg("src/ffi/mod.rs")
+        .arg("crates/beltrami-ffi/src/lib.rs")
         .status()
         .expect("run cbindgen");
     assert!(status.success(), "cbindgen failed");
@@ -173,6 +174,7 @@ fn version_macros_follow_cargo_toml() {
 }
 
 #[test]
+#[cfg(feature = "test-hooks")]
 fn panics_come_out_as_a_status_with_a_message() {
     expect(
         beltrami_debug_panic(),
@@ -682,6 +684,7 @@ fn freeing_null_keeps_the_last_error() {
 const PANIC_CHILD: &str = "BELTRAMI_TEST_PANIC_CHILD";
 
 #[test]
+#[cfg(feature = "test-hooks")]
 #[cfg_attr(miri, ignore = "spawns a process")]
 fn a_panic_prints_nothing_on_the_host_stderr() {
     if std::env::var_os(PANIC_CHILD).is_some() {

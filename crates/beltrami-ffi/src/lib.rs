@@ -21,12 +21,18 @@
 //! - Enumerations taken as arguments are checked: a value outside the enumeration gives
 //!   `BELTRAMI_INVALID_OPTION`, not undefined behaviour (they travel as 32-bit integers).
 //!
-//! Nothing here holds logic of its own: meshes are [`TriMesh`](crate::TriMesh) plus
-//! [`Topology`](crate::Topology), operators are [`Operator`](crate::Operator)s.
+//! Nothing here holds logic of its own: meshes are [`TriMesh`](beltrami::TriMesh) plus
+//! [`Topology`](beltrami::Topology), operators are [`Operator`](beltrami::Operator)s.
 #![allow(non_camel_case_types)]
 
 mod mesh;
 mod operator;
+#[cfg(feature = "test-hooks")]
+mod test_hooks;
+#[cfg(test)]
+mod tests;
+#[cfg(feature = "test-hooks")]
+pub use test_hooks::beltrami_debug_panic;
 // Flows last: the header lists functions in module order.
 mod flow;
 
@@ -40,7 +46,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Once;
 
-use crate::error::Error;
+use beltrami::error::Error;
 
 /// What a function did. The values are part of the ABI and never change.
 #[repr(C)]
@@ -381,7 +387,7 @@ pub extern "C" fn beltrami_version_string() -> *const c_char {
 /// free it.
 #[no_mangle]
 pub extern "C" fn beltrami_vertex_status_name(status: u8) -> *const c_char {
-    use crate::VertexStatus as S;
+    use beltrami::VertexStatus as S;
     const ALL: [S; 12] = [
         S::Valid,
         S::ReducedBasis,
@@ -422,20 +428,4 @@ pub extern "C" fn beltrami_vertex_status_name(status: u8) -> *const c_char {
 #[no_mangle]
 pub extern "C" fn beltrami_last_error_message() -> *const c_char {
     LAST_ERROR.with(|e| e.borrow().as_ptr())
-}
-
-/// Test hook: panics inside a parallel loop of the core and returns `BELTRAMI_PANIC`, proving the
-/// boundary holds. Not part of the supported API.
-#[doc(hidden)]
-#[no_mangle]
-pub extern "C" fn beltrami_debug_panic() -> beltrami_status {
-    use rayon::prelude::*;
-    boundary(|| {
-        (0..64usize).into_par_iter().for_each(|i| {
-            if i == 37 {
-                panic!("debug panic at element {i}");
-            }
-        });
-        Ok(())
-    })
 }

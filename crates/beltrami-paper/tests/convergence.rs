@@ -7,12 +7,12 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
-use beltrami::convergence::domains::{
+use beltrami::{Scheme, Topology};
+use beltrami_paper::domains::{
     longest_edge, unstructured_evaluation_vertices, unstructured_h0, unstructured_mesh,
 };
-use beltrami::convergence::law;
-use beltrami::convergence::*;
-use beltrami::{Scheme, Topology};
+use beltrami_paper::law;
+use beltrami_paper::*;
 
 // ---------------------------------------------------------------------------------------------
 // The paper's tables, from tests/data (a transcription of Tables 5.1–5.4).

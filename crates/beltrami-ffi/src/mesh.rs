@@ -2,7 +2,7 @@
 
 use super::beltrami_status::{self, *};
 use super::{boundary, handle, input, non_null, optional_output, output, release, Failure};
-use crate::mesh::{Topology, TriMesh};
+use beltrami::mesh::{Topology, TriMesh};
 
 /// A triangle mesh with its connectivity (opaque). Made by `beltrami_mesh_new`, released by
 /// `beltrami_mesh_free`.
@@ -23,7 +23,7 @@ fn next_mesh_id() -> u64 {
 }
 
 impl beltrami_mesh {
-    pub(crate) fn new(mesh: TriMesh) -> crate::Result<Self> {
+    pub(crate) fn new(mesh: TriMesh) -> beltrami::Result<Self> {
         let topology = Topology::new(&mesh)?;
         Ok(Self {
             mesh,
@@ -306,7 +306,7 @@ pub unsafe extern "C" fn beltrami_orient(
         let indices = unsafe { input(indices, indices_len, None, "indices") }?;
         let out = unsafe { output(out_indices, out_indices_len, indices.len(), "out_indices") }?;
         let mesh = TriMesh::from_flat(coords, indices)?;
-        let (oriented, report) = crate::mesh::repair::orient(&mesh);
+        let (oriented, report) = beltrami::mesh::repair::orient(&mesh);
         out.copy_from_slice(oriented.faces().as_flattened());
         unsafe {
             *out_flipped = report.flipped_faces.len();

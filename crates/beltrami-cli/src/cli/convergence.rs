@@ -5,11 +5,11 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use beltrami::convergence::{
+use beltrami::{Error, Result, Scheme};
+use beltrami_paper::{
     law_table, measure, sci, Domain, DomainSetup, Measurement, Noise, Table, TestFunction,
     NOISE_STEP, SCHEMES,
 };
-use beltrami::{Error, Result, Scheme};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments of `beltrami convergence`.

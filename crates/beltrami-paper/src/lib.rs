@@ -4,15 +4,15 @@
 //! the layout of Tables 5.1–5.3, and with noisy function values as Table 5.4.
 //!
 //! For every evaluation point `q` a local patch `p_j(h) = G(q + h(q_j − q))` is built (`G` the graph
-//! of `F`), the scheme is assembled on it with [`crate::assemble`], and `Δx` is read at the centre
-//! vertex from [`crate::Operator::apply_vec3`]. The error at a mesh size is the maximum over the
+//! of `F`), the scheme is assembled on it with [`beltrami::assemble`], and `Δx` is read at the centre
+//! vertex from [`beltrami::Operator::apply_vec3`]. The error at a mesh size is the maximum over the
 //! points of `|‖Δx‖ − |κ₁ + κ₂||`. Points are processed in parallel.
 //!
 //! Δᶠ (`fitting`) is not defined by the full quadratic basis at valence 3 and 4 and does not converge
 //! there; as in the paper, such centres (only (c) has them) are left out of its maximum.
 //!
 //! ```
-//! use beltrami::convergence::{measure, Domain, DomainSetup, TestFunction};
+//! use beltrami_paper::{measure, Domain, DomainSetup, TestFunction};
 //! use beltrami::Scheme;
 //! let setup = DomainSetup::with_steps(Domain::ThreeDirectional, &[0.125])?;
 //! let m = measure(&setup, 0, TestFunction::F1, Scheme::Mayer, None)?;
@@ -32,10 +32,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
-use crate::geometry::norm;
-use crate::mesh::TriMesh;
-use crate::operator::{assemble, Scheme};
+use beltrami::error::{Error, Result};
+use beltrami::geometry::norm;
+use beltrami::mesh::TriMesh;
+use beltrami::operator::{assemble, Scheme};
 
 /// The operators of the paper's tables in its column order (Δ², Δ³, Δ⁴, Δᴬ, Δᴸ, Δᶠ, Δᴰ), then `auto`.
 pub const SCHEMES: [Scheme; 8] = [
@@ -104,7 +104,7 @@ pub fn is_measured(scheme: Scheme, valence: usize) -> bool {
 /// The error of `scheme` at one sample: `|‖Δx‖ − |κ₁ + κ₂||` at the patch centre.
 ///
 /// # Errors
-/// Those of [`crate::assemble`] (for example [`Error::Unsupported`] for a scheme not built in);
+/// Those of [`beltrami::assemble`] (for example [`Error::Unsupported`] for a scheme not built in);
 /// [`Error::Unsupported`] when the scheme's row at the centre is not valid (its support leaves the
 /// patch or is degenerate); [`Error::NonFiniteCoordinate`] when the function is undefined there.
 pub fn sample_error(

@@ -7,7 +7,7 @@
 //!
 //! The paper's tables compare `‖Δx‖` with `|κ₁ + κ₂|` (the crate's convention: `Δx = −(κ₁+κ₂) n`).
 
-use crate::error::{Error, Result};
+use beltrami::error::{Error, Result};
 
 /// One of the paper's test functions F1–F4.
 #[non_exhaustive]

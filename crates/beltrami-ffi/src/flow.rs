@@ -6,8 +6,8 @@ use super::beltrami_status;
 use super::mesh::{beltrami_mesh, invalid_option};
 use super::operator::{scheme_from_raw, scheme_to_c, RawScheme};
 use super::{boundary, handle, handle_mut, input, non_null, FfiResult};
-use crate::fairing::{self, Continuity, FairOptions};
-use crate::flow::{self, Constraint, Flow, FlowOptions, StepControl, Stepping};
+use beltrami::fairing::{self, Continuity, FairOptions};
+use beltrami::flow::{self, Constraint, Flow, FlowOptions, StepControl, Stepping};
 
 /// A geometric flow. The values are part of the ABI.
 #[repr(C)]
@@ -145,21 +145,21 @@ fn flow_options(o: &beltrami_flow_options) -> FfiResult<FlowOptions> {
             o.dt
         )));
     }
-    Ok(FlowOptions {
-        flow: flow_of(o.flow)?,
-        scheme: scheme_from_raw(o.scheme, o.alpha)?,
-        steps: o.steps,
-        dt: o.dt,
-        stepping: if o.implicit != 0 {
-            Stepping::SemiImplicit
-        } else {
-            Stepping::Explicit
-        },
-        adaptive: o.adaptive != 0,
-        preserve_volume: o.preserve_volume != 0,
-        constraint: Constraint::Free,
-        step_control: StepControl::Fixed,
-    })
+    let mut options = FlowOptions::default();
+    options.flow = flow_of(o.flow)?;
+    options.scheme = scheme_from_raw(o.scheme, o.alpha)?;
+    options.steps = o.steps;
+    options.dt = o.dt;
+    options.stepping = if o.implicit != 0 {
+        Stepping::SemiImplicit
+    } else {
+        Stepping::Explicit
+    };
+    options.adaptive = o.adaptive != 0;
+    options.preserve_volume = o.preserve_volume != 0;
+    options.constraint = Constraint::Free;
+    options.step_control = StepControl::Fixed;
+    Ok(options)
 }
 
 fn fair_options(o: &beltrami_flow_options) -> FfiResult<FairOptions> {
@@ -169,14 +169,13 @@ fn fair_options(o: &beltrami_flow_options) -> FfiResult<FairOptions> {
         raw.flow = flow_to_raw(Flow::SurfaceDiffusion);
     }
     let f = flow_options(&raw)?;
-    Ok(FairOptions {
-        flow: (!steady).then_some(f.flow),
-        continuity: continuity_of(o.continuity)?,
-        scheme: f.scheme,
-        steps: f.steps,
-        dt: f.dt,
-        ..FairOptions::default()
-    })
+    let mut options = FairOptions::default();
+    options.flow = (!steady).then_some(f.flow);
+    options.continuity = continuity_of(o.continuity)?;
+    options.scheme = f.scheme;
+    options.steps = f.steps;
+    options.dt = f.dt;
+    Ok(options)
 }
 
 /// The core's progress closure over a C callback: a non-zero return cancels.

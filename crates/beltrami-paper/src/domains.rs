@@ -20,9 +20,9 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::{Error, Result};
-use crate::geometry::{norm, sub};
-use crate::mesh::{Topology, TriMesh};
+use beltrami::error::{Error, Result};
+use beltrami::geometry::{norm, sub};
+use beltrami::mesh::{Topology, TriMesh};
 
 use super::functions::TestFunction;
 
@@ -508,7 +508,7 @@ fn unstructured_levels(steps: &[f64]) -> Result<Vec<Level>> {
         let (mut local, mut centre) = clip(&coarse, v, UNSTRUCTURED_RINGS)?;
         for (l, level) in patches.iter_mut().enumerate() {
             if l > 0 {
-                let fine = crate::shapes::subdivide_midpoint(&local, |x| x);
+                let fine = beltrami::shapes::subdivide_midpoint(&local, |x| x);
                 (local, centre) = clip(&fine, centre, UNSTRUCTURED_RINGS)?;
             }
             let offsets = local
