@@ -698,7 +698,7 @@ fn a_panic_prints_nothing_on_the_host_stderr() {
     let out = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
-            "a_panic_prints_nothing_on_the_host_stderr",
+            "tests::a_panic_prints_nothing_on_the_host_stderr",
             "--nocapture",
             "--test-threads=1",
         ])
