@@ -44,3 +44,8 @@ pub use operator::{assemble, Operator, Scheme, SparseMatrix, VertexStatus};
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
+
+/// The Rust examples of `docs/conventions.md`, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/conventions.md")]
+pub struct ConventionsDoctests;

@@ -1,8 +1,8 @@
 //! Large output buffers backed by transparent huge pages where the kernel offers them on request.
 //!
 //! The topology and operator arrays of a million-face mesh are tens of megabytes, each written once
-//! right after it is allocated. With 4 KiB pages every first touch is a page fault, about a fifth of
-//! the CPU time of building a topology; a 2 MiB page takes one fault where 512 small ones did.
+//! right after it is allocated. With 4 KiB pages every first touch is a page fault, a large share of
+//! building a topology (docs/performance.md); a 2 MiB page takes one fault where 512 small ones did.
 //! Linux's common default (`transparent_hugepage=madvise`) grants huge pages only to ranges that ask.
 
 /// Buffers below this size keep ordinary pages: too few faults to matter.

@@ -139,7 +139,7 @@ struct EdgeFlux {
 /// [`EdgeFlux`] of two edges `[j, j₊]` of the fan of `p_i`, with `p'` across each, in the two lanes of
 /// `f64x2` (four square roots and three divisions per edge bound this operator). `None` if either
 /// face across is degenerate or its edge normal nearly equals the fan's (`n̄'_j ≈ n̄_j`).
-// Inlined by hand: outlined, its ten-lane result goes through memory, about 5% of the operator.
+// Inlined by hand: outlined, its ten-lane result goes through memory (docs/performance.md).
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
 #[inline(always)]
 fn edge_flux_pair(

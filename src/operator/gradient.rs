@@ -406,7 +406,7 @@ pub(crate) fn ring_status_with(
 
 thread_local! {
     /// Per thread, by valence `n`: `(sin, cos)` of `2πk/n`, `k < n`, shared by every ring of that
-    /// valence (evaluating them per vertex was a tenth of ∇ᴸ's time).
+    /// valence: evaluated per vertex, they are a large share of ∇ᴸ's time (docs/performance.md).
     static TRIG: std::cell::RefCell<Vec<Vec<(f64, f64)>>> =
         const { std::cell::RefCell::new(Vec::new()) };
 }
