@@ -1,60 +1,53 @@
-//! A hole cut into a sphere, filled and faired with G¹ continuity, compared with the sphere.
+//! A hole cut into a sphere, filled and faired with G¹ and with G² continuity.
 //!
-//! `cargo run --release --example hole_filling`: prints how far the patch's new vertices lie from
-//! the true sphere, and fails when the patch is missing, leaves the mesh open, or strays more than
-//! 2% of the radius from the sphere.
+//! `cargo run --release --example hole_filling`: prints how far each patch's new vertices lie from the
+//! true sphere, and fails when a patch is missing, leaves the mesh open, or strays further than its
+//! tolerance (5% of the radius for G¹, whose thin plate is flatter than a sphere; 0.5% for G²).
 
-use beltrami::fairing::{fill_holes_report, FairOptions, HoleOutcome};
+use beltrami::fairing::{fill_holes_report, Continuity, FairOptions, HoleOutcome};
 use beltrami::{shapes, Topology, TriMesh};
 
-const RADIUS: f64 = 1.0;
-
-/// The icosphere without the faces whose centroid lies above `z = cut`, its vertices renumbered
-/// so that none is left without a face.
-fn sphere_with_hole(cut: f64) -> Result<TriMesh, beltrami::Error> {
-    let sphere = shapes::icosphere(RADIUS, 4);
-    let p = sphere.positions();
-    let kept: Vec<[u32; 3]> = (sphere.faces().iter().copied())
-        .filter(|f| f.iter().map(|&v| p[v as usize][2]).sum::<f64>() / 3.0 <= cut)
-        .collect();
-    let mut index = vec![u32::MAX; p.len()];
-    let mut positions = Vec::new();
-    let faces = kept
-        .iter()
-        .map(|f| {
-            f.map(|v| {
-                if index[v as usize] == u32::MAX {
-                    index[v as usize] = positions.len() as u32;
-                    positions.push(p[v as usize]);
-                }
-                index[v as usize]
-            })
-        })
-        .collect();
-    TriMesh::new(positions, faces)
+/// Fills the one hole of `open` at `continuity`; the largest distance of a new vertex from the unit
+/// sphere.
+fn fill(open: &TriMesh, continuity: Continuity) -> Result<f64, Box<dyn std::error::Error>> {
+    let mut options = FairOptions::default();
+    options.continuity = continuity;
+    let (filled, reports) = fill_holes_report(open, None, &options)?;
+    let closed = Topology::new(&filled)?.is_closed();
+    let reached = |r: &HoleOutcome| matches!(r, HoleOutcome::Filled { continuity: c, .. } if *c == continuity);
+    if reports.len() != 1 || !reached(&reports[0].outcome) || !closed {
+        return Err(format!("the hole was not closed at {continuity:?}: {reports:?}").into());
+    }
+    let new = &filled.positions()[open.vertex_count()..];
+    let distance = |q: &[f64; 3]| ((q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt() - 1.0).abs();
+    let largest = new.iter().map(distance).fold(0.0, f64::max);
+    let mean = new.iter().map(distance).sum::<f64>() / new.len() as f64;
+    println!("{continuity:?}: {} new vertices, off the sphere by {largest:.2e} at most, {mean:.2e} on average", new.len());
+    Ok(largest)
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
-    let open = sphere_with_hole(0.7)?;
-    let loops = Topology::new(&open)?.boundary_loops().len();
-    let (filled, reports) = fill_holes_report(&open, None, &FairOptions::default())?;
-    for r in &reports {
-        println!("hole {} ({} rim vertices): {:?}", r.hole, r.vertices, r.outcome);
-    }
-    let deviations: Vec<f64> = filled.positions()[open.vertex_count()..]
+    // The unit icosphere without the faces whose centroid lies above z = 0.7 (the cut-off vertices
+    // stay, unused: a fill never moves or renumbers the original vertices).
+    let sphere = shapes::icosphere(1.0, 4);
+    let p = sphere.positions();
+    let above = |f: &&[u32; 3]| f.iter().map(|&v| p[v as usize][2]).sum::<f64>() > 3.0 * 0.7;
+    let kept = sphere
+        .faces()
         .iter()
-        .map(|q| ((q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt() - RADIUS).abs())
+        .filter(|f| !above(f))
+        .copied()
         .collect();
-    let largest = deviations.iter().copied().fold(0.0, f64::max);
-    let mean = deviations.iter().sum::<f64>() / deviations.len().max(1) as f64;
-    println!("{loops} hole, {} new vertices", deviations.len());
-    println!("distance from the sphere: largest {largest:.2e}, mean {mean:.2e} (radius {RADIUS})");
-    let all_filled = reports.iter().all(|r| matches!(r.outcome, HoleOutcome::Filled { .. }));
-    if loops != 1 || !all_filled || deviations.is_empty() || !Topology::new(&filled)?.is_closed() {
-        return Err("the hole was not closed".into());
-    }
-    if !(largest <= 0.02 * RADIUS) {
-        return Err(format!("the patch strays {largest:.2e} from the sphere").into());
+    let open = TriMesh::new(p.to_vec(), kept)?;
+    let rim = Topology::new(&open)?.boundary_loops()[0].len();
+    println!("the unit sphere with a hole of {rim} rim vertices");
+    for (continuity, tolerance) in [(Continuity::G1, 0.05), (Continuity::G2, 0.005)] {
+        let largest = fill(&open, continuity)?;
+        if !(largest <= tolerance) {
+            return Err(
+                format!("the {continuity:?} patch strays {largest:.2e} from the sphere").into(),
+            );
+        }
     }
     Ok(())
 }
