@@ -18,81 +18,17 @@
 //!
 //! Cost: linear in the mesh size for every call; `subdivide` quadruples the faces per level.
 
-use std::ffi::c_char;
+use std::fmt::Display;
 use std::sync::Mutex;
 
-use super::{message, MESSAGE_LEN};
+use opensubdiv_sys::ffi;
+
 use crate::error::{Error, Result};
 use crate::geometry::{cross, dot, norm, scale};
 use crate::mesh::TriMesh;
 
 /// OpenSubdiv keeps its error callback process-wide; calls are serialised.
 static LOCK: Mutex<()> = Mutex::new(());
-
-mod ffi {
-    use std::ffi::c_char;
-
-    /// Opaque subdivision result owned by the C++ side.
-    #[repr(C)]
-    pub struct Hierarchy {
-        _private: [u8; 0],
-    }
-
-    extern "C" {
-        pub fn beltrami_osd_limit(
-            positions: *const f64,
-            n_vertices: usize,
-            faces: *const u32,
-            n_faces: usize,
-            boundary: i32,
-            fields: *const f64,
-            n_fields: usize,
-            limit_pos: *mut f64,
-            tan1: *mut f64,
-            tan2: *mut f64,
-            limit_fields: *mut f64,
-            dfields1: *mut f64,
-            dfields2: *mut f64,
-            err: *mut c_char,
-            err_len: usize,
-        ) -> i32;
-        pub fn beltrami_osd_limit_derivatives(
-            positions: *const f64,
-            n_vertices: usize,
-            faces: *const u32,
-            n_faces: usize,
-            boundary: i32,
-            out: *mut f64,
-            kind: *mut u8,
-            err: *mut c_char,
-            err_len: usize,
-        ) -> i32;
-        pub fn beltrami_osd_subdivide(
-            positions: *const f64,
-            n_vertices: usize,
-            faces: *const u32,
-            n_faces: usize,
-            boundary: i32,
-            levels: u32,
-            out: *mut *mut Hierarchy,
-            err: *mut c_char,
-            err_len: usize,
-        ) -> i32;
-        pub fn beltrami_osd_hierarchy_sizes(
-            h: *const Hierarchy,
-            level: u32,
-            n_vertices: *mut usize,
-            n_faces: *mut usize,
-        );
-        pub fn beltrami_osd_hierarchy_copy(
-            h: *const Hierarchy,
-            level: u32,
-            positions: *mut f64,
-            faces: *mut u32,
-        ) -> i32;
-        pub fn beltrami_osd_hierarchy_free(h: *mut Hierarchy);
-    }
-}
 
 /// How the Loop limit surface treats boundary vertices (`Sdc::Options::VtxBoundaryInterpolation`).
 /// Interior vertices are unaffected: their limit masks use their own one-ring only.
@@ -109,11 +45,11 @@ pub enum BoundaryInterpolation {
 }
 
 impl BoundaryInterpolation {
-    fn code(self) -> i32 {
+    fn rule(self) -> ffi::Boundary {
         match self {
-            BoundaryInterpolation::None => 0,
-            BoundaryInterpolation::EdgeOnly => 1,
-            BoundaryInterpolation::EdgeAndCorner => 2,
+            BoundaryInterpolation::None => ffi::Boundary::None,
+            BoundaryInterpolation::EdgeOnly => ffi::Boundary::EdgeOnly,
+            BoundaryInterpolation::EdgeAndCorner => ffi::Boundary::EdgeAndCorner,
         }
     }
 }
@@ -166,50 +102,21 @@ pub fn limit(mesh: &TriMesh, boundary: BoundaryInterpolation, fields: &[&[f64]])
         }
     }
     let (pos, idx) = flat(mesh);
-    let mut p = vec![0.0; 3 * n];
-    let mut t1 = vec![0.0; 3 * n];
-    let mut t2 = vec![0.0; 3 * n];
-    let mut fv = vec![0.0; n * nf];
-    let mut f1 = vec![0.0; n * nf];
-    let mut f2 = vec![0.0; n * nf];
-    let mut err = [0 as c_char; MESSAGE_LEN];
-    let status = {
+    let limit = {
         let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        // SAFETY: every pointer covers the length the bridge reads or writes (3n, n·nf, err_len);
-        // the bridge catches all C++ exceptions.
-        unsafe {
-            ffi::beltrami_osd_limit(
-                pos.as_ptr(),
-                n,
-                idx.as_ptr(),
-                mesh.face_count(),
-                boundary.code(),
-                interleaved.as_ptr(),
-                nf,
-                p.as_mut_ptr(),
-                t1.as_mut_ptr(),
-                t2.as_mut_ptr(),
-                fv.as_mut_ptr(),
-                f1.as_mut_ptr(),
-                f2.as_mut_ptr(),
-                err.as_mut_ptr(),
-                err.len(),
-            )
-        }
+        // SAFETY: OpenSubdiv is only called under LOCK.
+        unsafe { ffi::limit(&pos, &idx, boundary.rule(), &interleaved, nf) }.map_err(external)?
     };
-    if status != 0 {
-        return Err(external(&err));
-    }
     let split = |a: &[f64], k: usize| (0..n).map(|v| a[v * nf + k]).collect::<Vec<f64>>();
     Ok(Limit {
-        positions: triples(&p),
-        tangent1: triples(&t1),
-        tangent2: triples(&t2),
+        positions: triples(&limit.positions),
+        tangent1: triples(&limit.tangent1),
+        tangent2: triples(&limit.tangent2),
         fields: (0..nf)
             .map(|k| FieldLimit {
-                value: split(&fv, k),
-                d1: split(&f1, k),
-                d2: split(&f2, k),
+                value: split(&limit.fields, k),
+                d1: split(&limit.fields_d1, k),
+                d2: split(&limit.fields_d2, k),
             })
             .collect(),
     })
@@ -292,35 +199,18 @@ pub fn limit_jets(
 ) -> Result<Vec<Option<SurfaceJet>>> {
     let n = mesh.vertex_count();
     let (pos, idx) = flat(mesh);
-    let mut out = vec![0.0; 18 * n];
-    let mut kind = vec![0u8; n];
-    let mut err = [0 as c_char; MESSAGE_LEN];
-    let status = {
+    let jets = {
         let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        // SAFETY: `out` holds 18n doubles and `kind` n bytes, as the bridge writes.
-        unsafe {
-            ffi::beltrami_osd_limit_derivatives(
-                pos.as_ptr(),
-                n,
-                idx.as_ptr(),
-                mesh.face_count(),
-                boundary.code(),
-                out.as_mut_ptr(),
-                kind.as_mut_ptr(),
-                err.as_mut_ptr(),
-                err.len(),
-            )
-        }
+        // SAFETY: OpenSubdiv is only called under LOCK.
+        unsafe { ffi::limit_jets(&pos, &idx, boundary.rule()) }.map_err(external)?
     };
-    if status != 0 {
-        return Err(external(&err));
-    }
     let at = |v: usize, k: usize| {
         let o = 18 * v + 3 * k;
-        [out[o], out[o + 1], out[o + 2]]
+        let d = &jets.derivatives;
+        [d[o], d[o + 1], d[o + 2]]
     };
     Ok((0..n)
-        .map(|v| match kind[v] {
+        .map(|v| match jets.kind[v] {
             0 => None,
             k => Some(SurfaceJet {
                 p: at(v, 0),
@@ -357,54 +247,20 @@ pub fn subdivide(
         });
     }
     let (pos, idx) = flat(mesh);
-    let mut err = [0 as c_char; MESSAGE_LEN];
-    let mut h: *mut ffi::Hierarchy = std::ptr::null_mut();
-    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    // SAFETY: input arrays have the lengths passed; `h` receives an owned pointer on success.
-    let status = unsafe {
-        ffi::beltrami_osd_subdivide(
-            pos.as_ptr(),
-            mesh.vertex_count(),
-            idx.as_ptr(),
-            mesh.face_count(),
-            boundary.code(),
-            levels as u32,
-            &mut h,
-            err.as_mut_ptr(),
-            err.len(),
-        )
+    let hierarchy = {
+        let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        // SAFETY: OpenSubdiv is only called under LOCK.
+        unsafe { ffi::subdivide(&pos, &idx, boundary.rule(), levels as u32) }.map_err(external)?
     };
-    if status != 0 || h.is_null() {
-        return Err(external(&err));
-    }
-    // Frees the hierarchy on every path out of this function.
-    struct Owned(*mut ffi::Hierarchy);
-    impl Drop for Owned {
-        fn drop(&mut self) {
-            // SAFETY: the pointer came from beltrami_osd_subdivide and is freed once.
-            unsafe { ffi::beltrami_osd_hierarchy_free(self.0) }
-        }
-    }
-    let owned = Owned(h);
     let mut meshes = Vec::with_capacity(levels + 1);
     meshes.push(mesh.clone());
-    for l in 1..=levels as u32 {
-        let (mut nv, mut nf) = (0usize, 0usize);
-        // SAFETY: `owned.0` is a live hierarchy; the buffers below have the sizes it reports.
-        unsafe { ffi::beltrami_osd_hierarchy_sizes(owned.0, l, &mut nv, &mut nf) };
-        let mut p = vec![0.0; 3 * nv];
-        let mut f = vec![0u32; 3 * nf];
-        // SAFETY: as above.
-        let rc =
-            unsafe { ffi::beltrami_osd_hierarchy_copy(owned.0, l, p.as_mut_ptr(), f.as_mut_ptr()) };
-        if rc != 0 {
-            return Err(Error::External {
-                library: "OpenSubdiv",
-                message: format!("level {l} could not be copied"),
-            });
-        }
-        let faces = f.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        meshes.push(TriMesh::new(triples(&p), faces)?);
+    for level in hierarchy.iter().skip(1) {
+        let faces = level
+            .faces
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        meshes.push(TriMesh::new(triples(&level.positions), faces)?);
     }
     Ok(meshes)
 }
@@ -434,9 +290,9 @@ fn triples(a: &[f64]) -> Vec<[f64; 3]> {
     a.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
 }
 
-fn external(err: &[c_char]) -> Error {
+fn external(exception: impl Display) -> Error {
     Error::External {
         library: "OpenSubdiv",
-        message: message(err),
+        message: exception.to_string(),
     }
 }
