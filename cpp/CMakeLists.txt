@@ -23,22 +23,43 @@ set(BELTRAMI_CARGO_FLAGS "" CACHE STRING "extra flags for cargo build (e.g. --no
 
 # --- the Rust library -------------------------------------------------------------------------
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
-set(BELTRAMI_RUST_LIB "${BELTRAMI_CARGO_TARGET_DIR}/release/${CMAKE_SHARED_LIBRARY_PREFIX}beltrami${CMAKE_SHARED_LIBRARY_SUFFIX}")
+set(BELTRAMI_LIB_NAME "${CMAKE_SHARED_LIBRARY_PREFIX}beltrami${CMAKE_SHARED_LIBRARY_SUFFIX}")
+set(BELTRAMI_RUST_DIR "${BELTRAMI_CARGO_TARGET_DIR}/release")
+set(BELTRAMI_RUST_LIB "${BELTRAMI_RUST_DIR}/${BELTRAMI_LIB_NAME}")
+# The SONAME crates/beltrami-ffi/build.rs gives the library on ELF platforms (as cargo-c does):
+# MAJOR.MINOR while the major version is 0, MAJOR after.
+if(UNIX AND NOT APPLE)
+    if(PROJECT_VERSION_MAJOR EQUAL 0)
+        set(BELTRAMI_SOVERSION "${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}")
+    else()
+        set(BELTRAMI_SOVERSION "${PROJECT_VERSION_MAJOR}")
+    endif()
+    set(BELTRAMI_SONAME "${BELTRAMI_LIB_NAME}.${BELTRAMI_SOVERSION}")
+    # Programs record the SONAME, so the loader looks for that name beside the library.
+    set(_soname_link COMMAND ${CMAKE_COMMAND} -E create_symlink ${BELTRAMI_LIB_NAME}
+                             "${BELTRAMI_RUST_DIR}/${BELTRAMI_SONAME}")
+else()
+    set(BELTRAMI_SONAME "")
+    set(_soname_link "")
+endif()
 separate_arguments(_cargo_flags UNIX_COMMAND "${BELTRAMI_CARGO_FLAGS}")
 # Always run cargo: it knows when the library is up to date.
 add_custom_target(beltrami_cargo ALL
     COMMAND ${CMAKE_COMMAND} -E env CARGO_TARGET_DIR=${BELTRAMI_CARGO_TARGET_DIR}
             ${CARGO} build --release -p beltrami-ffi ${_cargo_flags}
+    ${_soname_link}
     WORKING_DIRECTORY "${BELTRAMI_REPO}"
     BYPRODUCTS "${BELTRAMI_RUST_LIB}"
     COMMENT "cargo build --release -p beltrami-ffi"
     USES_TERMINAL VERBATIM)
 
 add_library(beltrami_c SHARED IMPORTED GLOBAL)
-# The cdylib has no SONAME: link it by name (-lbeltrami), not by its build path.
-set_target_properties(beltrami_c PROPERTIES
-    IMPORTED_LOCATION "${BELTRAMI_RUST_LIB}"
-    IMPORTED_NO_SONAME TRUE)
+set_target_properties(beltrami_c PROPERTIES IMPORTED_LOCATION "${BELTRAMI_RUST_LIB}")
+if(BELTRAMI_SONAME)
+    set_target_properties(beltrami_c PROPERTIES IMPORTED_SONAME "${BELTRAMI_SONAME}")
+else()
+    set_target_properties(beltrami_c PROPERTIES IMPORTED_NO_SONAME TRUE)
+endif()
 add_dependencies(beltrami_c beltrami_cargo)
 
 add_library(beltrami_core INTERFACE)
@@ -72,10 +93,25 @@ else()
     message(STATUS "CGAL not found: beltrami::cgal is not built")
 endif()
 
-# --- install: library, headers, and a package config -------------------------------------------
+# --- install: library, headers, a package config and a pkg-config file -------------------------
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(FILES "${BELTRAMI_RUST_LIB}" DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(BELTRAMI_SONAME)
+    # libbeltrami.so -> libbeltrami.so.MAJOR.MINOR (the SONAME) -> libbeltrami.so.X.Y.Z (the file).
+    set(BELTRAMI_REAL_NAME "${BELTRAMI_LIB_NAME}.${PROJECT_VERSION}")
+    set(_links "${CMAKE_CURRENT_BINARY_DIR}/install-links")
+    file(MAKE_DIRECTORY "${_links}")
+    file(CREATE_LINK "${BELTRAMI_REAL_NAME}" "${_links}/${BELTRAMI_SONAME}" SYMBOLIC)
+    file(CREATE_LINK "${BELTRAMI_SONAME}" "${_links}/${BELTRAMI_LIB_NAME}" SYMBOLIC)
+    install(FILES "${BELTRAMI_RUST_LIB}" DESTINATION ${CMAKE_INSTALL_LIBDIR}
+            RENAME "${BELTRAMI_REAL_NAME}"
+            PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                        WORLD_READ WORLD_EXECUTE)
+    install(FILES "${_links}/${BELTRAMI_SONAME}" "${_links}/${BELTRAMI_LIB_NAME}"
+            DESTINATION ${CMAKE_INSTALL_LIBDIR})
+else()
+    install(FILES "${BELTRAMI_RUST_LIB}" DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 install(FILES "${BELTRAMI_REPO}/include/beltrami.h" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/beltrami DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(BELTRAMI_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/beltrami")
@@ -88,6 +124,16 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/beltramiConfigVers
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/beltramiConfig.cmake"
               "${CMAKE_CURRENT_BINARY_DIR}/beltramiConfigVersion.cmake"
         DESTINATION "${BELTRAMI_CMAKE_DIR}")
+# beltrami.pc is written at install time, when the prefix (`cmake --install --prefix`) is known.
+install(CODE "
+    set(BELTRAMI_PC_PREFIX \"\${CMAKE_INSTALL_PREFIX}\")
+    set(BELTRAMI_PC_LIBDIR \"${CMAKE_INSTALL_LIBDIR}\")
+    set(BELTRAMI_PC_INCLUDEDIR \"${CMAKE_INSTALL_INCLUDEDIR}\")
+    set(BELTRAMI_PC_VERSION \"${PROJECT_VERSION}\")
+    set(_pc \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/pkgconfig/beltrami.pc\")
+    message(STATUS \"Installing: \${_pc}\")
+    configure_file(\"${CMAKE_CURRENT_SOURCE_DIR}/cmake/beltrami.pc.in\" \"\${_pc}\" @ONLY)
+")
 
 # --- tests -----------------------------------------------------------------------------------
 if(BELTRAMI_BUILD_TESTS)

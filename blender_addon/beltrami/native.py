@@ -73,12 +73,16 @@ SCHEMES = (
     "fitting",
     "fitting-2ring",
     "auto",
+    "jet",
 )
 
 #: The flows of the C ABI's ``beltrami_flow`` enum, in its order (the CLI's names).
 FLOWS = ("mcf", "amcf", "sdf", "willmore")
 
-_CONTINUITY = ("g0", "g1")
+_CONTINUITY = ("g0", "g1", "g2")
+
+#: ``BELTRAMI_FLOW_STEADY_STATE``: fairing and hole filling solve ``Δᵏx = 0`` directly.
+STEADY_STATE = "steady"
 
 _STATUS_NAMES = {
     0: "ok",
@@ -92,6 +96,7 @@ _STATUS_NAMES = {
     8: "io",
     9: "panic",
     10: "unsupported",
+    11: "too large",
 }
 _CANCELLED = 7
 
@@ -149,22 +154,7 @@ _handle_out = ctypes.POINTER(ctypes.c_void_p)
 # The ABI passes enumerations as 32-bit unsigned values (checked on the Rust side).
 _enum = ctypes.c_uint32
 _size_t_out = ctypes.POINTER(ctypes.c_size_t)
-
-
-class FlowOptions(ctypes.Structure):
-    """``beltrami_flow_options`` of the C header."""
-
-    _fields_ = [
-        ("flow", _enum),
-        ("scheme", _enum),
-        ("alpha", ctypes.c_double),
-        ("steps", ctypes.c_size_t),
-        ("dt", ctypes.c_double),
-        ("implicit", ctypes.c_uint8),
-        ("adaptive", ctypes.c_uint8),
-        ("preserve_volume", ctypes.c_uint8),
-        ("continuity", _enum),
-    ]
+_bool = ctypes.c_bool
 
 
 PROGRESS_FN = ctypes.CFUNCTYPE(ctypes.c_int32, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_void_p)
@@ -186,7 +176,8 @@ _SIGNATURES = {
     "beltrami_operator_dims": (_status, [_handle, _size_t_out, _size_t_out, _size_t_out]),
     "beltrami_operator_csr": (
         _status,
-        [_handle, _SIZE_OUT, _size_t, _U32_OUT, _size_t, _F64_OUT, _size_t],
+        [_handle, _U32_OUT, _size_t, _U32_OUT, _size_t, _F64_OUT, _size_t, _size_t_out, _size_t_out,
+         _size_t_out],
     ),
     "beltrami_operator_apply": (_status, [_handle, _F64_IN, _size_t, _F64_OUT, _size_t]),
     "beltrami_operator_vertex_status": (_status, [_handle, _U8_OUT, _size_t]),
@@ -194,16 +185,31 @@ _SIGNATURES = {
         _status,
         [_handle, _handle, _F64_OUT, _F64_OUT, _F64_OUT, _U8_OUT, _size_t],
     ),
-    "beltrami_flow_options_default": (_status, [ctypes.POINTER(FlowOptions)]),
+    "beltrami_flow_options_new": (_status, [_handle_out]),
+    "beltrami_flow_options_free": (None, [_handle]),
+    "beltrami_flow_options_set_flow": (_status, [_handle, _enum]),
+    "beltrami_flow_options_set_scheme": (_status, [_handle, _enum, ctypes.c_double]),
+    "beltrami_flow_options_set_steps": (_status, [_handle, _size_t]),
+    "beltrami_flow_options_set_dt": (_status, [_handle, ctypes.c_double]),
+    "beltrami_flow_options_set_implicit": (_status, [_handle, _bool]),
+    "beltrami_flow_options_set_adaptive": (_status, [_handle, _bool]),
+    "beltrami_flow_options_set_preserve_volume": (_status, [_handle, _bool]),
+    "beltrami_fair_options_new": (_status, [_handle_out]),
+    "beltrami_fair_options_free": (None, [_handle]),
+    "beltrami_fair_options_set_flow": (_status, [_handle, _enum]),
+    "beltrami_fair_options_set_continuity": (_status, [_handle, _enum]),
+    "beltrami_fair_options_set_scheme": (_status, [_handle, _enum, ctypes.c_double]),
+    "beltrami_fair_options_set_steps": (_status, [_handle, _size_t]),
+    "beltrami_fair_options_set_dt": (_status, [_handle, ctypes.c_double]),
     "beltrami_smooth": (
         _status,
-        [_handle, ctypes.POINTER(FlowOptions), _U8_IN, _size_t, PROGRESS_FN, ctypes.c_void_p],
+        [_handle, _handle, _U8_IN, _size_t, PROGRESS_FN, ctypes.c_void_p],
     ),
     "beltrami_fair_region": (
         _status,
-        [_handle, ctypes.POINTER(FlowOptions), _U8_IN, _size_t, PROGRESS_FN, ctypes.c_void_p],
+        [_handle, _handle, _U8_IN, _size_t, PROGRESS_FN, ctypes.c_void_p],
     ),
-    "beltrami_fill_holes": (_status, [_handle, ctypes.POINTER(FlowOptions), _handle_out]),
+    "beltrami_fill_holes": (_status, [_handle, _handle, _handle_out]),
     "beltrami_mesh_defects": (_status, [_handle, ctypes.c_void_p, _size_t, _size_t_out]),
 }
 
@@ -547,63 +553,95 @@ def operator_csr(positions, triangles, scheme="meyer", alpha=-1.0):
     lib = load()
     with _Mesh(lib, positions, triangles) as mesh, _Operator(lib, mesh, scheme, alpha) as op:
         rows, cols, nnz = ctypes.c_size_t(), ctypes.c_size_t(), ctypes.c_size_t()
-        lib.check(lib.operator_dims(op.handle, ctypes.byref(rows), ctypes.byref(cols), ctypes.byref(nnz)))
-        offsets = np.empty(rows.value + 1, dtype=np.uintp)
+        shape = (ctypes.byref(rows), ctypes.byref(cols), ctypes.byref(nnz))
+        # Two calls: NULL buffers give the shape, then buffers of that size.
+        lib.check(lib.operator_csr(op.handle, None, 0, None, 0, None, 0, *shape))
+        offsets = np.empty(rows.value + 1, dtype=np.uint32)
         columns = np.empty(nnz.value, dtype=np.uint32)
         values = np.empty(nnz.value, dtype=np.float64)
         lib.check(
             lib.operator_csr(
-                op.handle, offsets, offsets.size, columns, columns.size, values, values.size
+                op.handle, offsets, offsets.size, columns, columns.size, values, values.size, *shape
             )
         )
         return offsets.astype(np.int64), columns, values
 
 
-def _flow_options(lib, flow, scheme, alpha, steps, dt, implicit, adaptive, preserve_volume, continuity):
-    opts = FlowOptions()
-    lib.check(lib.flow_options_default(ctypes.byref(opts)))
+class _Options:
+    """An owned options builder (``beltrami_flow_options`` or ``beltrami_fair_options``) with the
+    core's defaults, changed through its checked setters; freed on close."""
+
+    def __init__(self, lib, kind):
+        self.lib = lib
+        self.kind = kind
+        handle = ctypes.c_void_p()
+        lib.check(getattr(lib, kind + "_options_new")(ctypes.byref(handle)))
+        self.handle = handle
+
+    def set(self, option, *values):
+        self.lib.check(getattr(self.lib, "%s_options_set_%s" % (self.kind, option))(self.handle, *values))
+
+    def close(self):
+        if self.handle:
+            getattr(self.lib, self.kind + "_options_free")(self.handle)
+            self.handle = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _flow_value(flow, allow_steady=False):
+    name = _name(flow, "flow")
+    if allow_steady and name == STEADY_STATE:
+        return len(FLOWS)  # BELTRAMI_FLOW_STEADY_STATE follows the flows
+    if name not in FLOWS:
+        known = FLOWS + ((STEADY_STATE,) if allow_steady else ())
+        raise BeltramiError(4, "unknown flow '%s'; known: %s" % (flow, ", ".join(known)))
+    return FLOWS.index(name)
+
+
+def _common_options(lib, opts, flow, scheme, alpha, steps, dt, allow_steady):
+    """Sets the options both builders have; ``None`` keeps the core's default."""
     if flow is not None:
-        flow = _name(flow, "flow")
-        if flow not in FLOWS:
-            raise BeltramiError(4, "unknown flow '%s'; known: %s" % (flow, ", ".join(FLOWS)))
-        opts.flow = FLOWS.index(flow)
-    if scheme is not None:
-        opts.scheme = _scheme_value(lib, scheme)
-    if alpha is not None:
-        opts.alpha = float(alpha)
+        opts.set("flow", _flow_value(flow, allow_steady))
+    if scheme is not None or alpha is not None:
+        opts.set("scheme", _scheme_value(lib, scheme or "meyer"), float(-1.0 if alpha is None else alpha))
     if steps is not None:
-        opts.steps = _count(steps, "steps")
+        opts.set("steps", _count(steps, "steps"))
     if dt is not None:
-        opts.dt = float(dt)
-    if implicit is not None:
-        opts.implicit = 1 if implicit else 0
-    if adaptive is not None:
-        opts.adaptive = 1 if adaptive else 0
-    if preserve_volume is not None:
-        opts.preserve_volume = 1 if preserve_volume else 0
-    if continuity is not None:
-        c = _name(continuity, "continuity")
-        if c not in _CONTINUITY:
-            raise BeltramiError(4, "unknown continuity '%s'; known: g0, g1" % continuity)
-        opts.continuity = _CONTINUITY.index(c)
+        opts.set("dt", float(dt))
+
+
+def _flow_options(lib, flow, scheme, alpha, steps, dt, implicit, adaptive, preserve_volume):
+    opts = _Options(lib, "flow")
+    try:
+        _common_options(lib, opts, flow, scheme, alpha, steps, dt, allow_steady=False)
+        for option, value in (("implicit", implicit), ("adaptive", adaptive),
+                              ("preserve_volume", preserve_volume)):
+            if value is not None:
+                opts.set(option, bool(value))
+    except BaseException:
+        opts.close()
+        raise
     return opts
 
 
-def flow_defaults():
-    """The core's default flow options as a dict (names as in :func:`smooth`)."""
-    lib = load()
-    o = _flow_options(lib, *([None] * 9))
-    return {
-        "flow": FLOWS[o.flow] if 0 <= o.flow < len(FLOWS) else o.flow,
-        "scheme": SCHEMES[o.scheme] if 0 <= o.scheme < len(SCHEMES) else o.scheme,
-        "alpha": o.alpha,
-        "steps": o.steps,
-        "dt": o.dt,
-        "implicit": bool(o.implicit),
-        "adaptive": bool(o.adaptive),
-        "preserve_volume": bool(o.preserve_volume),
-        "continuity": _CONTINUITY[o.continuity] if 0 <= o.continuity < 2 else o.continuity,
-    }
+def _fair_options(lib, flow, scheme, alpha, steps, dt, continuity):
+    opts = _Options(lib, "fair")
+    try:
+        _common_options(lib, opts, flow, scheme, alpha, steps, dt, allow_steady=True)
+        if continuity is not None:
+            c = _name(continuity, "continuity")
+            if c not in _CONTINUITY:
+                raise BeltramiError(4, "unknown continuity '%s'; known: %s" % (continuity, ", ".join(_CONTINUITY)))
+            opts.set("continuity", _CONTINUITY.index(c))
+    except BaseException:
+        opts.close()
+        raise
+    return opts
 
 
 class _Progress:
@@ -628,18 +666,18 @@ class _Progress:
             raise self.error
 
 
-def _run_flow(fn_name, positions, triangles, mask, mask_name, progress, options):
+def _run_flow(fn_name, positions, triangles, mask, mask_name, progress, make_options):
     lib = load()
     with _Mesh(lib, positions, triangles) as mesh:
         m = _mask_array(mask, mesh.n, mask_name)
-        opts = _flow_options(lib, *options)
-        cb = _Progress(progress)
-        try:
-            code = getattr(lib, fn_name)(
-                mesh.handle, ctypes.byref(opts), m, 0 if m is None else m.size, cb.c, None
-            )
-        finally:
-            cb.reraise()
+        with make_options(lib) as opts:
+            cb = _Progress(progress)
+            try:
+                code = getattr(lib, fn_name)(
+                    mesh.handle, opts.handle, m, 0 if m is None else m.size, cb.c, None
+                )
+            finally:
+                cb.reraise()
         lib.check(code)
         return mesh.positions()
 
@@ -662,7 +700,7 @@ def smooth(
 
     ``fixed`` (N booleans) pins vertices. ``progress(step, total)`` is called after every step and
     returns False to cancel (:class:`Cancelled` is raised). Options left at ``None`` take the core's
-    defaults (:func:`flow_defaults`). A step that blows up raises :class:`BeltramiError` with status
+    defaults (those of ``beltrami_flow_options_new``). A step that blows up raises :class:`BeltramiError` with status
     ``"diverged"`` and a suggested time step.
     """
     return _run_flow(
@@ -672,7 +710,7 @@ def smooth(
         fixed,
         "fixed",
         progress,
-        (flow, scheme, alpha, steps, dt, implicit, adaptive, preserve_volume, None),
+        lambda lib: _flow_options(lib, flow, scheme, alpha, steps, dt, implicit, adaptive, preserve_volume),
     )
 
 
@@ -689,7 +727,9 @@ def fair_region(
     alpha=None,
 ):
     """Fairs the vertices where ``region`` is true (G1: the ring just outside stays fixed too) and
-    returns the new positions (N, 3). ``flow`` is ``"sdf"`` or ``"willmore"`` for G1 continuity."""
+    returns the new positions (N, 3). ``flow`` is ``"sdf"`` or ``"willmore"`` for G1 continuity, or
+    ``"steady"`` for the steady state solved directly. Options left at ``None`` take the core's
+    defaults (those of ``beltrami_fair_options_new``)."""
     return _run_flow(
         "fair_region",
         positions,
@@ -697,7 +737,7 @@ def fair_region(
         region,
         "region",
         progress,
-        (flow, scheme, alpha, steps, dt, None, None, None, continuity),
+        lambda lib: _fair_options(lib, flow, scheme, alpha, steps, dt, continuity),
     )
 
 
@@ -705,10 +745,10 @@ def fill_holes(positions, triangles, flow="sdf", continuity="g1", scheme=None, s
     """Fills every hole with a fair patch; returns ``(positions, triangles)`` of the closed mesh.
     The original vertices keep their index and position; new ones are appended."""
     lib = load()
-    with _Mesh(lib, positions, triangles) as mesh:
-        opts = _flow_options(lib, flow, scheme, None, steps, dt, None, None, None, continuity)
+    with _Mesh(lib, positions, triangles) as mesh, \
+            _fair_options(lib, flow, scheme, None, steps, dt, continuity) as opts:
         out = ctypes.c_void_p()
-        lib.check(lib.fill_holes(mesh.handle, ctypes.byref(opts), ctypes.byref(out)))
+        lib.check(lib.fill_holes(mesh.handle, opts.handle, ctypes.byref(out)))
         with _Mesh.adopt(lib, out) as filled:
             return filled.positions(), filled.faces()
 

@@ -11,6 +11,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 import numpy as np
 
 from . import colormap, meshdata, native
+from .option_docs import DOCS
 
 MEAN = "mean_curvature"
 GAUSSIAN = "gaussian_curvature"
@@ -34,16 +35,19 @@ _SCHEME_ITEMS = [
     ("umbrella-uniform", "Umbrella, uniform", "Taubin's uniform umbrella (Δ¹ family)"),
 ]
 
+# Tooltips are the core's own descriptions (option_docs.py, generated from the Rust docs).
 _FLOW_ITEMS = [
-    ("mcf", "Mean curvature", "Mean curvature flow"),
-    ("amcf", "Averaged mean curvature", "Volume-preserving averaged mean curvature flow"),
-    ("sdf", "Surface diffusion", "Surface diffusion flow (fourth order, keeps volume)"),
-    ("willmore", "Willmore", "Willmore flow (fourth order, bending energy)"),
+    ("mcf", "Mean curvature", DOCS["Flow::MeanCurvature"]),
+    ("amcf", "Averaged mean curvature", DOCS["Flow::AveragedMeanCurvature"]),
+    ("sdf", "Surface diffusion", DOCS["Flow::SurfaceDiffusion"]),
+    ("willmore", "Willmore", DOCS["Flow::Willmore"]),
 ]
 _FAIR_FLOW_ITEMS = [_FLOW_ITEMS[2], _FLOW_ITEMS[3]]
+# The add-on chooses its own step for 0 (_auto_dt) before the core sees it.
+_FAIR_DT = DOCS["FairOptions::dt"].split(";")[0] + ". 0: automatic, scaled to the mesh size"
 _CONTINUITY_ITEMS = [
-    ("g1", "G¹", "Position and tangent plane continuous: the ring outside the region stays fixed too"),
-    ("g0", "G⁰", "Position continuous: only the region's border stays fixed"),
+    ("g1", "G¹", DOCS["Continuity::G1"] + " The ring outside the region stays fixed too"),
+    ("g0", "G⁰", DOCS["Continuity::G0"] + " Only the region's border stays fixed"),
 ]
 
 
@@ -307,17 +311,17 @@ class MESH_OT_beltrami_smooth(_FlowOperator, bpy.types.Operator):
     flow: EnumProperty(name="Flow", items=_FLOW_ITEMS, default="mcf")
     scheme: _scheme_prop()
     alpha: _alpha_prop()
-    steps: IntProperty(name="Steps", default=10, min=1, soft_max=1000)
+    steps: IntProperty(name="Steps", default=10, min=1, soft_max=1000, description=DOCS["FlowOptions::steps"])
     dt: FloatProperty(
         name="Time step",
         default=0.0,
         min=0.0,
         precision=6,
-        description="0: automatic, scaled to the mesh size (length² for MCF, length⁴ for fourth-order flows)",
+        description=DOCS["FlowOptions::dt"] + " 0: automatic, scaled to the mesh size",
     )
-    implicit: BoolProperty(name="Semi-implicit", default=True, description="Backward Euler in the operator (stable at large steps)")
-    adaptive: BoolProperty(name="Adaptive", default=False, description="Halve the time step when a step would blow up")
-    preserve_volume: BoolProperty(name="Preserve volume", default=False, description="Rescale to the enclosed volume after every step")
+    implicit: BoolProperty(name="Semi-implicit", default=True, description=DOCS["Stepping::SemiImplicit"])
+    adaptive: BoolProperty(name="Adaptive", default=False, description=DOCS["FlowOptions::adaptive"])
+    preserve_volume: BoolProperty(name="Preserve volume", default=False, description=DOCS["FlowOptions::preserve_volume"])
 
     @classmethod
     def poll(cls, context):
@@ -355,8 +359,8 @@ class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
     continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
     scheme: _scheme_prop()
     alpha: _alpha_prop()
-    steps: IntProperty(name="Steps", default=20, min=1, soft_max=500)
-    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0: automatic, scaled to the mesh size")
+    steps: IntProperty(name="Steps", default=20, min=1, soft_max=500, description=DOCS["FairOptions::steps"])
+    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description=_FAIR_DT)
 
     @classmethod
     def poll(cls, context):
@@ -387,8 +391,8 @@ class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
     flow: EnumProperty(name="Flow", items=_FAIR_FLOW_ITEMS, default="sdf")
     continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
     scheme: _scheme_prop()
-    steps: IntProperty(name="Steps", default=20, min=1, soft_max=500)
-    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description="0: automatic, scaled to the mesh size")
+    steps: IntProperty(name="Steps", default=20, min=1, soft_max=500, description=DOCS["FairOptions::steps"])
+    dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description=_FAIR_DT)
 
     @classmethod
     def poll(cls, context):

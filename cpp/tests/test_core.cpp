@@ -4,6 +4,8 @@
 
 #include "common.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <utility>
 
@@ -75,7 +77,7 @@ int main() {
     const beltrami::Csr csr = op.csr();
     for (std::size_t r = 0; r < csr.rows; ++r) {
         double acc = 0.0;
-        for (std::size_t k = csr.row_offsets[r]; k < csr.row_offsets[r + 1]; ++k) acc += csr.values[k] * f[csr.col_indices[k]];
+        for (std::uint32_t k = csr.row_offsets[r]; k < csr.row_offsets[r + 1]; ++k) acc += csr.values[k] * f[csr.col_indices[k]];
         CHECK(acc == lf[r], "CSR row %zu", r);
     }
 
@@ -95,12 +97,56 @@ int main() {
         CHECK(std::strcmp(beltrami::status_name(s0), "non-manifold") == 0, "name %s", beltrami::status_name(s0));
     }
 
-    // A panic inside the core comes back as an exception, not an abort.
-    try {
-        beltrami::check(beltrami_debug_panic());
-        CHECK(false, "no exception from the panic hook");
-    } catch (const beltrami::Error& e) {
-        CHECK(e.status() == beltrami::Status::panic, "status %d", int(e.status()));
+    // Options: a rejected value throws with the value named, and leaves the options usable.
+    {
+        beltrami::FlowOptions options;
+        try {
+            options.dt(-2.0);
+            CHECK(false, "no exception for a negative time step");
+        } catch (const beltrami::Error& e) {
+            CHECK(e.status() == beltrami::Status::invalid_option, "status %d", int(e.status()));
+            CHECK(std::strstr(e.what(), "got -2") != nullptr, "message '%s'", e.what());
+        }
+        try {
+            options.flow(beltrami::Flow::steady_state);
+            CHECK(false, "no exception for the steady state in smoothing");
+        } catch (const beltrami::Error& e) {
+            CHECK(e.status() == beltrami::Status::invalid_option, "status %d", int(e.status()));
+        }
+        // Smoothing through the wrapper equals smoothing through the C builder.
+        beltrami::Mesh a{beltrami::span<const double>(s.coords), beltrami::span<const std::uint32_t>(s.tris)};
+        beltrami::Mesh b{beltrami::span<const double>(s.coords), beltrami::span<const std::uint32_t>(s.tris)};
+        options.steps(10).dt(1e-2).adaptive(true).preserve_volume(true);
+        beltrami::smooth(a, options);
+        beltrami_flow_options* raw = nullptr;
+        beltrami::check(beltrami_flow_options_new(&raw));
+        beltrami::check(beltrami_flow_options_set_steps(raw, 10));
+        beltrami::check(beltrami_flow_options_set_dt(raw, 1e-2));
+        beltrami::check(beltrami_flow_options_set_adaptive(raw, true));
+        beltrami::check(beltrami_flow_options_set_preserve_volume(raw, true));
+        beltrami::check(beltrami_smooth(b.get(), raw, nullptr, 0, nullptr, nullptr));
+        beltrami_flow_options_free(raw);
+        CHECK(a.positions() == b.positions(), "wrapper and C builder smooth alike");
+        CHECK(a.positions() != s.coords, "smoothing moved nothing");
+        // Without the correction r² = 1.5² − 4·0.1 (r = 1.36); with it the sphere keeps r = 1.5.
+        const std::vector<double> p = a.positions();
+        double mean_r = 0.0;
+        for (std::size_t i = 0; i < n; ++i) mean_r += std::sqrt(p[3 * i] * p[3 * i] + p[3 * i + 1] * p[3 * i + 1] + p[3 * i + 2] * p[3 * i + 2]);
+        mean_r /= double(n);
+        CHECK(std::fabs(mean_r - 1.5) < 1e-2, "mean radius %g after volume-preserving smoothing", mean_r);
+    }
+    // Hole filling: a sphere with one face removed closes again, original vertices untouched.
+    {
+        std::vector<std::uint32_t> holed(s.tris.begin() + 3, s.tris.end());
+        beltrami::Mesh open{beltrami::span<const double>(s.coords), beltrami::span<const std::uint32_t>(holed)};
+        beltrami::FairOptions fair;
+        fair.continuity(beltrami::Continuity::g1);
+        const beltrami::Mesh closed = beltrami::fill_holes(open, fair);
+        const std::vector<double> p = closed.positions();
+        CHECK(std::equal(s.coords.begin(), s.coords.end(), p.begin()), "original vertices moved");
+        const std::vector<std::uint8_t> flags = closed.boundary_flags();
+        CHECK(std::all_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f == 0; }),
+              "the filled mesh still has a boundary");
     }
     return test::finish("test_core");
 }

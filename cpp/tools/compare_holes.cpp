@@ -208,14 +208,15 @@ static Result run_beltrami(const Soup& holed, const Soup* truth) {
     size_t loops = 0;
     beltrami_mesh_boundary_loop_count(mesh, &loops);
     r.holes = int(loops);
-    beltrami_flow_options options;
-    beltrami_fair_options_default(&options);
+    beltrami_fair_options* options = nullptr;
+    beltrami_fair_options_new(&options);
     std::vector<uint8_t> outcomes(loops);
     beltrami_mesh* out = nullptr;
     auto t0 = std::chrono::steady_clock::now();
-    auto status = beltrami_fill_selected_holes(mesh, &options, nullptr, 0, 0, outcomes.data(),
+    auto status = beltrami_fill_selected_holes(mesh, options, nullptr, 0, 0, outcomes.data(),
                                                outcomes.size(), &out);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    beltrami_fair_options_free(options);
     if (status != BELTRAMI_OK) {
         std::fprintf(stderr, "beltrami: %s\n", beltrami_last_error_message());
         beltrami_mesh_free(mesh);

@@ -191,7 +191,11 @@ pub struct FlowOptions {
     pub dt: f64,
     /// Time stepping. Default: [`Stepping::SemiImplicit`].
     pub stepping: Stepping,
-    /// The paper's adaptive speed `a = A_i/Ā`. Default: `false`.
+    /// Scale every vertex's velocity by the paper's adaptive speed `a_i = A_i/Ā`: its barycentric
+    /// area (a third of the area of its faces) over the mean of them, taken on the current surface
+    /// at every step. Vertices among large triangles move faster, those among small ones slower;
+    /// the time step itself is not changed (explicit steps check it against a stability bound that
+    /// includes `a`). Default: `false`.
     pub adaptive: bool,
     /// After every step, a uniform normal offset of the moving vertices restores the initial volume
     /// (any flow; averaged mean curvature flow keeps each step's volume anyway). Default: `false`.

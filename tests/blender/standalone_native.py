@@ -139,6 +139,33 @@ def coercions_are_refused_with_the_argument_named():
 
 
 @test
+def options_are_checked_by_the_core_builders():
+    p, t = icosphere(1.0, 2)
+    for kwargs, needle in ((dict(dt=-1.0), "got -1"), (dict(steps=0), "steps must be at least 1")):
+        try:
+            native.smooth(p, t, **kwargs)
+        except native.BeltramiError as e:
+            check(e.status == "invalid option" and needle in e.message, "%s: %s" % (e.status, e.message))
+        else:
+            raise AssertionError("smooth(%r) accepted" % kwargs)
+    # Volume-preserving mean curvature flow keeps the unit sphere's size; without it r² = 1 − 4t.
+    shrunk = np.linalg.norm(native.smooth(p, t, steps=5, dt=0.02), axis=1).mean()
+    kept = np.linalg.norm(native.smooth(p, t, steps=5, dt=0.02, preserve_volume=True), axis=1).mean()
+    check(abs(kept - 1.0) < 0.02 < abs(shrunk - 1.0), "radius %.4f kept, %.4f shrunk" % (kept, shrunk))
+    # The steady state is for fairing only.
+    region = np.zeros(len(p), dtype=bool)
+    region[:5] = True
+    out = native.fair_region(p, t, region, flow="steady")
+    check((out[~region] == p[~region]).all(), "fairing moved vertices outside the region")
+    try:
+        native.smooth(p, t, flow="steady")
+    except native.BeltramiError as e:
+        check("steady" in e.message, e.message)
+    else:
+        raise AssertionError("smoothing accepted the steady state")
+
+
+@test
 def missing_library_is_reported_not_a_crash():
     code = ("import sys; sys.path.insert(0, %r); from beltrami import native; "
             "print(native.available()); print(native.unavailable_reason())\n"

@@ -113,9 +113,6 @@ static void test_errors(void) {
     CHECK(strcmp(beltrami_last_error_message(), "") == 0, "message cleared on success");
     CHECK_STATUS(beltrami_scheme_from_name("no-such-scheme", &scheme), BELTRAMI_INVALID_OPTION);
     CHECK(scheme == BELTRAMI_SCHEME_FITTING_2RING, "out written on failure");
-
-    CHECK_STATUS(beltrami_debug_panic(), BELTRAMI_PANIC);
-    CHECK(strstr(beltrami_last_error_message(), "panic") != NULL, "panic message");
 }
 
 static void test_sphere(void) {
@@ -157,19 +154,21 @@ static void test_sphere(void) {
     double *ones = malloc(sizeof(double) * nv), *l1 = malloc(sizeof(double) * nv);
     for (size_t i = 0; i < nv; i++) ones[i] = 1.0;
     CHECK_STATUS(beltrami_operator_apply(op, ones, nv, l1, nv), BELTRAMI_OK);
+    /* CSR by the two-call rule: NULL buffers give the shape, then buffers of those sizes. */
     size_t rows = 0, cols = 0, nnz = 0;
-    CHECK_STATUS(beltrami_operator_dims(op, &rows, &cols, &nnz), BELTRAMI_OK);
+    CHECK_STATUS(beltrami_operator_csr(op, NULL, 0, NULL, 0, NULL, 0, &rows, &cols, &nnz), BELTRAMI_OK);
     CHECK(rows == nv && cols == nv && nnz >= nv, "dims %zu %zu %zu", rows, cols, nnz);
-    size_t *ro = malloc(sizeof(size_t) * (rows + 1));
+    uint32_t *ro = malloc(sizeof(uint32_t) * (rows + 1));
     uint32_t *ci = malloc(sizeof(uint32_t) * nnz);
     double *va = malloc(sizeof(double) * nnz);
-    CHECK_STATUS(beltrami_operator_csr(op, ro, rows + 1, ci, nnz, va, nnz), BELTRAMI_OK);
+    CHECK_STATUS(beltrami_operator_csr(op, ro, rows + 1, ci, nnz, va, nnz, &rows, &cols, &nnz), BELTRAMI_OK);
+    CHECK(ro[rows] == nnz, "last row offset %u, nnz %zu", ro[rows], nnz);
     double big = 0.0;
     for (size_t k = 0; k < nnz; k++) big = fabs(va[k]) > big ? fabs(va[k]) : big;
     for (size_t i = 0; i < nv; i++) CHECK(fabs(l1[i]) <= 1e-12 * big, "(L 1)[%zu] = %g", i, l1[i]);
     /* The CSR arrays reproduce apply: row 0 by hand. */
     double row0 = 0.0;
-    for (size_t k = ro[0]; k < ro[1]; k++) row0 += va[k] * s.pos[3 * ci[k] + 2];
+    for (uint32_t k = ro[0]; k < ro[1]; k++) row0 += va[k] * s.pos[3 * ci[k] + 2];
     double *z = malloc(sizeof(double) * nv), *lz = malloc(sizeof(double) * nv);
     for (size_t i = 0; i < nv; i++) z[i] = s.pos[3 * i + 2];
     CHECK_STATUS(beltrami_operator_apply(op, z, nv, lz, nv), BELTRAMI_OK);
@@ -199,6 +198,27 @@ static void test_sphere(void) {
         }
     }
 
+    /* Options: a bad value is refused by its setter, named in the message; volume-preserving mean
+     * curvature flow keeps the sphere's size (without it, r^2 = r0^2 - 4 t would shrink it). */
+    beltrami_flow_options *options = NULL;
+    CHECK_STATUS(beltrami_flow_options_new(&options), BELTRAMI_OK);
+    CHECK_STATUS(beltrami_flow_options_set_dt(options, -1.0), BELTRAMI_INVALID_OPTION);
+    CHECK(strstr(beltrami_last_error_message(), "got -1") != NULL, "message names the value");
+    CHECK_STATUS(beltrami_flow_options_set_flow(options, (beltrami_flow)17), BELTRAMI_INVALID_OPTION);
+    CHECK_STATUS(beltrami_flow_options_set_steps(options, 10), BELTRAMI_OK);
+    CHECK_STATUS(beltrami_flow_options_set_dt(options, 0.05), BELTRAMI_OK);
+    CHECK_STATUS(beltrami_flow_options_set_preserve_volume(options, true), BELTRAMI_OK);
+    CHECK_STATUS(beltrami_smooth(mesh, options, NULL, 0, NULL, NULL), BELTRAMI_OK);
+    beltrami_flow_options_free(options);
+    double *moved = malloc(sizeof(double) * 3 * nv), radius = 0.0;
+    CHECK_STATUS(beltrami_mesh_positions(mesh, moved, 3 * nv), BELTRAMI_OK);
+    for (size_t i = 0; i < nv; i++) {
+        const double *p = moved + 3 * i;
+        radius += sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) / (double)nv;
+    }
+    CHECK(fabs(radius - r) < 1e-2 * r, "mean radius %.6f after volume-preserving flow, was %.2f", radius, r);
+
+    free(moved);
     free(ro); free(ci); free(va); free(z); free(lz); free(off); free(ring); free(flags);
     free(ones); free(l1); free(h); free(hn); free(status);
     beltrami_operator_free(op);

@@ -33,6 +33,7 @@ enum class Status : int {
     io = BELTRAMI_IO,
     panic = BELTRAMI_PANIC,
     unsupported = BELTRAMI_UNSUPPORTED,
+    too_large = BELTRAMI_TOO_LARGE,
 };
 
 /// A failed call: the status and the library's message (which names the element at fault).
@@ -72,6 +73,7 @@ enum class Scheme : int {
     fitting = BELTRAMI_SCHEME_FITTING,
     fitting_2ring = BELTRAMI_SCHEME_FITTING_2RING,
     automatic = BELTRAMI_SCHEME_AUTO,
+    jet = BELTRAMI_SCHEME_JET,
 };
 
 /// A discrete surface gradient.
@@ -134,6 +136,12 @@ struct MeshFree {
 };
 struct OperatorFree {
     void operator()(beltrami_operator* o) const noexcept { beltrami_operator_free(o); }
+};
+struct FlowOptionsFree {
+    void operator()(beltrami_flow_options* o) const noexcept { beltrami_flow_options_free(o); }
+};
+struct FairOptionsFree {
+    void operator()(beltrami_fair_options* o) const noexcept { beltrami_fair_options_free(o); }
 };
 }  // namespace detail
 
@@ -218,10 +226,11 @@ private:
     std::unique_ptr<beltrami_mesh, detail::MeshFree> handle_;
 };
 
-/// A matrix in CSR form, copied out of an operator.
+/// A matrix in CSR form, copied out of an operator. Offsets and columns share the C ABI's one
+/// index type, `uint32_t` (a larger matrix throws `Status::too_large`).
 struct Csr {
     std::size_t rows = 0, cols = 0;
-    std::vector<std::size_t> row_offsets;
+    std::vector<std::uint32_t> row_offsets;
     std::vector<std::uint32_t> col_indices;
     std::vector<double> values;
 };
@@ -246,17 +255,18 @@ public:
     std::size_t cols() const { return dims()[1]; }
     std::size_t nnz() const { return dims()[2]; }
 
+    /// The matrix, read by the two-call rule (sizes first, then the arrays).
     Csr csr() const {
-        auto d = dims();
         Csr c;
-        c.rows = d[0];
-        c.cols = d[1];
-        c.row_offsets.resize(d[0] + 1);
-        c.col_indices.resize(d[2]);
-        c.values.resize(d[2]);
+        std::size_t nnz = 0;
+        check(beltrami_operator_csr(get(), nullptr, 0, nullptr, 0, nullptr, 0, &c.rows, &c.cols,
+                                    &nnz));
+        c.row_offsets.resize(c.rows + 1);
+        c.col_indices.resize(nnz);
+        c.values.resize(nnz);
         check(beltrami_operator_csr(get(), c.row_offsets.data(), c.row_offsets.size(),
                                     c.col_indices.data(), c.col_indices.size(), c.values.data(),
-                                    c.values.size()));
+                                    c.values.size(), &c.rows, &c.cols, &nnz));
         return c;
     }
     /// out = L f (f: cols values, out: rows values; they must not overlap).
@@ -328,6 +338,124 @@ inline Curvature curvature(const Mesh& mesh, const Operator& op) {
     curvature(mesh, op, span<double>(c.mean), span<double>(c.mean_normal),
               span<double>(c.gaussian), span<std::uint8_t>(c.status), n);
     return c;
+}
+
+/// A geometric flow (the C ABI's `beltrami_flow`).
+enum class Flow : int {
+    mean_curvature = BELTRAMI_FLOW_MEAN_CURVATURE,
+    averaged_mean_curvature = BELTRAMI_FLOW_AVERAGED_MEAN_CURVATURE,
+    surface_diffusion = BELTRAMI_FLOW_SURFACE_DIFFUSION,
+    willmore = BELTRAMI_FLOW_WILLMORE,
+    steady_state = BELTRAMI_FLOW_STEADY_STATE,  ///< fairing and hole filling only
+};
+
+/// How a faired region joins the fixed mesh (the C ABI's `beltrami_continuity`).
+enum class Continuity : int {
+    g0 = BELTRAMI_CONTINUITY_G0,
+    g1 = BELTRAMI_CONTINUITY_G1,
+    g2 = BELTRAMI_CONTINUITY_G2,
+};
+
+/// Options of `smooth` over the C builder `beltrami_flow_options`: made with the library's
+/// defaults; each setter checks its value (throwing `Error` with `Status::invalid_option` and
+/// leaving the options as they were) and returns `*this` for chaining. The options' meanings
+/// are documented once, on the C setters in beltrami.h.
+class FlowOptions {
+public:
+    FlowOptions() {
+        beltrami_flow_options* o = nullptr;
+        check(beltrami_flow_options_new(&o));
+        handle_.reset(o);
+    }
+    FlowOptions& flow(Flow f) {
+        check(beltrami_flow_options_set_flow(get(), static_cast<beltrami_flow>(f)));
+        return *this;
+    }
+    FlowOptions& scheme(Scheme s, double alpha = -1.0) {
+        check(beltrami_flow_options_set_scheme(get(), static_cast<beltrami_scheme>(s), alpha));
+        return *this;
+    }
+    FlowOptions& steps(std::size_t n) {
+        check(beltrami_flow_options_set_steps(get(), n));
+        return *this;
+    }
+    FlowOptions& dt(double t) {
+        check(beltrami_flow_options_set_dt(get(), t));
+        return *this;
+    }
+    FlowOptions& implicit(bool on) {
+        check(beltrami_flow_options_set_implicit(get(), on));
+        return *this;
+    }
+    FlowOptions& adaptive(bool on) {
+        check(beltrami_flow_options_set_adaptive(get(), on));
+        return *this;
+    }
+    FlowOptions& preserve_volume(bool on) {
+        check(beltrami_flow_options_set_preserve_volume(get(), on));
+        return *this;
+    }
+    const beltrami_flow_options* get() const noexcept { return handle_.get(); }
+    beltrami_flow_options* get() noexcept { return handle_.get(); }
+
+private:
+    std::unique_ptr<beltrami_flow_options, detail::FlowOptionsFree> handle_;
+};
+
+/// Options of `fair_region` and `fill_holes` over the C builder `beltrami_fair_options` (as
+/// `FlowOptions`).
+class FairOptions {
+public:
+    FairOptions() {
+        beltrami_fair_options* o = nullptr;
+        check(beltrami_fair_options_new(&o));
+        handle_.reset(o);
+    }
+    FairOptions& flow(Flow f) {
+        check(beltrami_fair_options_set_flow(get(), static_cast<beltrami_flow>(f)));
+        return *this;
+    }
+    FairOptions& continuity(Continuity c) {
+        check(beltrami_fair_options_set_continuity(get(), static_cast<beltrami_continuity>(c)));
+        return *this;
+    }
+    FairOptions& scheme(Scheme s, double alpha = -1.0) {
+        check(beltrami_fair_options_set_scheme(get(), static_cast<beltrami_scheme>(s), alpha));
+        return *this;
+    }
+    FairOptions& steps(std::size_t n) {
+        check(beltrami_fair_options_set_steps(get(), n));
+        return *this;
+    }
+    FairOptions& dt(double t) {
+        check(beltrami_fair_options_set_dt(get(), t));
+        return *this;
+    }
+    const beltrami_fair_options* get() const noexcept { return handle_.get(); }
+    beltrami_fair_options* get() noexcept { return handle_.get(); }
+
+private:
+    std::unique_ptr<beltrami_fair_options, detail::FairOptionsFree> handle_;
+};
+
+/// Evolves `mesh` by the flow of `options`; `fixed` (empty, or one byte per vertex, non-zero =
+/// pinned). On any error the mesh is unchanged and `Error` is thrown.
+inline void smooth(Mesh& mesh, const FlowOptions& options, span<const std::uint8_t> fixed = {}) {
+    check(beltrami_smooth(mesh.get(), options.get(), fixed.size() ? fixed.data() : nullptr,
+                          fixed.size(), nullptr, nullptr));
+}
+
+/// Fairs the vertices marked in `region` (one byte per vertex, non-zero = may move).
+inline void fair_region(Mesh& mesh, const FairOptions& options, span<const std::uint8_t> region) {
+    check(beltrami_fair_region(mesh.get(), options.get(), region.data(), region.size(), nullptr,
+                               nullptr));
+}
+
+/// A new mesh with every hole filled: original vertices keep their indices and positions.
+inline Mesh fill_holes(const Mesh& mesh, const FairOptions& options = FairOptions()) {
+    beltrami_mesh* out = nullptr;
+    check(beltrami_fill_holes(mesh.get(), options.get(), &out));
+    return Mesh(out);
 }
 
 inline std::array<std::size_t, 3> Operator::dims() const {

@@ -20,6 +20,11 @@
 //! - The release functions (`beltrami_*_free`) leave the last error as it was.
 //! - Enumerations taken as arguments are checked: a value outside the enumeration gives
 //!   `BELTRAMI_INVALID_OPTION`, not undefined behaviour (they travel as 32-bit integers).
+//! - Options are opaque builders (`beltrami_flow_options`, `beltrami_fair_options`): `_new` gives
+//!   the defaults, one `_set_*` function per option checks its value, so options can be added
+//!   without breaking callers compiled against an older header.
+//! - Exported sparse matrices use `uint32_t` for both row offsets and column indices (the mesh's
+//!   own index type); a matrix with more than `UINT32_MAX` entries gives `BELTRAMI_TOO_LARGE`.
 //!
 //! Nothing here holds logic of its own: meshes are [`TriMesh`](beltrami::TriMesh) plus
 //! [`Topology`](beltrami::Topology), operators are [`Operator`](beltrami::Operator)s.
@@ -33,12 +38,14 @@ mod test_hooks;
 mod tests;
 #[cfg(feature = "test-hooks")]
 pub use test_hooks::beltrami_debug_panic;
-// Flows last: the header lists functions in module order.
+// Options, then flows, last: the header lists functions in module order.
 mod flow;
+mod options;
 
 pub use flow::*;
 pub use mesh::*;
 pub use operator::*;
+pub use options::*;
 
 use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, CString};
@@ -74,6 +81,8 @@ pub enum beltrami_status {
     BELTRAMI_PANIC = 9,
     /// The operation is not available (not built, or not applicable to this mesh).
     BELTRAMI_UNSUPPORTED = 10,
+    /// A result does not fit the ABI's 32-bit indices (the message gives its size).
+    BELTRAMI_TOO_LARGE = 11,
 }
 
 use beltrami_status::*;

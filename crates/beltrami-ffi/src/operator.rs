@@ -2,7 +2,7 @@
 
 use std::ffi::{c_char, CStr};
 
-use super::beltrami_status::{self, BELTRAMI_INVALID_LENGTH};
+use super::beltrami_status::{self, BELTRAMI_INVALID_LENGTH, BELTRAMI_TOO_LARGE};
 use super::mesh::{beltrami_mesh, invalid_option};
 use super::{
     boundary, check_len, handle, input, non_null, optional_output, output, overlaps, release,
@@ -268,39 +268,113 @@ pub unsafe extern "C" fn beltrami_operator_dims(
     })
 }
 
-/// Copies the matrix in CSR form: `row_offsets` (`rows + 1`), `col_indices` and `values` (`nnz`
-/// each; columns strictly increasing within a row). Sizes come from `beltrami_operator_dims`; any
-/// buffer may be NULL to skip it.
+/// The largest count an exported index array can hold: row offsets and column indices are
+/// `uint32_t`, as the mesh's vertex indices are.
+pub(crate) fn index_u32(count: usize, what: &str) -> FfiResult<u32> {
+    u32::try_from(count).map_err(|_| {
+        Failure::new(
+            BELTRAMI_TOO_LARGE,
+            format!(
+                "{what} is {count}, more than the {} that 32-bit indices hold",
+                u32::MAX
+            ),
+        )
+    })
+}
+
+/// Writes `m` in CSR form to the caller's buffers (any may be NULL) and its shape to the
+/// out-pointers; nothing is written unless every check passed.
 ///
 /// # Safety
-/// `op` must be a live handle; non-NULL buffers must hold their stated lengths.
-#[no_mangle]
-pub unsafe extern "C" fn beltrami_operator_csr(
-    op: *const beltrami_operator,
-    row_offsets: *mut usize,
+/// As for [`beltrami_operator_csr`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn write_csr(
+    m: &operator::SparseMatrix,
+    row_offsets: *mut u32,
     row_offsets_len: usize,
     col_indices: *mut u32,
     col_indices_len: usize,
     values: *mut f64,
     values_len: usize,
+    out_rows: *mut usize,
+    out_cols: *mut usize,
+    out_nnz: *mut usize,
+) -> FfiResult {
+    non_null(out_rows, "out_rows")?;
+    non_null(out_cols, "out_cols")?;
+    non_null(out_nnz, "out_nnz")?;
+    let (rows, nnz) = (m.nrows(), m.nnz());
+    index_u32(nnz, "the number of stored entries")?;
+    index_u32(m.ncols(), "the number of columns")?;
+    let ro = unsafe { optional_output(row_offsets, row_offsets_len, rows + 1, "row_offsets") }?;
+    let ci = unsafe { optional_output(col_indices, col_indices_len, nnz, "col_indices") }?;
+    let va = unsafe { optional_output(values, values_len, nnz, "values") }?;
+    if let Some(o) = ro {
+        // Every offset is at most nnz, checked above to fit.
+        for (o, &r) in o.iter_mut().zip(m.row_offsets()) {
+            *o = r as u32;
+        }
+    }
+    if let Some(o) = ci {
+        o.copy_from_slice(m.col_indices());
+    }
+    if let Some(o) = va {
+        o.copy_from_slice(m.values());
+    }
+    unsafe {
+        *out_rows = rows;
+        *out_cols = m.ncols();
+        *out_nnz = nnz;
+    }
+    Ok(())
+}
+
+/// Copies the matrix in CSR form: `row_offsets` (`rows + 1`), `col_indices` and `values` (`nnz`
+/// each; columns strictly increasing within a row), and its shape to `*out_rows`, `*out_cols`
+/// and `*out_nnz`.
+///
+/// Two calls: with the three buffers NULL, only the shape is written; then pass buffers of those
+/// lengths. Any buffer may be NULL to skip it.
+///
+/// Row offsets and column indices are both `uint32_t`: the mesh's own index type, half the memory
+/// of `size_t`, and one index type as sparse libraries (faer, Eigen's `StorageIndex`, SciPy's
+/// `int32` arrays) expect. A matrix with more than `UINT32_MAX` stored entries (a mesh of some
+/// hundreds of millions of vertices) gives `BELTRAMI_TOO_LARGE` and writes nothing.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`.
+///
+/// # Safety
+/// `op` must be a live handle; non-NULL buffers must hold their stated lengths; the out-pointers
+/// must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_csr(
+    op: *const beltrami_operator,
+    row_offsets: *mut u32,
+    row_offsets_len: usize,
+    col_indices: *mut u32,
+    col_indices_len: usize,
+    values: *mut f64,
+    values_len: usize,
+    out_rows: *mut usize,
+    out_cols: *mut usize,
+    out_nnz: *mut usize,
 ) -> beltrami_status {
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
-        let m = op.op.matrix();
-        let (rows, nnz) = (m.row_offsets().len(), m.nnz());
-        let ro = unsafe { optional_output(row_offsets, row_offsets_len, rows, "row_offsets") }?;
-        let ci = unsafe { optional_output(col_indices, col_indices_len, nnz, "col_indices") }?;
-        let va = unsafe { optional_output(values, values_len, nnz, "values") }?;
-        if let Some(o) = ro {
-            o.copy_from_slice(m.row_offsets());
+        unsafe {
+            write_csr(
+                op.op.matrix(),
+                row_offsets,
+                row_offsets_len,
+                col_indices,
+                col_indices_len,
+                values,
+                values_len,
+                out_rows,
+                out_cols,
+                out_nnz,
+            )
         }
-        if let Some(o) = ci {
-            o.copy_from_slice(m.col_indices());
-        }
-        if let Some(o) = va {
-            o.copy_from_slice(m.values());
-        }
-        Ok(())
     })
 }
 

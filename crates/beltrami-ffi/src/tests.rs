@@ -82,6 +82,36 @@ impl Drop for COp {
     }
 }
 
+/// An operator's CSR arrays read by the two-call rule: sizes first, then the arrays.
+fn csr_of(op: &COp) -> (Vec<u32>, Vec<u32>, Vec<f64>) {
+    let (mut rows, mut cols, mut nnz) = (0, 0, 0);
+    let none = (null_mut(), null_mut(), null_mut());
+    let s = unsafe {
+        beltrami_operator_csr(
+            op.0, none.0, 0, none.1, 0, none.2, 0, &mut rows, &mut cols, &mut nnz,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    let (mut ro, mut ci, mut va) = (vec![0u32; rows + 1], vec![0u32; nnz], vec![0.0; nnz]);
+    let (ro_len, ci_len, va_len) = (ro.len(), ci.len(), va.len());
+    let s = unsafe {
+        beltrami_operator_csr(
+            op.0,
+            ro.as_mut_ptr(),
+            ro_len,
+            ci.as_mut_ptr(),
+            ci_len,
+            va.as_mut_ptr(),
+            va_len,
+            &mut rows,
+            &mut cols,
+            &mut nnz,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    (ro, ci, va)
+}
+
 fn find_cbindgen(want: &str) -> Option<PathBuf> {
     let mut candidates: Vec<PathBuf> = std::env::var_os("CBINDGEN")
         .map(PathBuf::from)
@@ -151,6 +181,44 @@ fn committed_header_matches_cbindgen_output() {
             "include/beltrami.h is stale (first difference at line {}): run scripts/gen-header",
             line + 1
         );
+    }
+}
+
+#[test]
+fn the_header_has_no_test_hook() {
+    let header = std::fs::read_to_string(root().join("include/beltrami.h")).unwrap();
+    assert!(!header.contains("beltrami_debug_panic"));
+}
+
+/// The option docs copied into this crate's sources (hence the header) and the add-on's tooltip
+/// table are what `scripts/gen-option-docs` makes of the core's docs today.
+#[test]
+#[cfg_attr(miri, ignore = "spawns a process")]
+fn option_docs_are_the_cores() {
+    let run = Command::new("python3")
+        .current_dir(root())
+        .args(["scripts/gen-option-docs", "--check"])
+        .output();
+    let Ok(out) = run else {
+        eprintln!(
+            "\n*** SKIPPED: python3 is not installed, so the option docs were NOT checked. ***\n"
+        );
+        return;
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // And the header carries them (it is fresh when the test above passes).
+    let header = std::fs::read_to_string(root().join("include/beltrami.h")).unwrap();
+    let flat = header.replace("\n * ", " ");
+    for needle in [
+        "Surface diffusion `∂x/∂t = (Δ_M H) n`",
+        "a uniform normal offset of the moving vertices restores the initial volume",
+        "adaptive speed `a_i = A_i/Ā`",
+    ] {
+        assert!(flat.contains(needle), "the header lacks {needle:?}");
     }
 }
 
@@ -411,35 +479,17 @@ fn operators_and_curvature_equal_the_rust_api() {
     for (cs, rs) in CLASSIC {
         let rust = assemble(&mesh, &topology, rs).unwrap();
         let op = COp::new(&c, cs, -0.5);
-        let (mut rows, mut cols, mut nnz) = (0, 0, 0);
-        unsafe {
-            expect(
-                beltrami_operator_dims(op.0, &mut rows, &mut cols, &mut nnz),
-                BELTRAMI_OK,
-                "",
-            )
-        };
         let m = rust.matrix();
+        let (mut rows, mut cols, mut nnz) = (0, 0, 0);
+        let s = unsafe { beltrami_operator_dims(op.0, &mut rows, &mut cols, &mut nnz) };
+        expect(s, BELTRAMI_OK, "");
         assert_eq!((rows, cols, nnz), (m.nrows(), m.ncols(), m.nnz()));
-        let mut ro = vec![0usize; rows + 1];
-        let mut ci = vec![0u32; nnz];
-        let mut va = vec![0.0; nnz];
-        unsafe {
-            expect(
-                beltrami_operator_csr(
-                    op.0,
-                    ro.as_mut_ptr(),
-                    rows + 1,
-                    ci.as_mut_ptr(),
-                    nnz,
-                    va.as_mut_ptr(),
-                    nnz,
-                ),
-                BELTRAMI_OK,
-                "",
-            );
-        }
-        assert_eq!(ro, m.row_offsets());
+        let (ro, ci, va) = csr_of(&op);
+        assert_eq!(ro.len(), m.nrows() + 1);
+        assert!(ro
+            .iter()
+            .map(|&r| r as usize)
+            .eq(m.row_offsets().iter().copied()));
         assert_eq!(ci, m.col_indices());
         assert_eq!(va, m.values(), "{rs}");
 
@@ -577,16 +627,48 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
             BELTRAMI_INVALID_LENGTH,
             "x has length",
         );
+        let (mut rows, mut cols, mut nnz) = (0, 0, 0);
+        let (r, c_, z) = (&mut rows, &mut cols, &mut nnz);
         expect(
-            beltrami_operator_csr(op.0, null_mut(), 0, null_mut(), 0, null_mut(), 0),
+            beltrami_operator_csr(op.0, null_mut(), 0, null_mut(), 0, null_mut(), 0, r, c_, z),
             BELTRAMI_OK,
             "",
         );
-        let mut ro = vec![0usize; n];
+        assert_eq!((rows, cols), (n, n));
+        let mut ro = vec![7u32; n];
+        let (r, c_, z) = (&mut rows, &mut cols, &mut nnz);
         expect(
-            beltrami_operator_csr(op.0, ro.as_mut_ptr(), n, null_mut(), 0, null_mut(), 0),
+            beltrami_operator_csr(
+                op.0,
+                ro.as_mut_ptr(),
+                n,
+                null_mut(),
+                0,
+                null_mut(),
+                0,
+                r,
+                c_,
+                z,
+            ),
             BELTRAMI_INVALID_LENGTH,
             "row_offsets",
+        );
+        assert!(ro.iter().all(|&r| r == 7), "row_offsets written on failure");
+        expect(
+            beltrami_operator_csr(
+                op.0,
+                null_mut(),
+                0,
+                null_mut(),
+                0,
+                null_mut(),
+                0,
+                null_mut(),
+                r,
+                z,
+            ),
+            BELTRAMI_NULL_ARGUMENT,
+            "out_rows",
         );
         expect(
             beltrami_curvature(
@@ -648,10 +730,20 @@ fn curvature_refuses_an_operator_of_another_mesh_of_the_same_size() {
     assert!(h.iter().all(|&v| v == 7.0), "outputs written on failure");
     expect(curvature_of(&ca, &op_a, &mut h), BELTRAMI_OK, "");
     // Once the mesh has moved, its old operator no longer belongs to it.
-    let mut options = default_options();
-    options.steps = 1;
-    options.dt = 1e-4;
-    let s = unsafe { beltrami_smooth(ca.0, &options, null(), 0, None, null_mut()) };
+    let options = FlowOpts::new();
+    unsafe {
+        expect(
+            beltrami_flow_options_set_steps(options.0, 1),
+            BELTRAMI_OK,
+            "",
+        );
+        expect(
+            beltrami_flow_options_set_dt(options.0, 1e-4),
+            BELTRAMI_OK,
+            "",
+        );
+    }
+    let s = unsafe { beltrami_smooth(ca.0, options.0, null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_OK, "");
     expect(
         curvature_of(&ca, &op_a, &mut h),
@@ -698,7 +790,7 @@ fn a_panic_prints_nothing_on_the_host_stderr() {
     let out = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
-            "a_panic_prints_nothing_on_the_host_stderr",
+            "tests::a_panic_prints_nothing_on_the_host_stderr",
             "--nocapture",
             "--test-threads=1",
         ])
@@ -766,16 +858,46 @@ fn positions_of(c: &CMesh) -> Vec<f64> {
     out
 }
 
-fn default_options() -> beltrami_flow_options {
-    let mut o = std::mem::MaybeUninit::<beltrami_flow_options>::uninit();
-    unsafe {
+/// Owned smoothing options (freed on drop).
+struct FlowOpts(*mut beltrami_flow_options);
+
+impl FlowOpts {
+    fn new() -> Self {
+        let mut out = null_mut();
         expect(
-            beltrami_flow_options_default(o.as_mut_ptr()),
+            unsafe { beltrami_flow_options_new(&mut out) },
             BELTRAMI_OK,
             "",
-        )
-    };
-    unsafe { o.assume_init() }
+        );
+        Self(out)
+    }
+}
+
+impl Drop for FlowOpts {
+    fn drop(&mut self) {
+        unsafe { beltrami_flow_options_free(self.0) }
+    }
+}
+
+/// Owned fairing options (freed on drop).
+struct FairOpts(*mut beltrami_fair_options);
+
+impl FairOpts {
+    fn new() -> Self {
+        let mut out = null_mut();
+        expect(
+            unsafe { beltrami_fair_options_new(&mut out) },
+            BELTRAMI_OK,
+            "",
+        );
+        Self(out)
+    }
+}
+
+impl Drop for FairOpts {
+    fn drop(&mut self) {
+        unsafe { beltrami_fair_options_free(self.0) }
+    }
 }
 
 unsafe extern "C" fn count_calls(_step: usize, _total: usize, user: *mut std::ffi::c_void) -> i32 {
@@ -792,35 +914,192 @@ unsafe extern "C" fn cancel_at_third(
 }
 
 #[test]
-fn flow_entry_points_check_their_options() {
-    let mesh = CMesh::new(&shapes::icosphere(1.0, 1));
-    let good = default_options();
+fn option_setters_check_their_values_and_keep_the_options_on_failure() {
+    let o = FlowOpts::new();
     let defaults = beltrami::flow::FlowOptions::default();
+    let options = |o: &FlowOpts| unsafe { &(*o.0).options }.clone();
     assert_eq!(
-        (good.steps, good.dt, good.implicit),
-        (defaults.steps, defaults.dt, 1)
+        format!("{:?}", options(&o)),
+        format!("{defaults:?}"),
+        "beltrami_flow_options_new gives the Rust defaults"
     );
-    let mut bad = good;
-    bad.flow = RawFlow(9);
-    let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
-    expect(s, BELTRAMI_INVALID_OPTION, "flow value 9");
-    let mut bad = good;
-    bad.continuity = RawContinuity(7);
-    let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
-    expect(s, BELTRAMI_INVALID_OPTION, "continuity value 7");
-    let mut bad = good;
-    bad.dt = -1.0;
-    let s = unsafe { beltrami_smooth(mesh.0, &bad, null(), 0, None, null_mut()) };
-    expect(s, BELTRAMI_INVALID_OPTION, "dt");
+    unsafe {
+        expect(
+            beltrami_flow_options_set_flow(o.0, RawFlow(9)),
+            BELTRAMI_INVALID_OPTION,
+            "flow value 9",
+        );
+        expect(
+            beltrami_flow_options_set_flow(o.0, RawFlow(4)),
+            BELTRAMI_INVALID_OPTION,
+            "fairing and hole filling only",
+        );
+        expect(
+            beltrami_flow_options_set_scheme(o.0, RawScheme(99), -1.0),
+            BELTRAMI_INVALID_OPTION,
+            "scheme value 99",
+        );
+        expect(
+            beltrami_flow_options_set_dt(o.0, -1.0),
+            BELTRAMI_INVALID_OPTION,
+            "got -1",
+        );
+        expect(
+            beltrami_flow_options_set_dt(o.0, f64::NAN),
+            BELTRAMI_INVALID_OPTION,
+            "got NaN",
+        );
+        expect(
+            beltrami_flow_options_set_steps(o.0, 0),
+            BELTRAMI_INVALID_OPTION,
+            "steps must be at least 1",
+        );
+        assert_eq!(
+            format!("{:?}", options(&o)),
+            format!("{defaults:?}"),
+            "a rejected value changed the options"
+        );
+        expect(
+            beltrami_flow_options_set_dt(null_mut(), 1.0),
+            BELTRAMI_NULL_ARGUMENT,
+            "options",
+        );
+        expect(
+            beltrami_flow_options_new(null_mut()),
+            BELTRAMI_NULL_ARGUMENT,
+            "out",
+        );
+        let willmore = RawFlow(beltrami_flow::BELTRAMI_FLOW_WILLMORE as u32);
+        expect(
+            beltrami_flow_options_set_flow(o.0, willmore),
+            BELTRAMI_OK,
+            "",
+        );
+        let edge = beltrami_scheme::BELTRAMI_SCHEME_UMBRELLA_EDGE.into();
+        expect(
+            beltrami_flow_options_set_scheme(o.0, edge, -0.5),
+            BELTRAMI_OK,
+            "",
+        );
+        expect(beltrami_flow_options_set_steps(o.0, 3), BELTRAMI_OK, "");
+        expect(beltrami_flow_options_set_dt(o.0, 0.25), BELTRAMI_OK, "");
+        expect(
+            beltrami_flow_options_set_implicit(o.0, false),
+            BELTRAMI_OK,
+            "",
+        );
+        expect(
+            beltrami_flow_options_set_adaptive(o.0, true),
+            BELTRAMI_OK,
+            "",
+        );
+        expect(
+            beltrami_flow_options_set_preserve_volume(o.0, true),
+            BELTRAMI_OK,
+            "",
+        );
+    }
+    let mut want = beltrami::flow::FlowOptions::default();
+    want.flow = beltrami::flow::Flow::Willmore;
+    want.scheme = Scheme::UmbrellaEdge { alpha: -0.5 };
+    want.steps = 3;
+    want.dt = 0.25;
+    want.stepping = beltrami::flow::Stepping::Explicit;
+    want.adaptive = true;
+    want.preserve_volume = true;
+    assert_eq!(format!("{:?}", options(&o)), format!("{want:?}"));
+
+    let f = FairOpts::new();
+    let fair = |f: &FairOpts| format!("{:?}", unsafe { &(*f.0).options });
+    let fair_defaults = format!("{:?}", beltrami::fairing::FairOptions::default());
+    assert_eq!(fair(&f), fair_defaults);
+    unsafe {
+        expect(
+            beltrami_fair_options_set_continuity(f.0, RawContinuity(7)),
+            BELTRAMI_INVALID_OPTION,
+            "continuity value 7",
+        );
+        expect(
+            beltrami_fair_options_set_dt(f.0, f64::INFINITY),
+            BELTRAMI_INVALID_OPTION,
+            "got inf",
+        );
+        expect(
+            beltrami_fair_options_set_flow(f.0, RawFlow(5)),
+            BELTRAMI_INVALID_OPTION,
+            "flow value 5",
+        );
+        assert_eq!(
+            fair(&f),
+            fair_defaults,
+            "a rejected value changed the options"
+        );
+        let sdf = RawFlow(beltrami_flow::BELTRAMI_FLOW_SURFACE_DIFFUSION as u32);
+        expect(beltrami_fair_options_set_flow(f.0, sdf), BELTRAMI_OK, "");
+        let g0 = RawContinuity(beltrami_continuity::BELTRAMI_CONTINUITY_G0 as u32);
+        expect(
+            beltrami_fair_options_set_continuity(f.0, g0),
+            BELTRAMI_OK,
+            "",
+        );
+        expect(beltrami_fair_options_set_dt(f.0, 0.0), BELTRAMI_OK, "");
+        expect(beltrami_fair_options_set_steps(f.0, 5), BELTRAMI_OK, "");
+    }
+    let mut want = beltrami::fairing::FairOptions::default();
+    want.flow = Some(beltrami::flow::Flow::SurfaceDiffusion);
+    want.continuity = beltrami::fairing::Continuity::G0;
+    want.steps = 5;
+    assert_eq!(fair(&f), format!("{want:?}"));
+    let steady = RawFlow(beltrami_flow::BELTRAMI_FLOW_STEADY_STATE as u32);
+    expect(
+        unsafe { beltrami_fair_options_set_flow(f.0, steady) },
+        BELTRAMI_OK,
+        "",
+    );
+    assert!(unsafe { &(*f.0).options }.flow.is_none());
+}
+
+#[test]
+fn freeing_null_options_keeps_the_last_error() {
+    let s = unsafe { beltrami_flow_options_set_steps(null_mut(), 1) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "options");
+    unsafe {
+        beltrami_flow_options_free(null_mut());
+        beltrami_fair_options_free(null_mut());
+    }
+    assert_eq!(last_error(), "options is NULL");
+}
+
+#[test]
+fn exported_indices_beyond_32_bits_are_a_typed_error() {
+    assert_eq!(
+        crate::operator::index_u32(u32::MAX as usize, "n").unwrap(),
+        u32::MAX
+    );
+    let too_many = crate::operator::index_u32(u32::MAX as usize + 1, "the number of entries");
+    let failure = too_many.unwrap_err();
+    assert_eq!(failure.status, BELTRAMI_TOO_LARGE);
+    assert!(
+        failure.message.contains("4294967296"),
+        "{}",
+        failure.message
+    );
+}
+
+#[test]
+fn flow_entry_points_check_their_arguments() {
+    let mesh = CMesh::new(&shapes::icosphere(1.0, 1));
+    let good = FlowOpts::new();
+    let fair = FairOpts::new();
     let s = unsafe { beltrami_smooth(mesh.0, null(), null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_NULL_ARGUMENT, "options");
     let fixed = [0u8; 3];
-    let s = unsafe { beltrami_smooth(mesh.0, &good, fixed.as_ptr(), 3, None, null_mut()) };
+    let s = unsafe { beltrami_smooth(mesh.0, good.0, fixed.as_ptr(), 3, None, null_mut()) };
     expect(s, BELTRAMI_INVALID_LENGTH, "fixed has length 3");
-    let s = unsafe { beltrami_fair_region(mesh.0, &good, null(), 0, None, null_mut()) };
+    let s = unsafe { beltrami_fair_region(mesh.0, fair.0, null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_NULL_ARGUMENT, "region");
     let mut out = null_mut();
-    let s = unsafe { beltrami_fill_holes(null(), &good, &mut out) };
+    let s = unsafe { beltrami_fill_holes(null(), fair.0, &mut out) };
     expect(s, BELTRAMI_NULL_ARGUMENT, "mesh");
     assert!(out.is_null());
 }
@@ -831,15 +1110,21 @@ fn smoothing_equals_the_rust_flow_and_keeps_the_mesh_on_failure() {
     let topology = Topology::new(&rust_mesh).unwrap();
     let c = CMesh::new(&rust_mesh);
     let before = positions_of(&c);
-    let mut options = default_options();
-    options.steps = 4;
+    let options = FlowOpts::new();
+    unsafe {
+        expect(
+            beltrami_flow_options_set_steps(options.0, 4),
+            BELTRAMI_OK,
+            "",
+        )
+    };
     let n = rust_mesh.vertex_count();
     let fixed: Vec<u8> = (0..n).map(|i| (i % 7 == 0) as u8).collect();
     let mut calls = 0usize;
     let s = unsafe {
         beltrami_smooth(
             c.0,
-            &options,
+            options.0,
             fixed.as_ptr(),
             n,
             Some(count_calls),
@@ -872,15 +1157,32 @@ fn smoothing_equals_the_rust_flow_and_keeps_the_mesh_on_failure() {
     }
 
     // Cancelled: status, message, and positions unchanged.
-    options.steps = 10;
-    let s = unsafe { beltrami_smooth(c.0, &options, null(), 0, Some(cancel_at_third), null_mut()) };
+    unsafe {
+        expect(
+            beltrami_flow_options_set_steps(options.0, 10),
+            BELTRAMI_OK,
+            "",
+        )
+    };
+    let s =
+        unsafe { beltrami_smooth(c.0, options.0, null(), 0, Some(cancel_at_third), null_mut()) };
     expect(s, BELTRAMI_CANCELLED, "cancelled");
     assert_eq!(positions_of(&c), after, "a cancelled flow changed the mesh");
 
     // Diverged: an explicit step far beyond the stability bound.
-    options.implicit = 0;
-    options.dt = 10.0;
-    let s = unsafe { beltrami_smooth(c.0, &options, null(), 0, None, null_mut()) };
+    unsafe {
+        expect(
+            beltrami_flow_options_set_implicit(options.0, false),
+            BELTRAMI_OK,
+            "",
+        );
+        expect(
+            beltrami_flow_options_set_dt(options.0, 10.0),
+            BELTRAMI_OK,
+            "",
+        );
+    }
+    let s = unsafe { beltrami_smooth(c.0, options.0, null(), 0, None, null_mut()) };
     expect(s, BELTRAMI_DIVERGED, "step");
     assert_eq!(positions_of(&c), after, "a diverged flow changed the mesh");
 }
@@ -908,17 +1210,9 @@ fn same_outcome<T>(status: beltrami_status, rust: &beltrami::Result<T>, what: &s
 fn hole_filling_and_fairing_equal_the_rust_api() {
     let cone = shapes::cone(16, 4, 1.0);
     let c = CMesh::new(&cone);
-    let mut options = std::mem::MaybeUninit::<beltrami_flow_options>::uninit();
-    unsafe {
-        expect(
-            beltrami_fair_options_default(options.as_mut_ptr()),
-            BELTRAMI_OK,
-            "",
-        )
-    };
-    let options = unsafe { options.assume_init() };
+    let options = FairOpts::new();
     let mut out = null_mut();
-    let s = unsafe { beltrami_fill_holes(c.0, &options, &mut out) };
+    let s = unsafe { beltrami_fill_holes(c.0, options.0, &mut out) };
     let want = beltrami::fairing::fill_holes(&cone, &beltrami::fairing::FairOptions::default());
     if same_outcome(s, &want, "fill_holes") {
         let want = want.unwrap();
@@ -956,7 +1250,7 @@ fn hole_filling_and_fairing_equal_the_rust_api() {
     let s = unsafe {
         beltrami_fair_region(
             c.0,
-            &options,
+            options.0,
             region.as_ptr(),
             region.len(),
             None,
