@@ -39,8 +39,10 @@ mod tests;
 #[cfg(feature = "test-hooks")]
 pub use test_hooks::beltrami_debug_panic;
 // Options, then flows, last: the header lists functions in module order.
-mod flow;
 mod options;
+// (a blank line keeps rustfmt from sorting the two)
+
+mod flow;
 
 pub use flow::*;
 pub use mesh::*;
