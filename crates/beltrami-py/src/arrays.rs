@@ -1,0 +1,86 @@
+//! numpy in and out. The Python layer has already checked shapes and converted dtypes once
+//! (`float64` positions, `uint32` faces, C order), so here arrays are read as slices in place and
+//! results are handed to numpy as the vectors they were computed in.
+
+use beltrami::SparseMatrix;
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// The rows of an `(n, 3)` C-ordered array.
+pub(crate) fn rows3<T: numpy::Element + Copy>(
+    array: &PyReadonlyArray2<'_, T>,
+    argument: &str,
+) -> PyResult<Vec<[T; 3]>> {
+    let shape = array.shape();
+    if shape[1] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "{argument} must have shape (n, 3), got ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    let flat = array.as_slice().map_err(|_| {
+        PyValueError::new_err(format!("{argument} must be a C-contiguous array"))
+    })?;
+    Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+/// A per-vertex mask of `n` booleans.
+pub(crate) fn mask(array: &PyReadonlyArray1<'_, bool>, n: usize, argument: &str) -> PyResult<Vec<bool>> {
+    let flat = array.as_slice().map_err(|_| {
+        PyValueError::new_err(format!("{argument} must be a C-contiguous array"))
+    })?;
+    if flat.len() != n {
+        return Err(PyValueError::new_err(format!(
+            "{argument} has {} entries for {n} vertices",
+            flat.len()
+        )));
+    }
+    Ok(flat.to_vec())
+}
+
+/// `(n, 3)` float64 from per-vertex 3-vectors, without a copy.
+pub(crate) fn vec3_array<'py>(py: Python<'py>, v: Vec<[f64; 3]>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = v.len();
+    PyArray1::from_vec(py, v.into_flattened()).reshape([n, 3])
+}
+
+/// `(m, 3)` int64 from triangles (numpy's default integer, what libigl's bindings take).
+pub(crate) fn faces_array<'py>(py: Python<'py>, f: &[[u32; 3]]) -> PyResult<Bound<'py, PyArray2<i64>>> {
+    let flat: Vec<i64> = f.iter().flatten().map(|&v| i64::from(v)).collect();
+    PyArray1::from_vec(py, flat).reshape([f.len(), 3])
+}
+
+/// A CSR matrix as `(indptr, indices, data, (nrows, ncols))`, ready for
+/// `scipy.sparse.csr_matrix((data, indices, indptr), shape)`. Indices are int32 when they fit (what
+/// scipy would otherwise convert them to), else int64.
+pub(crate) fn csr<'py>(py: Python<'py>, m: &SparseMatrix) -> CsrParts<'py> {
+    let small = m.nnz() <= i32::MAX as usize && m.ncols() <= i32::MAX as usize;
+    let (indptr, indices) = if small {
+        let p: Vec<i32> = m.row_offsets().iter().map(|&o| o as i32).collect();
+        let i: Vec<i32> = m.col_indices().iter().map(|&c| c as i32).collect();
+        (
+            PyArray1::from_vec(py, p).into_any(),
+            PyArray1::from_vec(py, i).into_any(),
+        )
+    } else {
+        let p: Vec<i64> = m.row_offsets().iter().map(|&o| o as i64).collect();
+        let i: Vec<i64> = m.col_indices().iter().map(|&c| i64::from(c)).collect();
+        (
+            PyArray1::from_vec(py, p).into_any(),
+            PyArray1::from_vec(py, i).into_any(),
+        )
+    };
+    let data = PyArray1::from_slice(py, m.values());
+    (indptr, indices, data, (m.nrows(), m.ncols()))
+}
+
+/// What [`csr`] gives.
+pub(crate) type CsrParts<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyArray1<f64>>,
+    (usize, usize),
+);
