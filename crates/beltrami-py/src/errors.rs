@@ -9,7 +9,8 @@ use pyo3::types::PyDict;
 /// The Python exception for `err`; `argument` (the Python argument the error is about, such as
 /// `"V"` or `"F"`) prefixes the message and is kept as the exception's `argument`.
 pub(crate) fn to_py(py: Python<'_>, err: Error, argument: Option<&str>) -> PyErr {
-    build(py, &err, argument).unwrap_or_else(|e| e)
+    // Only when beltrami._errors cannot be imported (the compiled module used on its own).
+    build(py, &err, argument).unwrap_or_else(|_| PyRuntimeError::new_err(err.to_string()))
 }
 
 /// `Result<T, Error>` to `PyResult<T>`.
@@ -21,11 +22,6 @@ impl<T> IntoPy<T> for beltrami::Result<T> {
     fn py_err(self, py: Python<'_>, argument: Option<&str>) -> PyResult<T> {
         self.map_err(|e| to_py(py, e, argument))
     }
-}
-
-/// A runtime error in the bindings themselves (never the caller's input).
-pub(crate) fn internal(message: impl Into<String>) -> PyErr {
-    PyRuntimeError::new_err(message.into())
 }
 
 fn build(py: Python<'_>, err: &Error, argument: Option<&str>) -> PyResult<PyErr> {

@@ -101,18 +101,19 @@ def test_any_dtype_and_layout_give_the_same_result():
     want = beltrami.laplacian(V0, F0)
     variants = [
         (np.asfortranarray(V0), F0),
-        (V0.astype(np.float32).astype(np.float64), F0),
         (V0, F0.astype(np.int32)),
         (V0, F0.astype(np.uint16)),
         (V0, F0.astype(np.float64)),
         (V0, np.asfortranarray(F0)),
-        (np.hstack([V0, V0])[:, ::2][:, [0, 2, 1]][:, [0, 2, 1]], F0),
+        (np.hstack([V0, V0])[:, :3], F0),
         (V0.tolist(), F0.tolist()),
     ]
     for V, F in variants:
         got = beltrami.laplacian(V, F)
         assert abs(got - want).max() == 0
-    # Integer positions are converted too.
+    # Other real dtypes are converted once, as numpy would.
+    V32 = V0.astype(np.float32)
+    assert abs(beltrami.laplacian(V32, F0) - beltrami.laplacian(V32.astype(float), F0)).max() == 0
     Vi = np.round(V0 * 1000).astype(np.int64)
     assert abs(beltrami.laplacian(Vi, F0) - beltrami.laplacian(Vi.astype(float), F0)).max() == 0
 
@@ -153,8 +154,10 @@ def test_defects_and_vertex_status_name_a_bow_tie():
     defects = mesh.defects
     assert [d.kind for d in defects] == ["non-manifold vertex"]
     assert defects[0].first == 0 and defects[0].code == 1 and "vertex 0" in defects[0].message
-    status = mesh.vertex_status("meyer")
+    # The fan-based schemes leave its row at zero and say why; the per-face ones have a row there.
+    status = mesh.vertex_status("fitting")
     assert beltrami.VERTEX_STATUS_NAMES[int(status[0])] == "non-manifold"
+    assert beltrami.VERTEX_STATUS_NAMES[int(mesh.vertex_status("meyer")[0])] == "valid"
     assert beltrami.VERTEX_STATUS_NAMES[0] == "valid"
     assert beltrami.Mesh(V0, F0).defects == []
 

@@ -41,6 +41,8 @@ def test_meyer_pair_equals_libigl_cotmatrix_and_voronoi_massmatrix(name, mesh):
     V, F = mesh
     C, M = beltrami.stiffness_mass(V, F, scheme="meyer", mass="mixed")
     C_igl = igl.cotmatrix(V, F)
+    if not np.isfinite(C_igl.data).all():
+        pytest.skip("zero-area faces: libigl's cotangent weights are infinite there")
     # libigl's VORONOI mass is Meyer et al.'s mixed area (A/2 at an obtuse corner).
     M_igl = igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI)
     used = np.unique(F)
