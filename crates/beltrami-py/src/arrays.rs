@@ -8,6 +8,7 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use rayon::prelude::*;
 
 /// The rows of an `(n, 3)` C-ordered array.
 pub(crate) fn rows3<T: numpy::Element + Copy>(
@@ -21,17 +22,21 @@ pub(crate) fn rows3<T: numpy::Element + Copy>(
             shape[0], shape[1]
         )));
     }
-    let flat = array.as_slice().map_err(|_| {
-        PyValueError::new_err(format!("{argument} must be a C-contiguous array"))
-    })?;
+    let flat = array
+        .as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{argument} must be a C-contiguous array")))?;
     Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
 /// A per-vertex mask of `n` booleans.
-pub(crate) fn mask(array: &PyReadonlyArray1<'_, bool>, n: usize, argument: &str) -> PyResult<Vec<bool>> {
-    let flat = array.as_slice().map_err(|_| {
-        PyValueError::new_err(format!("{argument} must be a C-contiguous array"))
-    })?;
+pub(crate) fn mask(
+    array: &PyReadonlyArray1<'_, bool>,
+    n: usize,
+    argument: &str,
+) -> PyResult<Vec<bool>> {
+    let flat = array
+        .as_slice()
+        .map_err(|_| PyValueError::new_err(format!("{argument} must be a C-contiguous array")))?;
     if flat.len() != n {
         return Err(PyValueError::new_err(format!(
             "{argument} has {} entries for {n} vertices",
@@ -42,39 +47,73 @@ pub(crate) fn mask(array: &PyReadonlyArray1<'_, bool>, n: usize, argument: &str)
 }
 
 /// `(n, 3)` float64 from per-vertex 3-vectors, without a copy.
-pub(crate) fn vec3_array<'py>(py: Python<'py>, v: Vec<[f64; 3]>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub(crate) fn vec3_array<'py>(
+    py: Python<'py>,
+    v: Vec<[f64; 3]>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let n = v.len();
     PyArray1::from_vec(py, v.into_flattened()).reshape([n, 3])
 }
 
 /// `(m, 3)` int64 from triangles (numpy's default integer, what libigl's bindings take).
-pub(crate) fn faces_array<'py>(py: Python<'py>, f: &[[u32; 3]]) -> PyResult<Bound<'py, PyArray2<i64>>> {
+pub(crate) fn faces_array<'py>(
+    py: Python<'py>,
+    f: &[[u32; 3]],
+) -> PyResult<Bound<'py, PyArray2<i64>>> {
     let flat: Vec<i64> = f.iter().flatten().map(|&v| i64::from(v)).collect();
     PyArray1::from_vec(py, flat).reshape([f.len(), 3])
 }
 
 /// A CSR matrix as `(indptr, indices, data, (nrows, ncols))`, ready for
 /// `scipy.sparse.csr_matrix((data, indices, indptr), shape)`. Indices are int32 when they fit (what
-/// scipy would otherwise convert them to), else int64.
+/// scipy would otherwise convert them to), else int64. The three arrays are copied side by side
+/// with the GIL released: the copy is most of what a call adds to the assembly.
 pub(crate) fn csr<'py>(py: Python<'py>, m: &SparseMatrix) -> CsrParts<'py> {
     let small = m.nnz() <= i32::MAX as usize && m.ncols() <= i32::MAX as usize;
-    let (indptr, indices) = if small {
-        let p: Vec<i32> = m.row_offsets().iter().map(|&o| o as i32).collect();
-        let i: Vec<i32> = m.col_indices().iter().map(|&c| c as i32).collect();
+    let (indptr, indices, data) = if small {
+        let (p, i, d) = py.detach(|| copy_parts::<i32>(m));
         (
             PyArray1::from_vec(py, p).into_any(),
             PyArray1::from_vec(py, i).into_any(),
+            d,
         )
     } else {
-        let p: Vec<i64> = m.row_offsets().iter().map(|&o| o as i64).collect();
-        let i: Vec<i64> = m.col_indices().iter().map(|&c| i64::from(c)).collect();
+        let (p, i, d) = py.detach(|| copy_parts::<i64>(m));
         (
             PyArray1::from_vec(py, p).into_any(),
             PyArray1::from_vec(py, i).into_any(),
+            d,
         )
     };
-    let data = PyArray1::from_slice(py, m.values());
-    (indptr, indices, data, (m.nrows(), m.ncols()))
+    (
+        indptr,
+        indices,
+        PyArray1::from_vec(py, data),
+        (m.nrows(), m.ncols()),
+    )
+}
+
+/// Row offsets and column indices as `I`, and the values, copied in parallel.
+fn copy_parts<I>(m: &SparseMatrix) -> (Vec<I>, Vec<I>, Vec<f64>)
+where
+    I: TryFrom<usize> + Send + Default + Copy,
+{
+    let index = |v: usize| I::try_from(v).unwrap_or_default();
+    let ((p, i), d) = rayon::join(
+        || {
+            rayon::join(
+                || m.row_offsets().iter().map(|&o| index(o)).collect(),
+                || {
+                    m.col_indices()
+                        .par_iter()
+                        .map(|&c| index(c as usize))
+                        .collect()
+                },
+            )
+        },
+        || m.values().par_iter().copied().collect(),
+    );
+    (p, i, d)
 }
 
 /// What [`csr`] gives.

@@ -37,7 +37,10 @@ impl Progress {
             let Some(callback) = &self.callback else {
                 return true;
             };
-            match callback.call1(py, (step, total)).and_then(|r| r.bind(py).is_truthy()) {
+            match callback
+                .call1(py, (step, total))
+                .and_then(|r| r.bind(py).is_truthy())
+            {
                 Ok(stop) => !stop,
                 Err(e) => {
                     self.raised = Some(e);
@@ -69,7 +72,9 @@ fn constraint_of(py: Python<'_>, name: &str) -> PyResult<Constraint> {
             py,
             beltrami::Error::InvalidOption {
                 name: "constraint",
-                message: format!("unknown constraint '{other}'; known: free, boundary, boundary-ring"),
+                message: format!(
+                    "unknown constraint '{other}'; known: free, boundary, boundary-ring"
+                ),
             },
             None,
         )),
@@ -207,13 +212,9 @@ fn fair_region<'py>(
     let mut progress = Progress::new(progress);
     let mut work = m.mesh.clone();
     let result = py.detach(|| {
-        fairing::fair_region(
-            &mut work,
-            &m.topology,
-            &region,
-            &options,
-            &mut |s, t| progress.step(s, t),
-        )
+        fairing::fair_region(&mut work, &m.topology, &region, &options, &mut |s, t| {
+            progress.step(s, t)
+        })
     });
     progress.finish(py, result)?;
     vec3_array(py, work.into_parts().0)
@@ -242,13 +243,15 @@ fn fill_holes<'py>(
     let mut options = fair_options(py, flow, continuity, scheme, alpha, steps, dt)?;
     options.max_hole_vertices = max_hole_vertices;
     let mut progress = Progress::new(progress);
-    let result = py.detach(|| fairing::fill_holes(&m.mesh, &options)).and_then(|filled| {
-        if progress.step(1, 1) {
-            Ok(filled)
-        } else {
-            Err(beltrami::Error::Cancelled { step: 1 })
-        }
-    });
+    let result = py
+        .detach(|| fairing::fill_holes(&m.mesh, &options))
+        .and_then(|filled| {
+            if progress.step(1, 1) {
+                Ok(filled)
+            } else {
+                Err(beltrami::Error::Cancelled { step: 1 })
+            }
+        });
     let filled = progress.finish(py, result)?;
     let (positions, faces) = filled.into_parts();
     Ok((vec3_array(py, positions)?, faces_array(py, &faces)?))

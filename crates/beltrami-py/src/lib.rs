@@ -147,10 +147,7 @@ fn stiffness_mass<'py>(
 ) -> PyResult<(CsrParts<'py>, CsrParts<'py>)> {
     let m = mesh.get();
     let scheme = scheme_of(py, scheme, alpha)?;
-    let kind = mass
-        .map(MassKind::from_name)
-        .transpose()
-        .py_err(py, None)?;
+    let kind = mass.map(MassKind::from_name).transpose().py_err(py, None)?;
     let (c, mass) = py
         .detach(|| {
             if Scheme::INTRINSIC.contains(&scheme) {
@@ -178,16 +175,18 @@ fn gradient_matrix<'py>(
     let m = mesh.get();
     let matrix = match kind {
         "face" => py.detach(|| face_gradient::face_gradient(&m.mesh)),
-        "loop" => py
-            .detach(|| gradient::loop_gradient(&m.mesh, &m.topology))
-            .py_err(py, None)?
-            .into_parts()
-            .0,
-        "averaged" => py
-            .detach(|| gradient::averaged_gradient(&m.mesh, &m.topology))
-            .py_err(py, None)?
-            .into_parts()
-            .0,
+        "loop" => {
+            py.detach(|| gradient::loop_gradient(&m.mesh, &m.topology))
+                .py_err(py, None)?
+                .into_parts()
+                .0
+        }
+        "averaged" => {
+            py.detach(|| gradient::averaged_gradient(&m.mesh, &m.topology))
+                .py_err(py, None)?
+                .into_parts()
+                .0
+        }
         other => {
             return Err(errors::to_py(
                 py,

@@ -322,7 +322,7 @@ def principal_curvatures(V, F=None):
 
     From a weighted quartic osculating jet on the two-ring (Cazals–Pouget), which converges on any
     connectivity. Signs as libigl's: both positive on a sphere with outward normals (faces
-    counter-clockwise seen from outside), ``(PV1 + PV2)/2`` is the ``H`` of :func:`curvature`.
+    counter-clockwise seen from outside); ``(PV1 + PV2)/2`` estimates the ``H`` of :func:`curvature`.
     Directions are unit and tangent, ``PD2 = n × PD1``. Vertices where the fit is undefined
     (boundary, degenerate) hold zeros; :func:`vertex_status` with ``scheme="jet"`` names them.
     """
