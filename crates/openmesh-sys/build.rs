@@ -79,7 +79,7 @@ fn probe(mut compiler: Command) -> PathBuf {
     dependencies
         .split_whitespace()
         .find_map(|path| path.strip_suffix(PROBE_HEADER))
-        .map(PathBuf::from)
+        .map(|dir| PathBuf::from(dir.trim_end_matches('/')))
         .expect("the dependency list names the probed header")
 }
 

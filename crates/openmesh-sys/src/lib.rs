@@ -14,6 +14,8 @@
 //! `OPENMESH_DIR` (`include/` and `lib/` below it), else in the toolchain's default paths, and
 //! passes the include directory to dependents as `DEP_OPENMESHCORE_INCLUDE`.
 
+// Each unsafe function's docs have a Safety section; clippy does not see docs through the macro.
+#[allow(clippy::missing_safety_doc)]
 #[cxx::bridge(namespace = "openmesh_sys")]
 pub mod ffi {
     unsafe extern "C++" {
