@@ -1,4 +1,4 @@
-//! The C ABI from Rust: the committed header is what cbindgen makes of `src/ffi` today, the version
+//! The C ABI from Rust: the committed header is what cbindgen makes of this crate today, the version
 //! macros follow Cargo.toml, bad arguments give the documented statuses and messages, and the
 //! numbers are the Rust API's, bit for bit.
 
