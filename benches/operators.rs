@@ -1,17 +1,20 @@
 //! Criterion benchmarks on `shapes::benchmark_mesh(1_000_000)` (~1M faces): topology construction,
 //! assembly of every scheme (`Scheme::ALL`; schemes that report `Unsupported` are skipped), and
-//! applying an assembled operator to the positions. Δᴬ and Δᴸ on the shared topology assemble on its
-//! two-ring pattern (built by the warm-up call), and Δᴰ on the vertices across the ring edges (also
-//! kept by the topology); `assemble-first-call` times them and Δ⁴ on a fresh topology each iteration,
-//! where Δᴬ and Δᴸ merge their rows and Δᴰ finds the vertices across. Sample counts are kept small so `cargo bench`
+//! applying an assembled operator to the positions. Δᴬ and Δᴸ assemble on a two-ring pattern built
+//! beforehand (`assemble_with_pattern`, as a flow does), and Δᴰ on the vertices across the ring
+//! edges (kept by the topology after the warm-up call); `assemble-first-call` times them and Δ⁴ on a
+//! fresh topology each iteration, where Δᴬ and Δᴸ merge their rows (no pattern) and Δᴰ finds the
+//! vertices across. Sample counts are kept small so `cargo bench`
 //! finishes in a few minutes; the side-by-side comparison with libigl is `scripts/bench-vs-libigl`.
 
+use beltrami::operator::{assemble_with_pattern, TwoRingPattern};
 use beltrami::{assemble, shapes, Error, Scheme, Topology};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn operators(c: &mut Criterion) {
     let mesh = shapes::benchmark_mesh(1_000_000);
     let topology = Topology::new(&mesh).expect("the benchmark mesh is manifold");
+    let pattern = TwoRingPattern::new(&topology);
 
     let mut group = c.benchmark_group("topology");
     group.sample_size(10);
@@ -35,7 +38,7 @@ fn operators(c: &mut Criterion) {
             s => s.name().to_string(),
         };
         group.bench_function(name, |b| {
-            b.iter(|| assemble(&mesh, &topology, scheme).unwrap())
+            b.iter(|| assemble_with_pattern(&mesh, &topology, scheme, &pattern).unwrap())
         });
     }
     group.finish();

@@ -35,6 +35,7 @@ mod memory;
 pub mod mesh;
 pub mod operator;
 pub mod shapes;
+pub mod sparse;
 
 pub use error::{Error, Result};
 pub use mesh::{Topology, TriMesh};

@@ -497,7 +497,7 @@ fn divergence_of_the_gradient_is_the_cotangent_stiffness() {
 
 fn csr_arrays(m: &SparseMatrix) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
     (
-        m.row_offsets().to_vec(),
+        m.row_offsets().iter().map(|&r| r as usize).collect(),
         m.col_indices().iter().map(|&c| c as usize).collect(),
         m.values().to_vec(),
     )

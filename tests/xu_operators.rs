@@ -883,12 +883,12 @@ fn auto_judges_the_symmetry_alike_at_every_mesh_size() {
 
 #[test]
 fn fused_indirect_assembly_equals_the_composition_on_every_path() {
-    use beltrami::operator::indirect;
+    use beltrami::operator::{assemble_with_pattern, indirect, TwoRingPattern};
     // The fused Δᴬ/Δᴸ's first assembly writes rows at offsets bounded from valences: exactly on the
     // tori and the icosahedron, with rows moved up where a degenerate face empties rows (the
     // collapsed torus), rows of zero length on the open grid, and by its fallback where the bound is
-    // too small (the octahedron, whose far vertex is across all four edges of each link). Later
-    // assemblies share the two-ring pattern's rows, and copy and close them up where a row is
+    // too small (the octahedron, whose far vertex is across all four edges of each link).
+    // Assemblies on a two-ring pattern share its rows, and copy and close them up where a row is
     // empty (the collapsed torus); rows longer than 256 entries (the bipyramid's) take two-byte
     // positions. The large jittered torus
     // spans several blocks of rows, so rows near block ends take neighbours' gradients from outside
@@ -929,11 +929,24 @@ fn fused_indirect_assembly_equals_the_composition_on_every_path() {
             ),
         ] {
             let composed = indirect::divergence_of(mesh, &t, &g, scheme).unwrap();
-            // The first assembly on a topology merges its rows; the second builds the two-ring
-            // pattern and assembles on it, as the third does.
+            // Without a pattern every assembly merges its rows; on one, it only adds values, the
+            // same on every reuse and on a clone of the topology.
             let fresh = Topology::new(mesh).unwrap();
-            for call in ["first", "second", "third"] {
-                let fused = assemble(mesh, &fresh, scheme).unwrap();
+            let pattern = TwoRingPattern::new(&fresh);
+            let clone = fresh.clone();
+            for call in [
+                "merged",
+                "merged again",
+                "pattern",
+                "pattern again",
+                "clone",
+            ] {
+                let fused = match call {
+                    "merged" | "merged again" => assemble(mesh, &fresh, scheme),
+                    "clone" => assemble_with_pattern(mesh, &clone, scheme, &pattern),
+                    _ => assemble_with_pattern(mesh, &fresh, scheme, &pattern),
+                }
+                .unwrap();
                 assert_eq!(
                     fused.status(),
                     composed.status(),

@@ -78,7 +78,7 @@ pub use step::LOCAL_JUMP;
 
 use crate::error::{Error, Result};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::{assemble, Operator, Scheme};
+use crate::operator::{assemble, assemble_with_pattern, Operator, Scheme, TwoRingPattern};
 
 /// A geometric flow.
 #[non_exhaustive]
@@ -279,7 +279,7 @@ pub fn evolve(
 /// The operator's errors; [`Error::LengthMismatch`].
 pub fn stable_time_step(mesh: &TriMesh, topology: &Topology, options: &FlowOptions) -> Result<f64> {
     let held = constraint_mask(topology, options.constraint, None);
-    let state = step::State::new(mesh, topology, options, None)?;
+    let state = step::State::new(mesh, topology, options, None, None)?;
     Ok(step::explicit_bound(&state, options, &held, None))
 }
 
@@ -358,7 +358,14 @@ pub(crate) fn evolve_with(
     };
     let initial_volume = volume(mesh.positions(), mesh.faces());
     let mut engine = step::Engine::default();
-    let mut state = step::State::new(mesh, topology, options, h_zero)?;
+    // The flow reassembles on one connectivity at every step, so a scheme with a two-ring pattern
+    // builds it once when it will assemble more than once.
+    let assemblies =
+        1 + options.steps.saturating_sub(1) + usize::from(options.flow == Flow::Willmore);
+    let pattern = (options.scheme.has_two_ring_pattern() && options.steps > 0 && assemblies > 1)
+        .then(|| TwoRingPattern::new(topology));
+    let pattern = pattern.as_ref();
+    let mut state = step::State::new(mesh, topology, options, h_zero, pattern)?;
     let mut report = FlowReport {
         steps_taken: 0,
         energy: vec![state.energy],
@@ -423,7 +430,7 @@ pub(crate) fn evolve_with(
             let a = area(mesh.positions(), mesh.faces());
             (None, a, a)
         } else {
-            match step::State::new(mesh, topology, options, h_zero) {
+            match step::State::new(mesh, topology, options, h_zero, pattern) {
                 Ok(s) => {
                     let e = s.energy;
                     (Some(s), e, area(mesh.positions(), mesh.faces()))
@@ -510,13 +517,18 @@ fn constraint_mask(
     held
 }
 
-/// Assembles the operator and fails early with the scheme's own error.
+/// Assembles the operator, on the flow's two-ring pattern when it holds one, and fails early with
+/// the scheme's own error.
 pub(crate) fn operator_for(
     mesh: &TriMesh,
     topology: &Topology,
     scheme: Scheme,
+    pattern: Option<&TwoRingPattern>,
 ) -> Result<Operator> {
-    assemble(mesh, topology, scheme)
+    match pattern {
+        Some(p) => assemble_with_pattern(mesh, topology, scheme, p),
+        None => assemble(mesh, topology, scheme),
+    }
 }
 
 /// One explicit mean-curvature step on an assembled operator, fused into a single pass over the
@@ -560,7 +572,7 @@ pub fn explicit_mcf_step_into(
                 }
                 let mut acc = [0.0; 3];
                 let mut g = 0.0;
-                for idx in offsets[i]..offsets[i + 1] {
+                for idx in offsets[i] as usize..offsets[i + 1] as usize {
                     let w = vals[idx];
                     let p = positions[cols[idx] as usize];
                     acc[0] += w * p[0];

@@ -7,7 +7,7 @@ use super::{Flow, FlowOptions, Stepping};
 use crate::error::{Error, Result};
 use crate::geometry::{add, dot, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::Operator;
+use crate::operator::{Operator, TwoRingPattern};
 
 /// Everything a step needs from the current surface.
 pub(crate) struct State {
@@ -32,8 +32,9 @@ impl State {
         topology: &Topology,
         options: &FlowOptions,
         h_zero: Option<&[bool]>,
+        pattern: Option<&TwoRingPattern>,
     ) -> Result<Self> {
-        let op = super::operator_for(mesh, topology, options.scheme)?;
+        let op = super::operator_for(mesh, topology, options.scheme, pattern)?;
         let pos = mesh.positions();
         let dx = op.apply_vec3(pos)?;
         let normals = measure::unit_normals(mesh);

@@ -6,7 +6,6 @@
 
 pub mod repair;
 mod topology;
-pub(crate) mod two_ring;
 mod validate;
 
 pub use topology::{Defect, Fan, Topology, NO_VERTEX};

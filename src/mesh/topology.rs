@@ -10,17 +10,16 @@
 //! # Cost
 //! Built once in O(F) by a counting sort of face corners per vertex (no hashing); each vertex's fan is
 //! then ordered and checked independently, in parallel. The vertices across the ring edges are
-//! read off the ordered rings on first use (only Δᴰ asks for them), and the two-ring pattern
-//! ([`super::two_ring`]) at the second assembly of Δᴬ or Δᴸ.
+//! read off the ordered rings on first use (only Δᴰ asks for them).
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::mesh::two_ring::TwoRing;
 use crate::mesh::TriMesh;
+use crate::sparse::{carve, carve_by_offsets, row_blocks};
 
 /// Fans with at most this many corners are ordered in stack buffers, with their corners compared
 /// as whole arrays.
@@ -30,18 +29,20 @@ const LANES: usize = 16;
 /// closing face of an open fan.
 pub const NO_VERTEX: u32 = u32::MAX;
 
+/// The serial of the next topology built.
+static NEXT_SERIAL: AtomicU64 = AtomicU64::new(0);
+
 /// One-rings, opposite vertices, boundary flags and loops of a [`TriMesh`].
 #[derive(Debug, Clone)]
 pub struct Topology {
     offsets: Vec<u32>,
     ring: Vec<u32>,
-    /// Built on first use by [`Topology::opposite`]: of all the operators only Δᴰ needs it, and
-    /// building it with the rest would cost a fifth more.
+    /// Built on first use by [`Topology::opposite`]: of all the operators only Δᴰ needs it, so
+    /// the others do not pay for it.
     opposite: OnceLock<Vec<u32>>,
-    /// Built on the second use by [`Topology::two_ring_on_reuse`], for Δᴬ and Δᴸ only; `used`
-    /// records the first.
-    two_ring: OnceLock<Option<TwoRing>>,
-    two_ring_used: OnceLock<()>,
+    /// Tells this topology (and its clones, which have the same connectivity) from every other
+    /// one built in the process, so that a symbolic pattern built from it can check it is used on it.
+    serial: u64,
     fan_faces: Vec<u32>,
     boundary: Vec<bool>,
     boundary_loops: Vec<Vec<u32>>,
@@ -320,24 +321,16 @@ impl Topology {
         drop(counts);
 
         const BLOCK: usize = 4096;
-        let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-        {
-            let (mut r_rest, mut f_rest, mut b_rest) =
-                (&mut ring[..], &mut fan_faces[..], &mut boundary[..]);
-            for lo in (0..n).step_by(BLOCK) {
-                let hi = (lo + BLOCK).min(n);
-                let len = (offsets[hi] - offsets[lo]) as usize;
-                let (r, rr) = std::mem::take(&mut r_rest).split_at_mut(len);
-                let (f, fr) = std::mem::take(&mut f_rest).split_at_mut(len);
-                let (bd, br) = std::mem::take(&mut b_rest).split_at_mut(hi - lo);
-                (r_rest, f_rest, b_rest) = (rr, fr, br);
-                pieces.push((lo, hi, r, f, bd));
-            }
-        }
+        let blocks: Vec<_> = row_blocks(n, BLOCK).collect();
+        let pieces = carve_by_offsets(&mut ring, &offsets, &blocks)
+            .into_iter()
+            .zip(carve_by_offsets(&mut fan_faces, &offsets, &blocks))
+            .zip(carve(&mut boundary, blocks.iter().map(|&(lo, hi)| hi - lo)));
         // Per block: the first error (strict), or the vertices that need the slow path.
-        let outcomes: Vec<BlockOutcome> = pieces
+        let outcomes: Vec<BlockOutcome> = blocks
             .into_par_iter()
-            .map(|(lo, hi, r, f, bd)| {
+            .zip(pieces.collect::<Vec<_>>())
+            .map(|((lo, hi), ((r, f), bd))| {
                 let base = offsets[lo] as usize;
                 let mut heap = Vec::new();
                 let mut slow = Vec::new();
@@ -393,8 +386,7 @@ impl Topology {
             offsets,
             ring,
             opposite: OnceLock::new(),
-            two_ring: OnceLock::new(),
-            two_ring_used: OnceLock::new(),
+            serial: NEXT_SERIAL.fetch_add(1, Ordering::Relaxed),
             fan_faces,
             boundary,
             boundary_loops: Vec::new(),
@@ -467,9 +459,7 @@ impl Topology {
         self.ring.len() / 2
     }
 
-    /// Memory held, in bytes, including what was built on first use ([`Topology::opposite`], and
-    /// the two-ring pattern Δᴬ and Δᴸ build at their second assembly on this topology, about
-    /// 160 bytes a vertex on common meshes).
+    /// Memory held, in bytes, including what was built on first use ([`Topology::opposite`]).
     pub fn heap_bytes(&self) -> usize {
         let u32s = self.offsets.len()
             + self.ring.len()
@@ -487,13 +477,7 @@ impl Topology {
                         .sum::<usize>()
                 })
                 .sum::<usize>();
-        u32s * 4
-            + self.boundary.len()
-            + self
-                .two_ring
-                .get()
-                .and_then(Option::as_ref)
-                .map_or(0, TwoRing::heap_bytes)
+        u32s * 4 + self.boundary.len()
     }
 
     /// Number of vertices.
@@ -518,16 +502,9 @@ impl Topology {
         &self.opposite.get_or_init(|| self.opposite_vertices())[self.span(i)]
     }
 
-    /// Every vertex's two-ring pattern ([`TwoRing`]) from the second call on, which builds it (in
-    /// parallel); `None` on the first call, and when some two-ring ball is too large for it.
-    ///
-    /// Building it costs about two thirds of a first assembly of Δᴬ and saves over a quarter of
-    /// every later one, so a topology assembled on once never pays for it.
-    pub(crate) fn two_ring_on_reuse(&self) -> Option<&TwoRing> {
-        if self.two_ring.get().is_none() && self.two_ring_used.set(()).is_ok() {
-            return None;
-        }
-        self.two_ring.get_or_init(|| TwoRing::new(self)).as_ref()
+    /// Tells this topology and its clones from every other one built in the process.
+    pub(crate) fn serial(&self) -> u64 {
+        self.serial
     }
 
     /// The vertex across each ring edge, for all vertices. Face `(i, a, b)` is `(a, b, i)` in
@@ -536,38 +513,35 @@ impl Topology {
     fn opposite_vertices(&self) -> Vec<u32> {
         let mut opposite = vec![0u32; self.ring.len()];
         crate::memory::advise_huge_pages(&opposite);
-        let mut rest = &mut opposite[..];
-        let mut pieces = Vec::new();
         const BLOCK: usize = 4096;
-        for lo in (0..self.vertex_count()).step_by(BLOCK) {
-            let hi = (lo + BLOCK).min(self.vertex_count());
-            let len = (self.offsets[hi] - self.offsets[lo]) as usize;
-            let (piece, r) = std::mem::take(&mut rest).split_at_mut(len);
-            rest = r;
-            pieces.push((lo, hi, piece));
-        }
-        pieces.into_par_iter().for_each(|(lo, hi, piece)| {
-            let base = self.offsets[lo] as usize;
-            for i in lo..hi {
-                let (ring, faces) = (self.one_ring(i), self.fan_faces(i));
-                let out = &mut piece[self.offsets[i] as usize - base..][..ring.len()];
-                for k in 0..ring.len() {
-                    out[k] = if faces[k] == NO_VERTEX || self.is_non_manifold(ring[k] as usize) {
-                        NO_VERTEX
-                    } else {
-                        let (a, b) = (ring[k] as usize, ring[(k + 1) % ring.len()]);
-                        let ring_a = self.one_ring(a);
-                        match ring_a.iter().position(|&x| x == b) {
-                            Some(0) if self.boundary[a] => NO_VERTEX,
-                            Some(0) => ring_a[ring_a.len() - 1],
-                            Some(m) => ring_a[m - 1],
-                            // A manifold fan holds its faces' vertices; kept total all the same.
-                            None => NO_VERTEX,
-                        }
-                    };
+        let blocks: Vec<_> = row_blocks(self.vertex_count(), BLOCK).collect();
+        let pieces = carve_by_offsets(&mut opposite, &self.offsets, &blocks);
+        blocks
+            .into_par_iter()
+            .zip(pieces)
+            .for_each(|((lo, hi), piece)| {
+                let base = self.offsets[lo] as usize;
+                for i in lo..hi {
+                    let (ring, faces) = (self.one_ring(i), self.fan_faces(i));
+                    let out = &mut piece[self.offsets[i] as usize - base..][..ring.len()];
+                    for k in 0..ring.len() {
+                        out[k] = if faces[k] == NO_VERTEX || self.is_non_manifold(ring[k] as usize)
+                        {
+                            NO_VERTEX
+                        } else {
+                            let (a, b) = (ring[k] as usize, ring[(k + 1) % ring.len()]);
+                            let ring_a = self.one_ring(a);
+                            match ring_a.iter().position(|&x| x == b) {
+                                Some(0) if self.boundary[a] => NO_VERTEX,
+                                Some(0) => ring_a[ring_a.len() - 1],
+                                Some(m) => ring_a[m - 1],
+                                // A manifold fan holds its faces' vertices; kept total all the same.
+                                None => NO_VERTEX,
+                            }
+                        };
+                    }
                 }
-            }
-        });
+            });
         opposite
     }
 

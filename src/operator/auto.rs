@@ -39,12 +39,12 @@ use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::geometry::{add, cross, dot, norm, scale, sub};
-use crate::mesh::two_ring::support_too_large;
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::fitting::{fitting_row, fitting_two_ring_row};
 use crate::operator::gradient::averaged_gradient;
 use crate::operator::indirect::divergence_row;
 use crate::operator::meyer::meyer;
+use crate::operator::support::support_too_large;
 use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
 
 /// Largest tangential defect, relative to the mean one-ring edge length, for which `auto` treats a
@@ -157,7 +157,7 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             }
             s => s,
         },
-    });
+    })?;
     Ok(Operator::new(Scheme::Auto, matrix, status))
 }
 

@@ -20,8 +20,8 @@ use crate::geometry::{norm, sub};
 use crate::mesh::TriMesh;
 use crate::operator::intrinsic_delaunay::laplacian_from_edges;
 use crate::operator::mass::{mass_from_faces, MassKind, MassMatrix};
-use crate::operator::sparse::SparseMatrix;
 use crate::operator::Scheme;
+use crate::sparse::SparseMatrix;
 
 /// The cotangent stiffness matrix `C` of `mesh` (symmetric, negative semi-definite, `C·1 = 0`).
 ///
@@ -128,7 +128,7 @@ pub fn lumped_inverse_times(c: &SparseMatrix, m: &MassMatrix) -> Result<SparseMa
         )
     })?;
     let mut offsets = Vec::with_capacity(c.nrows() + 1);
-    offsets.push(0usize);
+    offsets.push(0u32);
     let (mut cols, mut vals) = (Vec::with_capacity(c.nnz()), Vec::with_capacity(c.nnz()));
     for r in 0..c.nrows() {
         let (rc, rv) = c.row(r);
@@ -137,7 +137,7 @@ pub fn lumped_inverse_times(c: &SparseMatrix, m: &MassMatrix) -> Result<SparseMa
             cols.extend_from_slice(rc);
             vals.extend(rv.iter().map(|v| v * inv));
         }
-        offsets.push(cols.len());
+        offsets.push(cols.len() as u32);
     }
     Ok(SparseMatrix::from_parts_unchecked(
         c.nrows(),

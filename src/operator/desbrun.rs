@@ -11,7 +11,7 @@
 
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::sparse::assemble_one_ring;
+use crate::operator::assemble_one_ring;
 use crate::operator::umbrella::{cot_weights, natural_row, scale_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
@@ -31,6 +31,6 @@ pub fn desbrun(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             }
             Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, Scheme::Desbrun, w),
             Err(status) => status,
-        });
+        })?;
     Ok(Operator::new(Scheme::Desbrun, matrix, status))
 }

@@ -27,8 +27,8 @@
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh, NO_VERTEX};
 use crate::operator::gradient::ring_status_with;
-use crate::operator::sparse::assemble_bounded;
 use crate::operator::{Operator, Scheme, VertexStatus};
+use crate::sparse::assemble_bounded;
 
 /// Δᴰ.
 ///
@@ -114,7 +114,7 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             *v *= scale;
         }
         VertexStatus::Valid
-    });
+    })?;
     Ok(Operator::new(Scheme::Direct, matrix, status).with_non_manifold(topology, true))
 }
 

@@ -13,7 +13,7 @@
 
 use crate::geometry::{cross, norm, scale, sub};
 use crate::mesh::TriMesh;
-use crate::operator::sparse::SparseMatrix;
+use crate::sparse::SparseMatrix;
 
 /// The area of every face.
 pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
@@ -25,7 +25,7 @@ pub fn face_gradient(mesh: &TriMesh) -> SparseMatrix {
     let p = mesh.positions();
     let nf = mesh.face_count();
     let mut offsets = Vec::with_capacity(3 * nf + 1);
-    offsets.push(0usize);
+    offsets.push(0u32);
     let mut cols = Vec::with_capacity(9 * nf);
     let mut vals = Vec::with_capacity(9 * nf);
     for f in mesh.faces() {
@@ -52,7 +52,7 @@ pub fn face_gradient(mesh: &TriMesh) -> SparseMatrix {
                     vals.push(grads[c][axis]);
                 }
             }
-            offsets.push(cols.len());
+            offsets.push(cols.len() as u32);
         }
     }
     SparseMatrix::from_parts_unchecked(3 * nf, mesh.vertex_count(), offsets, cols, vals)
@@ -64,11 +64,11 @@ pub fn face_divergence(mesh: &TriMesh) -> SparseMatrix {
     let areas = face_areas(mesh);
     let mut d = g.transpose();
     // Row r of Gᵀ holds the face-rows' columns; scale each by −A of its face.
-    let (offsets, cols): (Vec<usize>, Vec<u32>) =
+    let (offsets, cols): (Vec<u32>, Vec<u32>) =
         (d.row_offsets().to_vec(), d.col_indices().to_vec());
     let values = d.values_mut();
     for r in 0..offsets.len() - 1 {
-        for e in offsets[r]..offsets[r + 1] {
+        for e in offsets[r] as usize..offsets[r + 1] as usize {
             values[e] *= -areas[cols[e] as usize / 3];
         }
     }

@@ -51,8 +51,8 @@ use nalgebra::{Matrix6, Matrix6x3, Vector6};
 
 use crate::error::Result;
 use crate::geometry::{add, angle_at, cross, dot, norm, principal_from_forms, scale, sub};
-use crate::mesh::two_ring::support_too_large;
 use crate::mesh::{Topology, TriMesh};
+use crate::operator::support::support_too_large;
 use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
 
 /// Reciprocal condition number (1-norm, of the scaled `AᵀA`) below which the normal equations count
@@ -456,7 +456,7 @@ fn row_from_fit(
 pub fn fitting(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| fitting_row(mesh, topology, i, row));
+    let (matrix, status) = assemble_rows(n, n, 1, |i, row| fitting_row(mesh, topology, i, row))?;
     Ok(Operator::new(Scheme::Fitting, matrix, status).with_non_manifold(topology, false))
 }
 
@@ -469,7 +469,7 @@ pub fn fitting_two_ring(mesh: &TriMesh, topology: &Topology) -> Result<Operator>
     let n = mesh.vertex_count();
     let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
         fitting_two_ring_row(mesh, topology, i, row)
-    });
+    })?;
     Ok(Operator::new(Scheme::Fitting2Ring, matrix, status).with_non_manifold(topology, true))
 }
 

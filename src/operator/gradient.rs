@@ -41,6 +41,7 @@ use crate::error::Result;
 use crate::geometry::{add, cross, dot, norm, scale, sub};
 use crate::mesh::{Topology, TriMesh, NO_VERTEX};
 use crate::operator::{Operator, Scheme, VertexStatus};
+use crate::sparse::{carve, compact_rows, row_blocks};
 
 /// ∇ᴬ, the area-averaged face gradient (4.1)–(4.2), as a `3N × N` operator.
 ///
@@ -61,7 +62,7 @@ use crate::operator::{Operator, Scheme, VertexStatus};
 pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let (matrix, status) =
-        assemble_gradient(topology, true, |i, w| averaged_row(mesh, topology, i, w));
+        assemble_gradient(topology, true, |i, w| averaged_row(mesh, topology, i, w))?;
     Ok(Operator::new(Scheme::AveragedGradient, matrix, status).with_non_manifold(topology, false))
 }
 
@@ -173,7 +174,7 @@ fn assemble_gradient<F>(
     topology: &Topology,
     centre: bool,
     row: F,
-) -> (crate::SparseMatrix, Vec<VertexStatus>)
+) -> Result<(crate::SparseMatrix, Vec<VertexStatus>)>
 where
     F: Fn(usize, &mut [[f64; 3]]) -> VertexStatus + Sync,
 {
@@ -186,27 +187,22 @@ where
     let start = |i: usize| 3 * (ro[i] as usize + c * i);
     let len = |i: usize| (ro[i + 1] - ro[i]) as usize + c;
     let total = start(n);
+    crate::sparse::check_size(3 * n, n, total)?;
     let mut cols = vec![0u32; total];
     crate::memory::advise_huge_pages(&cols);
     let mut vals = vec![0.0f64; total];
     crate::memory::advise_huge_pages(&vals);
     let mut status = vec![VertexStatus::Valid; n];
-    let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-    {
-        let (mut c_rest, mut v_rest, mut s_rest) = (&mut cols[..], &mut vals[..], &mut status[..]);
-        for lo in (0..n).step_by(BLOCK) {
-            let hi = (lo + BLOCK).min(n);
-            let size = start(hi) - start(lo);
-            let (cb, cr) = std::mem::take(&mut c_rest).split_at_mut(size);
-            let (vb, vr) = std::mem::take(&mut v_rest).split_at_mut(size);
-            let (sb, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
-            (c_rest, v_rest, s_rest) = (cr, vr, sr);
-            pieces.push((lo, hi, cb, vb, sb));
-        }
-    }
-    let all_valid = pieces
+    let blocks: Vec<_> = row_blocks(n, BLOCK).collect();
+    let sizes = || blocks.iter().map(|&(lo, hi)| start(hi) - start(lo));
+    let pieces = carve(&mut cols, sizes())
+        .into_iter()
+        .zip(carve(&mut vals, sizes()))
+        .zip(carve(&mut status, blocks.iter().map(|&(lo, hi)| hi - lo)));
+    let all_valid = blocks
         .into_par_iter()
-        .map(|(lo, hi, cb, vb, sb)| {
+        .zip(pieces.collect::<Vec<_>>())
+        .map(|((lo, hi), ((cb, vb), sb))| {
             let mut w: Vec<[f64; 3]> = Vec::new();
             let mut order: Vec<(u32, u32)> = Vec::new();
             let mut all_valid = true;
@@ -242,36 +238,32 @@ where
             all_valid
         })
         .reduce(|| true, |a, b| a && b);
-    let mut offsets = Vec::with_capacity(3 * n + 1);
-    offsets.push(0usize);
-    if all_valid {
+    let offsets = if all_valid {
+        let mut offsets = Vec::with_capacity(3 * n + 1);
+        offsets.push(0u32);
         for i in 0..n {
             for r in 1..=3 {
-                offsets.push(start(i) + r * len(i));
+                offsets.push((start(i) + r * len(i)) as u32);
             }
         }
+        offsets
     } else {
-        // Drop the invalid vertices' entries, compacting in place (rows only move to the front).
-        let mut write = 0;
-        for i in 0..n {
-            let l = len(i);
-            for r in 0..3 {
-                if status[i].is_valid() {
-                    let from = start(i) + r * l;
-                    cols.copy_within(from..from + l, write);
-                    vals.copy_within(from..from + l, write);
-                    write += l;
-                }
-                offsets.push(write);
-            }
-        }
-        cols.truncate(write);
-        vals.truncate(write);
-    }
-    (
+        // Drop the invalid vertices' entries.
+        let starts: Vec<u32> = (0..n)
+            .flat_map(|i| (0..3).map(move |r| (start(i) + r * len(i)) as u32))
+            .collect();
+        let lens: Vec<u32> = (0..n)
+            .flat_map(|i| {
+                let l = if status[i].is_valid() { len(i) } else { 0 };
+                [l as u32; 3]
+            })
+            .collect();
+        compact_rows(&starts, &lens, &mut cols, &mut vals)
+    };
+    Ok((
         crate::SparseMatrix::from_parts_unchecked(3 * n, n, offsets, cols, vals),
         status,
-    )
+    ))
 }
 
 /// ∇ᴸ, the Loop limit gradient (Section 4.2), as a `3N × N` operator.
@@ -281,7 +273,7 @@ where
 pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let (matrix, status) =
-        assemble_gradient(topology, false, |i, w| loop_row(mesh, topology, i, w));
+        assemble_gradient(topology, false, |i, w| loop_row(mesh, topology, i, w))?;
     Ok(Operator::new(Scheme::LoopGradient, matrix, status).with_non_manifold(topology, false))
 }
 
@@ -406,7 +398,7 @@ pub(crate) fn ring_status_with(
 
 thread_local! {
     /// Per thread, by valence `n`: `(sin, cos)` of `2πk/n`, `k < n`, shared by every ring of that
-    /// valence (evaluating them per vertex was a tenth of ∇ᴸ's time).
+    /// valence instead of evaluated per vertex.
     static TRIG: std::cell::RefCell<Vec<Vec<(f64, f64)>>> =
         const { std::cell::RefCell::new(Vec::new()) };
 }

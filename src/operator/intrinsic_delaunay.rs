@@ -20,8 +20,8 @@ use crate::error::{Error, Result};
 use crate::geometry::{norm, sub};
 use crate::mesh::TriMesh;
 use crate::operator::mass::{MassKind, MassMatrix};
-use crate::operator::sparse::SparseMatrix;
 use crate::operator::VertexStatus;
+use crate::sparse::SparseMatrix;
 
 /// No twin: a boundary half-edge.
 pub(crate) const NO_TWIN: u32 = u32::MAX;
@@ -318,7 +318,7 @@ pub(crate) fn laplacian_from_edges(n: usize, edges: &[(u32, u32, f64)]) -> Spars
         })
         .collect();
     let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0usize);
+    offsets.push(0u32);
     let total: usize = rows.iter().map(Vec::len).sum();
     let mut cols = Vec::with_capacity(total);
     let mut vals = Vec::with_capacity(total);
@@ -327,7 +327,7 @@ pub(crate) fn laplacian_from_edges(n: usize, edges: &[(u32, u32, f64)]) -> Spars
             cols.push(c);
             vals.push(v);
         }
-        offsets.push(cols.len());
+        offsets.push(cols.len() as u32);
     }
     SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals)
 }

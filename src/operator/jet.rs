@@ -520,6 +520,6 @@ pub fn jet_with(mesh: &TriMesh, topology: &Topology, options: &JetOptions) -> Re
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
     let (matrix, status) =
-        assemble_rows(n, n, 1, |i, row| jet_row(mesh, topology, i, options, row));
+        assemble_rows(n, n, 1, |i, row| jet_row(mesh, topology, i, options, row))?;
     Ok(Operator::new(Scheme::Jet, matrix, status))
 }

@@ -11,7 +11,7 @@
 //! serves the mesh in space and intrinsic triangulations. Each sums to the total area.
 
 use crate::error::{Error, Result};
-use crate::operator::sparse::SparseMatrix;
+use crate::sparse::SparseMatrix;
 
 /// Which mass matrix. Names are the CLI's `--mass-kind` names.
 #[non_exhaustive]
@@ -115,7 +115,7 @@ impl MassMatrix {
             MassMatrix::Lumped(d) => SparseMatrix::from_parts_unchecked(
                 d.len(),
                 d.len(),
-                (0..=d.len()).collect(),
+                (0..=d.len() as u32).collect(),
                 (0..d.len() as u32).collect(),
                 d.clone(),
             ),
@@ -234,7 +234,7 @@ pub(crate) fn mass_from_lengths(
 /// An `n × n` CSR matrix from `(row, column, value)` triplets, repeats summed, columns sorted.
 pub(crate) fn csr_from_triplets(n: usize, triplets: &mut [(u32, u32, f64)]) -> SparseMatrix {
     triplets.sort_unstable_by_key(|t| (t.0, t.1));
-    let mut offsets = vec![0usize; n + 1];
+    let mut offsets = vec![0u32; n + 1];
     let mut cols: Vec<u32> = Vec::with_capacity(triplets.len());
     let mut vals: Vec<f64> = Vec::with_capacity(triplets.len());
     let mut rows: Vec<u32> = Vec::with_capacity(triplets.len());

@@ -10,7 +10,7 @@
 
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::sparse::assemble_one_ring;
+use crate::operator::assemble_one_ring;
 use crate::operator::umbrella::{interior_fan, natural_row, write_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
@@ -37,6 +37,6 @@ pub fn mayer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             VertexStatus::NonManifold => natural_row(pos, topology, i, Scheme::Mayer, w),
             s => s,
         })
-    });
+    })?;
     Ok(Operator::new(Scheme::Mayer, matrix, status))
 }

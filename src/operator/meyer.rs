@@ -13,7 +13,7 @@
 use crate::error::Result;
 use crate::geometry::mixed_area_at;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::sparse::assemble_one_ring;
+use crate::operator::assemble_one_ring;
 use crate::operator::umbrella::{cot_weights, natural_row, scale_row};
 use crate::operator::{Operator, Scheme, VertexStatus};
 
@@ -32,7 +32,7 @@ pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
             }
             Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, Scheme::Meyer, w),
             Err(status) => status,
-        });
+        })?;
     Ok(Operator::new(Scheme::Meyer, matrix, status))
 }
 

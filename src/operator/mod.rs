@@ -43,14 +43,16 @@ pub mod mass;
 pub mod mayer;
 pub mod meyer;
 pub mod robust;
-pub(crate) mod sparse;
 pub mod umbrella;
 
-pub use crate::mesh::two_ring::MAX_TWO_RING_SUPPORT;
-pub use mass::{MassKind, MassMatrix};
-pub use sparse::SparseMatrix;
+pub(crate) mod support;
 
-use rayon::prelude::*;
+pub use crate::sparse::SparseMatrix;
+pub use indirect::TwoRingPattern;
+pub use mass::{MassKind, MassMatrix};
+pub use support::MAX_TWO_RING_SUPPORT;
+
+pub(crate) use crate::sparse::{assemble_rows, RowBuilder};
 
 use crate::error::{Error, Result};
 use crate::mesh::{Topology, TriMesh};
@@ -184,6 +186,12 @@ impl Scheme {
         })
     }
 
+    /// Whether the scheme's assembly uses a [`TwoRingPattern`] ([`assemble_with_pattern`]): Δᴬ and
+    /// Δᴸ.
+    pub fn has_two_ring_pattern(&self) -> bool {
+        matches!(self, Scheme::AveragedGradient | Scheme::LoopGradient)
+    }
+
     /// Whether the scheme is one of the paper's Δ¹ family, which does not approximate Δ (its rows sum
     /// to a unit-free average, see (2.7)).
     pub fn is_umbrella(&self) -> bool {
@@ -247,6 +255,14 @@ pub enum VertexStatus {
     /// A two-ring scheme's support (the two-ring ball) has more than
     /// [`MAX_TWO_RING_SUPPORT`] vertices (next to a vertex of very high valence); row is zero.
     SupportTooLarge = 21,
+}
+
+impl crate::sparse::RowStatus for VertexStatus {
+    const VALID: Self = VertexStatus::Valid;
+    const DEGENERATE: Self = VertexStatus::Degenerate;
+    fn is_valid(self) -> bool {
+        VertexStatus::is_valid(self)
+    }
 }
 
 impl VertexStatus {
@@ -422,6 +438,41 @@ pub fn assemble(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<O
     }
 }
 
+/// [`assemble`] on a two-ring pattern built beforehand from `topology` (or a clone of it): for
+/// the schemes that have one ([`Scheme::has_two_ring_pattern`]) the rows' columns come from the
+/// pattern and only their values are computed, which saves repeated assemblies on one
+/// connectivity (a flow's steps) the merge and sort of every row. Other schemes ignore it. The
+/// result equals [`assemble`]'s.
+///
+/// # Errors
+/// Those of [`assemble`]; [`Error::InvalidOption`] when `pattern` was built from another topology.
+///
+/// # Examples
+/// ```
+/// use beltrami::operator::{assemble_with_pattern, TwoRingPattern};
+/// use beltrami::{assemble, Scheme, Topology};
+/// let mesh = beltrami::shapes::icosphere(1.0, 2);
+/// let topology = Topology::new(&mesh)?;
+/// let pattern = TwoRingPattern::new(&topology);
+/// let op = assemble_with_pattern(&mesh, &topology, Scheme::AveragedGradient, &pattern)?;
+/// assert_eq!(op.matrix(), assemble(&mesh, &topology, Scheme::AveragedGradient)?.matrix());
+/// # Ok::<(), beltrami::Error>(())
+/// ```
+pub fn assemble_with_pattern(
+    mesh: &TriMesh,
+    topology: &Topology,
+    scheme: Scheme,
+    pattern: &TwoRingPattern,
+) -> Result<Operator> {
+    check_topology(mesh, topology)?;
+    let rows = pattern.rows_for(topology)?;
+    if scheme.has_two_ring_pattern() {
+        indirect::fused_laplacian(mesh, topology, scheme, rows)
+    } else {
+        assemble(mesh, topology, scheme)
+    }
+}
+
 /// Assembles `(C, M)` of `scheme` with a mass matrix of `kind`, and `Δ = M⁻¹C` (for a lumped `M`;
 /// for the Galerkin one the operator's matrix is `C`'s pattern with empty rows and only the pair is
 /// of use) — for the intrinsic schemes, which need no [`Topology`] and so take any triangle soup
@@ -446,7 +497,7 @@ pub fn assemble_pair(mesh: &TriMesh, scheme: Scheme, kind: MassKind) -> Result<O
         MassMatrix::Full(_) => SparseMatrix::from_parts_unchecked(
             c.nrows(),
             c.ncols(),
-            vec![0; c.nrows() + 1],
+            vec![0u32; c.nrows() + 1],
             Vec::new(),
             Vec::new(),
         ),
@@ -490,132 +541,19 @@ pub(crate) fn check_topology(mesh: &TriMesh, topology: &Topology) -> Result<()> 
     Ok(())
 }
 
-/// A row (or, for gradients, a block of rows) under construction: unsorted `(row, column, value)`
-/// entries that [`assemble_rows`] sorts and merges. Reused across vertices, so assembly allocates
-/// per block, not per vertex.
-#[derive(Debug, Default)]
-pub struct RowBuilder {
-    entries: Vec<(u8, u32, f64)>,
-}
-
-impl RowBuilder {
-    /// Adds `value` at column `col` of the vertex's row `r` (0 for Δ; 0, 1, 2 for a gradient's x, y, z).
-    #[inline]
-    pub fn add(&mut self, r: usize, col: u32, value: f64) {
-        self.entries.push((r as u8, col, value));
-    }
-
-    /// Adds `value` at column `col` of row 0.
-    #[inline]
-    pub fn push(&mut self, col: u32, value: f64) {
-        self.entries.push((0, col, value));
-    }
-
-    /// Drops everything added so far (for a vertex whose row turns out invalid).
-    pub fn clear(&mut self) {
-        self.entries.clear();
-    }
-
-    /// Number of entries added so far.
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// Whether nothing has been added.
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-
-    /// Multiplies the entries added since the first `first` by `factor` (for a factor known only
-    /// once the row is complete).
-    pub fn scale_from(&mut self, first: usize, factor: f64) {
-        for e in &mut self.entries[first..] {
-            e.2 *= factor;
-        }
-    }
-
-    /// Whether any entry is non-finite.
-    pub fn has_non_finite(&self) -> bool {
-        self.entries.iter().any(|e| !e.2.is_finite())
-    }
-}
-
-/// Assembles a matrix with `rows_per_vertex` rows per vertex by calling `row(i, builder)` for every
-/// vertex, in parallel blocks. A row whose status is invalid, or that holds a non-finite value, is
-/// stored empty (all zero); a non-finite one is reported as [`VertexStatus::Degenerate`].
-pub fn assemble_rows<F>(
-    n: usize,
-    ncols: usize,
-    rows_per_vertex: usize,
+/// Assembles an `N × N` operator whose row `i` has the one-ring pattern: vertex `i` and its
+/// neighbours. `row(i, w)` fills `w[k]` with the weight of neighbour `one_ring(i)[k]` and `w[n]` with
+/// the diagonal (`n` the valence); `w` arrives zeroed. Rows whose status is invalid, or that hold a
+/// non-finite value (then [`VertexStatus::Degenerate`]), are left empty.
+pub(crate) fn assemble_one_ring<F>(
+    topology: &Topology,
     row: F,
-) -> (SparseMatrix, Vec<VertexStatus>)
+) -> Result<(SparseMatrix, Vec<VertexStatus>)>
 where
-    F: Fn(usize, &mut RowBuilder) -> VertexStatus + Sync,
+    F: Fn(usize, &mut [f64]) -> VertexStatus + Sync,
 {
-    const BLOCK: usize = 2048;
-    let blocks: Vec<sparse::RowBlock> = (0..n.div_ceil(BLOCK))
-        .into_par_iter()
-        .map(|b| {
-            let range = b * BLOCK..((b + 1) * BLOCK).min(n);
-            let mut part = sparse::RowBlock {
-                lens: Vec::with_capacity(range.len() * rows_per_vertex),
-                cols: Vec::with_capacity(range.len() * 16 * rows_per_vertex),
-                vals: Vec::with_capacity(range.len() * 16 * rows_per_vertex),
-                status: Vec::with_capacity(range.len()),
-            };
-            let mut builder = RowBuilder::default();
-            // Sort keys: row, column and entry index packed in one integer, which sorts several
-            // times faster than the tuples (the standard sort has branch-free networks for them).
-            let mut keys: Vec<u64> = Vec::new();
-            for i in range {
-                builder.entries.clear();
-                let mut status = row(i, &mut builder);
-                if status.is_valid() && builder.has_non_finite() {
-                    status = VertexStatus::Degenerate;
-                }
-                if !status.is_valid() {
-                    builder.entries.clear();
-                }
-                if builder.entries.len() < 1 << 24 {
-                    keys.clear();
-                    keys.extend(builder.entries.iter().enumerate().map(|(k, &(r, c, _))| {
-                        (u64::from(r) << 56) | (u64::from(c) << 24) | k as u64
-                    }));
-                    keys.sort_unstable();
-                } else {
-                    builder.entries.sort_unstable_by_key(|e| (e.0, e.1));
-                    keys.clear();
-                    keys.extend(0..builder.entries.len() as u64);
-                }
-                let mut e = 0;
-                for r in 0..rows_per_vertex as u8 {
-                    let start = part.cols.len();
-                    while e < keys.len() {
-                        let k = if builder.entries.len() < 1 << 24 {
-                            (keys[e] & 0xFF_FFFF) as usize
-                        } else {
-                            keys[e] as usize
-                        };
-                        let (er, c, v) = builder.entries[k];
-                        if er != r {
-                            break;
-                        }
-                        if part.cols.len() > start && *part.cols.last().unwrap_or(&u32::MAX) == c {
-                            *part.vals.last_mut().expect("non-empty") += v;
-                        } else {
-                            part.cols.push(c);
-                            part.vals.push(v);
-                        }
-                        e += 1;
-                    }
-                    part.lens.push(part.cols.len() - start);
-                }
-                part.status.push(status);
-            }
-            part
-        })
-        .collect();
-    sparse::join_blocks(blocks, n * rows_per_vertex, ncols)
+    let (offsets, ring) = topology.ring_arrays();
+    crate::sparse::assemble_adjacency(offsets, ring, row)
 }
 
 /// Marks non-manifold every row whose support reaches a non-manifold vertex: the vertex itself,
@@ -642,6 +580,10 @@ pub(crate) fn mark_non_manifold(
 
 /// The status every scheme gives a vertex before its formula is tried: isolated, non-manifold,
 /// boundary, or a degenerate face in its fan; `None` when the one-ring formula can be evaluated.
-pub fn one_ring_status(mesh: &TriMesh, topology: &Topology, i: usize) -> Option<VertexStatus> {
+pub(crate) fn one_ring_status(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+) -> Option<VertexStatus> {
     gradient::ring_status_with(topology, i, |f| mesh.is_degenerate(f))
 }

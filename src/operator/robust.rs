@@ -28,8 +28,8 @@ use crate::geometry::{cross, dot, norm, scale, sub};
 use crate::mesh::TriMesh;
 use crate::operator::intrinsic_delaunay::{face_lengths, mollify, IntrinsicTriangulation};
 use crate::operator::mass::{MassKind, MassMatrix};
-use crate::operator::sparse::SparseMatrix;
 use crate::operator::VertexStatus;
+use crate::sparse::SparseMatrix;
 
 /// robust_laplacian's default: `δ = 1e-5 ×` the mean edge length.
 pub const DEFAULT_MOLLIFY_FACTOR: f64 = 1e-5;

@@ -19,9 +19,9 @@
 //! Cost: O(valence) per vertex, no allocation (fans up to [`STACK_VALENCE`] faces live on the stack).
 
 use crate::error::Result;
-use crate::geometry::{cot_at, cross, dot, sub};
+use crate::geometry::{cross, dot, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::sparse::assemble_one_ring;
+use crate::operator::assemble_one_ring;
 use crate::operator::{Operator, Scheme, VertexStatus};
 
 /// Fans with at most this many faces are evaluated in stack buffers; larger ones fall back to the heap.
@@ -40,22 +40,8 @@ pub fn umbrella(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<O
             Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, scheme, w),
             Err(s) => s,
         }
-    });
+    })?;
     Ok(Operator::new(scheme, matrix, status))
-}
-
-/// `cot α_ij + cot β_ij` for each neighbour `j_k` of interior vertex `i`: the angles opposite edge
-/// `[p_i p_{j_k}]` in the faces `(i, j_{k−1}, j_k)` and `(i, j_k, j_{k+1})`.
-pub fn cotangent_sums(positions: &[[f64; 3]], i: usize, ring: &[u32], out: &mut Vec<f64>) {
-    let n = ring.len();
-    let p = positions[i];
-    out.clear();
-    for k in 0..n {
-        let pj = positions[ring[k] as usize];
-        let prev = positions[ring[(k + n - 1) % n] as usize];
-        let next = positions[ring[(k + 1) % n] as usize];
-        out.push(cot_at(prev, p, pj) + cot_at(next, p, pj));
-    }
 }
 
 /// What the classic one-ring schemes need of one fan face `(i, a, b)`, computed once from the three

@@ -292,7 +292,9 @@ pub unsafe extern "C" fn beltrami_operator_csr(
         let ci = unsafe { optional_output(col_indices, col_indices_len, nnz, "col_indices") }?;
         let va = unsafe { optional_output(values, values_len, nnz, "values") }?;
         if let Some(o) = ro {
-            o.copy_from_slice(m.row_offsets());
+            o.iter_mut()
+                .zip(m.row_offsets())
+                .for_each(|(o, &r)| *o = r as usize);
         }
         if let Some(o) = ci {
             o.copy_from_slice(m.col_indices());

@@ -439,7 +439,13 @@ fn operators_and_curvature_equal_the_rust_api() {
                 "",
             );
         }
-        assert_eq!(ro, m.row_offsets());
+        assert!(
+            ro.len() == m.row_offsets().len()
+                && ro
+                    .iter()
+                    .zip(m.row_offsets())
+                    .all(|(&a, &b)| a == b as usize)
+        );
         assert_eq!(ci, m.col_indices());
         assert_eq!(va, m.values(), "{rs}");
 

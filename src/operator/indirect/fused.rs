@@ -1,33 +1,5 @@
-//! Δᴬ and Δᴸ: the indirect discretization (3.3) of the Gauss formula (3.2),
-//!
-//! `Δf(p_i) = 1/(2𝒜(p_i)) Σ_j n̄_jᵀ [∇f(p_j) + ∇f(p_{j₊})]`,
-//!
-//! with `n̄_j` the outward normal of the edge `[p_j p_{j₊}]` in the face `(i, j, j₊)`, of length
-//! `‖p_j − p_{j₊}‖` ((3.6); computed as `e × n`, `e = p_{j₊} − p_j`, `n` the unit face normal, from
-//! the two cross products ∇ᴬ is made of, `gradient::fan_face_crosses`), and
-//! `𝒜(p_i)` the total area of the fan. The gradient is ∇ᴬ (4.2) for Δᴬ, ∇ᴸ (Section 4.2) for Δᴸ
-//! ([`super::gradient`]); the row is composed from the gradient operator's rows, so
-//! `Δ = D·G` exactly, with `D` the `N × 3N` edge-flux matrix. Neighbour `j_k` receives
-//! `(n̄_{k−1} + n̄_k)/(2𝒜)` against its three gradient rows.
-//!
-//! Convention: the crate's (Δ = div ∇, `L·1 = 0` to rounding, `Δx = −(κ₁+κ₂) n`). Exact (zero) for
-//! linear `f` on planar meshes. Convergent (Corollary 3.1) where the neighbours' gradients are
-//! `O(h²)`, i.e. under (4.4) at every neighbour — the four- and three-directional grids.
-//!
-//! **Boundary and validity:** vertex `i` is valid iff it is interior with a non-degenerate fan and
-//! every neighbour is interior with a valid gradient row. A boundary neighbour's ∇ᴬ is defined but
-//! only first-order (no fan symmetry), which Corollary 3.1 does not allow, so such vertices are
-//! [`VertexStatus::NearBoundary`] for both Δᴬ and Δᴸ; a neighbour with a degenerate gradient makes
-//! the vertex [`VertexStatus::Degenerate`]. A vertex whose two-ring ball has more than
-//! [`crate::operator::MAX_TWO_RING_SUPPORT`] vertices (next to a vertex of very high valence) is
-//! [`VertexStatus::SupportTooLarge`], which bounds the work and the matrix near-linearly.
-//!
-//! Cost: O(Σ_j valence(j)) per vertex (two-ring support, about 19 columns at valence 6; at most
-//! `MAX_TWO_RING_SUPPORT` columns). Δᴬ and
-//! Δᴸ never build the gradient matrix: each block of rows computes the gradients it needs once and
-//! writes its rows straight from them ([`divergence_of`] composes with an assembled one). From the
-//! second assembly on a topology, the rows' columns and where each gradient entry adds come from
-//! the topology's two-ring pattern (`mesh::two_ring`).
+//! The fused assembly of Δᴬ and Δᴸ: each block of rows computes the gradients it needs once and
+//! writes its rows straight from them, merged and sorted, or on the caller's two-ring pattern.
 // Fans are cyclic (k and k + 1 index the ring together), and `!(x > t)` is the comparison that
 // also rejects NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
@@ -35,181 +7,19 @@
 use std::cell::RefCell;
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
+use super::degenerate_faces;
+use super::pattern::{Positions, TwoRing};
 use crate::error::Result;
-use crate::geometry::{add, scale, sub};
-use crate::mesh::two_ring::{support_too_large, Positions, TwoRing};
+use crate::geometry::{add, scale};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
-    averaged_fan, averaged_row_with, fan_face_crosses, loop_row_and_normals, loop_row_with,
-    ring_status_with,
+    averaged_fan, averaged_row_with, loop_row_and_normals, loop_row_with, ring_status_with,
 };
-use crate::operator::sparse::{
-    all_finite, compact_rows, join_blocks, BoundedRows, Ranker, RowBlock,
-};
-use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
-use crate::SparseMatrix;
-
-/// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
-///
-/// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
-pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    crate::operator::check_topology(mesh, topology)?;
-    Ok(
-        compose_fused(mesh, topology, true, Scheme::AveragedGradient)
-            .with_non_manifold(topology, true),
-    )
-}
-
-/// Δᴸ: (3.3) on the Loop limit gradient ∇ᴸ.
-///
-/// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
-pub fn loop_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    crate::operator::check_topology(mesh, topology)?;
-    Ok(
-        compose_fused(mesh, topology, false, Scheme::LoopGradient)
-            .with_non_manifold(topology, true),
-    )
-}
-
-/// (3.3) on an arbitrary `3N × N` gradient operator `grad` (rows `3j..3j+2` = x, y, z at `p_j`):
-/// the divergence of `grad` over each interior fan. Rows follow the validity rule of the module docs.
-///
-/// # Errors
-/// [`crate::Error::LengthMismatch`] when `grad` or `topology` does not match `mesh`.
-pub fn divergence_of(
-    mesh: &TriMesh,
-    topology: &Topology,
-    grad: &Operator,
-    scheme: Scheme,
-) -> Result<Operator> {
-    crate::operator::check_topology(mesh, topology)?;
-    let n = mesh.vertex_count();
-    if grad.matrix().nrows() != 3 * n || grad.matrix().ncols() != n || grad.status().len() != n {
-        return Err(crate::Error::LengthMismatch {
-            what: "gradient operator rows",
-            expected: 3 * n,
-            found: grad.matrix().nrows(),
-        });
-    }
-    Ok(compose(mesh, topology, grad, scheme).with_non_manifold(topology, true))
-}
-
-fn compose(mesh: &TriMesh, topology: &Topology, grad: &Operator, scheme: Scheme) -> Operator {
-    let n = mesh.vertex_count();
-    let (matrix, status) = assemble_rows(n, n, 1, |i, row| {
-        divergence_row(mesh, topology, grad, i, row)
-    });
-    Operator::new(scheme, matrix, status)
-}
-
-/// Writes vertex `i`'s row of (3.3) on the gradient operator `grad` and returns its status.
-pub(crate) fn divergence_row(
-    mesh: &TriMesh,
-    topology: &Topology,
-    grad: &Operator,
-    i: usize,
-    row: &mut RowBuilder,
-) -> VertexStatus {
-    if let Some(s) = one_ring_status(mesh, topology, i) {
-        return s;
-    }
-    if support_too_large(topology, i) {
-        return VertexStatus::SupportTooLarge;
-    }
-    let pos = mesh.positions();
-    let g = grad.matrix();
-    let ring = topology.one_ring(i);
-    let m = ring.len();
-    for &j in ring {
-        let j = j as usize;
-        if topology.is_boundary(j) {
-            return VertexStatus::NearBoundary;
-        }
-        if !grad.status()[j].is_valid() {
-            return VertexStatus::Degenerate;
-        }
-    }
-    let p = pos[i];
-    let at = |k: usize| pos[ring[k % m] as usize];
-    // n̄_k of face (i, j_k, j_{k+1}), and its doubled area.
-    let face = |k: usize| {
-        let (a, b, l) = fan_face_crosses(sub(at(k), p), sub(at(k + 1), p));
-        (sub(a, b), l)
-    };
-    let area2: f64 = (0..m).map(|k| face(k).1).sum();
-    // 1/(2𝒜) = 1/area2.
-    let s = 1.0 / area2;
-    SCRATCH.with(|cell| {
-        let (slot, acc) = &mut *cell.borrow_mut();
-        if slot.len() < g.ncols() {
-            slot.resize(g.ncols(), u32::MAX);
-        }
-        acc.clear();
-        let mut prev = face(m - 1).0;
-        for k in 0..m {
-            let cur = face(k).0;
-            // j_k borders the edges k−1 and k.
-            add_gradient_rows(g, ring[k] as usize, scale(add(prev, cur), s), slot, acc);
-            prev = cur;
-        }
-        for &(c, _) in acc.iter() {
-            slot[c as usize] = u32::MAX;
-        }
-        // Sorted input is the assembler's cheap case.
-        acc.sort_unstable_by_key(|e| e.0);
-        for &(c, v) in acc.iter() {
-            row.push(c, v);
-        }
-    });
-    VertexStatus::Valid
-}
-
-/// Column → slot map and merged `(column, value)` entries.
-type Scratch = (Vec<u32>, Vec<(u32, f64)>);
-
-thread_local! {
-    /// Per thread: column → slot in the row being merged (`u32::MAX` when absent; reset after each
-    /// row), and the merged entries. Merging here leaves the assembler about 19 entries to sort at
-    /// valence 6 instead of about 42.
-    static SCRATCH: RefCell<Scratch> = const { RefCell::new((Vec::new(), Vec::new())) };
-}
-
-/// Adds `w · [row 3j; row 3j+1; row 3j+2]` of the gradient matrix to the merged row `acc`.
-#[inline]
-fn add_gradient_rows(
-    g: &crate::SparseMatrix,
-    j: usize,
-    w: [f64; 3],
-    slot: &mut [u32],
-    acc: &mut Vec<(u32, f64)>,
-) {
-    let mut add = |c: u32, v: f64| {
-        let s = &mut slot[c as usize];
-        if *s == u32::MAX {
-            *s = acc.len() as u32;
-            acc.push((c, v));
-        } else {
-            acc[*s as usize].1 += v;
-        }
-    };
-    let (c0, v0) = g.row(3 * j);
-    let (c1, v1) = g.row(3 * j + 1);
-    let (c2, v2) = g.row(3 * j + 2);
-    if c0 == c1 && c1 == c2 {
-        // The gradient schemes store the same columns in all three rows.
-        for (idx, &c) in c0.iter().enumerate() {
-            add(c, w[0] * v0[idx] + w[1] * v1[idx] + w[2] * v2[idx]);
-        }
-    } else {
-        for (r, (cs, vs)) in [(c0, v0), (c1, v1), (c2, v2)].into_iter().enumerate() {
-            for (&c, &v) in cs.iter().zip(vs) {
-                add(c, w[r] * v);
-            }
-        }
-    }
-}
+use crate::operator::support::support_too_large;
+use crate::operator::{Operator, Scheme, VertexStatus};
+use crate::sparse::{all_finite, BoundedRows, Ranker, RowSlots};
 
 /// Per-thread state of [`compose_fused`]: the block's gradients and the row being merged.
 #[derive(Default)]
@@ -273,35 +83,57 @@ thread_local! {
 /// `divergence_of(gradient)`, which would write and re-read a `3N × N` matrix larger than the
 /// result.
 ///
-/// The first assembly on a topology merges and sorts each row ([`compose_merged`]). Later ones
-/// reassemble on the same connectivity (as a flow does at every step), so they take the topology's
-/// two-ring pattern ([`Topology::two_ring_on_reuse`], built by the second) and only add each
-/// weighted gradient at the position it gives ([`compose_on_pattern`]).
-fn compose_fused(mesh: &TriMesh, topology: &Topology, averaged: bool, scheme: Scheme) -> Operator {
+/// Without a pattern each row is merged and sorted ([`compose_merged`]); on the caller's two-ring
+/// pattern each weighted gradient is only added at the position it gives ([`compose_on_pattern`]).
+pub(super) fn compose_fused(
+    mesh: &TriMesh,
+    topology: &Topology,
+    averaged: bool,
+    scheme: Scheme,
+    pattern: Option<&TwoRing>,
+) -> Result<Operator> {
     let degenerate = degenerate_faces(mesh);
-    match topology.two_ring_on_reuse() {
+    match pattern {
         Some(pattern) => compose_on_pattern(mesh, topology, averaged, scheme, &degenerate, pattern),
-        None => compose_merged(mesh, topology, averaged, scheme, &degenerate),
+        None => {
+            let tight = |i: usize| two_ball_bound(topology, i);
+            match compose_merged(mesh, topology, averaged, scheme, &degenerate, tight)? {
+                Some(op) => Ok(op),
+                // Every gradient entry of every neighbour: a bound no merged row exceeds.
+                None => {
+                    let c = usize::from(averaged);
+                    let safe = |i: usize| {
+                        let ring = topology.one_ring(i);
+                        ring.iter()
+                            .map(|&j| topology.valence(j as usize) + c)
+                            .sum::<usize>()
+                    };
+                    let op = compose_merged(mesh, topology, averaged, scheme, &degenerate, safe)?;
+                    Ok(op.expect("no merged row is longer than its neighbours' gradients"))
+                }
+            }
+        }
     }
 }
 
 /// [`compose_fused`] row by row: each row merged, then sorted into place. Rows go straight into
-/// the final arrays, at offsets from [`two_ball_bound`], which is exact on common meshes; shorter
-/// rows are moved up afterwards. A row longer than its bound (possible only on tiny closed meshes
-/// such as the octahedron) sends the whole assembly to [`compose_fused_blocks`], which needs no
-/// bound.
-fn compose_merged(
+/// the final arrays, at offsets from `bound`; shorter rows are moved up afterwards. `None` when a
+/// row is longer than its bound ([`two_ball_bound`] is exact on common meshes, and too small only
+/// on tiny closed meshes such as the octahedron).
+fn compose_merged<B>(
     mesh: &TriMesh,
     topology: &Topology,
     averaged: bool,
     scheme: Scheme,
     degenerate: &[bool],
-) -> Operator {
-    use rayon::prelude::*;
-    // Measured best among 4096–32768 rows on the 1M-face benchmark mesh (alternating A/B runs).
+    bound: B,
+) -> Result<Option<Operator>>
+where
+    B: Fn(usize) -> usize + Sync,
+{
     const BLOCK: usize = 8192;
     let n = mesh.vertex_count();
-    let mut rows = BoundedRows::with_bounds(n, |i| two_ball_bound(topology, i));
+    let mut rows = BoundedRows::with_bounds(n, bound)?;
     let (starts, blocks) = rows.blocks(BLOCK);
     let (exact, overflow) = blocks
         .into_par_iter()
@@ -314,7 +146,7 @@ fn compose_merged(
                 let (mut exact, mut overflow) = (true, false);
                 for i in slots.lo..slots.hi {
                     let s = merged_row(mesh, topology, averaged, degenerate, i, block, merge);
-                    let span = starts[i] - slots.base..starts[i + 1] - slots.base;
+                    let span = slots.span(starts, i);
                     let len = merge.acc_len;
                     let len = if len > span.len() {
                         overflow = true;
@@ -331,7 +163,7 @@ fn compose_merged(
                         len
                     };
                     exact &= len == span.len();
-                    (slots.status[i - slots.lo], slots.lens[i - slots.lo]) = (s, len);
+                    (slots.status[i - slots.lo], slots.lens[i - slots.lo]) = (s, len as u32);
                 }
                 end_block(block);
                 (exact, overflow)
@@ -339,10 +171,10 @@ fn compose_merged(
         })
         .reduce(|| (true, false), |a, b| (a.0 && b.0, a.1 || b.1));
     if overflow {
-        return compose_fused_blocks(mesh, topology, averaged, scheme, degenerate);
+        return Ok(None);
     }
     let (matrix, status) = rows.finish(exact, n);
-    Operator::new(scheme, matrix, status)
+    Ok(Some(Operator::new(scheme, matrix, status)))
 }
 
 /// [`compose_fused`] on the two-ring pattern: the matrix shares the pattern's rows and only its
@@ -354,44 +186,29 @@ fn compose_on_pattern(
     scheme: Scheme,
     degenerate: &[bool],
     pattern: &TwoRing,
-) -> Operator {
-    use rayon::prelude::*;
+) -> Result<Operator> {
     let n = mesh.vertex_count();
-    let structure = pattern.structure();
-    let starts = &structure.row_offsets;
-    let mut vals = vec![0.0f64; structure.col_indices.len()];
-    crate::memory::advise_huge_pages(&vals);
-    let mut status = vec![VertexStatus::Valid; n];
-    let mut pieces = Vec::with_capacity(pattern.blocks().len());
-    {
-        let (mut v_rest, mut s_rest) = (&mut vals[..], &mut status[..]);
-        for (b, part) in pattern.blocks().iter().enumerate() {
-            let lo = b * TwoRing::BLOCK;
-            let hi = (lo + TwoRing::BLOCK).min(n);
-            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(starts[hi] - starts[lo]);
-            let (s, sr) = std::mem::take(&mut s_rest).split_at_mut(hi - lo);
-            (v_rest, s_rest) = (vr, sr);
-            pieces.push((lo, hi, part, v, s));
-        }
-    }
-    let full = pieces
+    let mut rows = BoundedRows::on_structure(Arc::clone(pattern.structure()));
+    let (starts, blocks) = rows.blocks(TwoRing::BLOCK);
+    let full = blocks
         .into_par_iter()
-        .map(|(lo, hi, part, vals, status)| {
+        .zip(pattern.blocks())
+        .map(|(mut slots, part)| {
             FUSED.with(|cell| {
                 let Fused { block, merge } = &mut *cell.borrow_mut();
-                begin_block(mesh, topology, averaged, degenerate, lo, hi, block);
+                begin_block(
+                    mesh, topology, averaged, degenerate, slots.lo, slots.hi, block,
+                );
                 let rows = PatternRows {
-                    lo,
-                    hi,
                     starts,
                     offsets: &part.scatter_offsets,
                 };
                 let full = match &part.scatter {
                     Positions::Narrow(p) => rows.fill(
-                        mesh, topology, averaged, degenerate, block, merge, p, vals, status,
+                        mesh, topology, averaged, degenerate, block, merge, p, &mut slots,
                     ),
                     Positions::Wide(p) => rows.fill(
-                        mesh, topology, averaged, degenerate, block, merge, p, vals, status,
+                        mesh, topology, averaged, degenerate, block, merge, p, &mut slots,
                     ),
                 };
                 end_block(block);
@@ -399,36 +216,19 @@ fn compose_on_pattern(
             })
         })
         .reduce(|| true, |a, b| a && b);
-    let matrix = if full {
-        SparseMatrix::from_structure_unchecked(n, Arc::clone(structure), vals)
-    } else {
-        let mut cols = structure.col_indices.clone();
-        let lens: Vec<usize> = (0..n)
-            .map(|i| {
-                if status[i].is_valid() {
-                    starts[i + 1] - starts[i]
-                } else {
-                    0
-                }
-            })
-            .collect();
-        let offsets = compact_rows(&starts[..n], &lens, &mut cols, &mut vals);
-        SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals)
-    };
-    Operator::new(scheme, matrix, status)
+    let (matrix, status) = rows.finish(full, n);
+    Ok(Operator::new(scheme, matrix, status))
 }
 
-/// A block's rows `lo..hi` on the two-ring pattern: row `i`'s values at
-/// `starts[i] − starts[lo]..` of the block's, its positions at `offsets[i − lo]..offsets[i − lo + 1]`.
+/// A block's rows on the two-ring pattern: row `i`'s values at `starts[i] − starts[lo]..` of the
+/// block's, its positions at `offsets[i − lo]..offsets[i − lo + 1]`.
 struct PatternRows<'a> {
-    lo: usize,
-    hi: usize,
-    starts: &'a [usize],
+    starts: &'a [u32],
     offsets: &'a [usize],
 }
 
 impl PatternRows<'_> {
-    /// Writes the block's values and statuses; whether every non-empty row is valid.
+    /// Writes the block's values, statuses and row lengths; whether every non-empty row is valid.
     #[allow(clippy::too_many_arguments)]
     fn fill<P: Copy>(
         &self,
@@ -439,17 +239,16 @@ impl PatternRows<'_> {
         block: &mut Block,
         merge: &mut Merge,
         positions: &[P],
-        vals: &mut [f64],
-        status: &mut [VertexStatus],
+        slots: &mut RowSlots<'_, VertexStatus>,
     ) -> bool
     where
         usize: From<P>,
     {
-        let (lo, starts) = (self.lo, self.starts);
+        let lo = slots.lo;
         let mut full = true;
-        for i in lo..self.hi {
+        for i in lo..slots.hi {
             let r = i - lo;
-            let span = starts[i] - starts[lo]..starts[i + 1] - starts[lo];
+            let span = slots.span(self.starts, i);
             let s = scattered_row(
                 mesh,
                 topology,
@@ -459,32 +258,14 @@ impl PatternRows<'_> {
                 block,
                 &mut merge.spans,
                 &positions[self.offsets[r]..self.offsets[r + 1]],
-                &mut vals[span.clone()],
+                &mut slots.vals[span.clone()],
             );
             full &= s.is_valid() || span.is_empty();
-            status[r] = s;
+            slots.lens[r] = if s.is_valid() { span.len() as u32 } else { 0 };
+            slots.status[r] = s;
         }
         full
     }
-}
-
-/// Per face, whether it is degenerate: each face is in three fans, and each fan is checked as a
-/// row's and as a gradient's.
-fn degenerate_faces(mesh: &TriMesh) -> Vec<bool> {
-    use rayon::prelude::*;
-    const CHUNK: usize = 4096;
-    let (pos, faces) = (mesh.positions(), mesh.faces());
-    let mut flags = vec![false; faces.len()];
-    flags
-        .par_chunks_mut(CHUNK)
-        .zip(faces.par_chunks(CHUNK))
-        .for_each(|(flags, faces)| {
-            for (flag, f) in flags.iter_mut().zip(faces) {
-                let [a, b, c] = f.map(|v| pos[v as usize]);
-                *flag = crate::geometry::is_degenerate(a, b, c);
-            }
-        });
-    flags
 }
 
 /// An upper bound of the length of vertex `i`'s row: its two-ring ball, counted from valences.
@@ -522,54 +303,6 @@ fn two_ball_bound(topology: &Topology, i: usize) -> usize {
     } else {
         bound
     }
-}
-
-/// The same rows as [`compose_fused`], each block into its own buffers, joined at the end.
-fn compose_fused_blocks(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    scheme: Scheme,
-    degenerate: &[bool],
-) -> Operator {
-    use rayon::prelude::*;
-    const BLOCK: usize = 16384;
-    let n = mesh.vertex_count();
-    let blocks: Vec<RowBlock> = (0..n.div_ceil(BLOCK))
-        .into_par_iter()
-        .map(|b| {
-            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-            FUSED.with(|cell| {
-                let Fused { block, merge } = &mut *cell.borrow_mut();
-                begin_block(mesh, topology, averaged, degenerate, lo, hi, block);
-                let mut out = RowBlock {
-                    lens: Vec::with_capacity(hi - lo),
-                    cols: Vec::with_capacity((hi - lo) * 20),
-                    vals: Vec::with_capacity((hi - lo) * 20),
-                    status: Vec::with_capacity(hi - lo),
-                };
-                for i in lo..hi {
-                    let st = merged_row(mesh, topology, averaged, degenerate, i, block, merge);
-                    let (at, len) = (out.cols.len(), merge.acc_len);
-                    out.cols.resize(at + len, 0);
-                    out.vals.resize(at + len, 0.0);
-                    let placed = merge.ranker.place(
-                        &merge.acc_cols[..len],
-                        &merge.acc_vals[..len],
-                        &mut out.cols[at..],
-                        &mut out.vals[at..],
-                    );
-                    debug_assert!(placed, "merged columns are distinct");
-                    out.lens.push(len);
-                    out.status.push(st);
-                }
-                end_block(block);
-                out
-            })
-        })
-        .collect();
-    let (matrix, status) = join_blocks(blocks, n, n);
-    Operator::new(scheme, matrix, status)
 }
 
 /// Computes the gradients of the block's vertices `lo..hi`, and the edge normals and doubled area
@@ -692,7 +425,7 @@ fn halo_gradient(
 }
 
 /// Row `i`'s neighbours' gradients, found or computed (halo) into `merge.spans`: `None` when the
-/// row can be merged, else the status of its (empty) row, as [`divergence_row`] finds it.
+/// row can be merged, else the status of its (empty) row, as [`super::divergence_row`] finds it.
 #[inline(always)]
 fn gather_neighbours(
     mesh: &TriMesh,
@@ -740,7 +473,7 @@ fn gather_neighbours(
     None
 }
 
-/// [`divergence_row`] on the block's gradients: row `i` (in the block) merged into the first
+/// [`super::divergence_row`] on the block's gradients: row `i` (in the block) merged into the first
 /// `merge.acc_len` of `merge.acc_cols`/`merge.acc_vals`, distinct columns in no order; empty unless
 /// the row is valid (a non-finite row is [`VertexStatus::Degenerate`]).
 fn merged_row(
@@ -849,7 +582,7 @@ fn merged_row(
     VertexStatus::Valid
 }
 
-/// [`divergence_row`] on the block's gradients and row `i`'s two-ring pattern: each gradient entry
+/// [`super::divergence_row`] on the block's gradients and row `i`'s two-ring pattern: each gradient entry
 /// is added at its position from `positions` in `out`, row `i`'s values, which arrive zeroed. Same
 /// sums in the same order as merging (adding to zero changes no value). Not valid (then `out` is
 /// left non-zero) when the row is empty or not finite.

@@ -3,96 +3,63 @@
 //!
 //! Row `i` of Δ = D·G sums, over the neighbours `j_k` of `i`, a weight times each entry of the
 //! gradient at `j_k`, whose columns are `j_k`'s one-ring and `j_k` itself. Which column each of those
-//! entries adds to depends on the connectivity alone, so it is worked out once per [`Topology`]
-//! ([`Topology::two_ring`]) and every later assembly on it (a flow reassembles at each step) only
-//! does arithmetic: no column map, no sort. This is the split of sparse factorisations into a
-//! symbolic and a numeric phase.
+//! entries adds to depends on the connectivity alone, so it is worked out once
+//! ([`TwoRingPattern::new`]) and every assembly that is handed the pattern
+//! ([`super::assemble_with_pattern`]; a flow reassembles at each step) only does arithmetic: no
+//! column map, no sort. This is the split of sparse factorisations into a symbolic and a numeric
+//! phase, and the caller holds the symbolic half as faer's users hold a symbolic factorisation.
 //!
 //! The pattern covers the rows that are interior with interior neighbours and whose two-ring ball
-//! has at most [`MAX_TWO_RING_SUPPORT`] vertices; the others are empty, as those operators leave
-//! them.
-//!
-//! # Support bound
-//! Next to a vertex of valence `V` every row of a two-ring operator has about `V` columns, and there
-//! are about `V` such rows: `V²` entries, and more work still where each row is fitted or sorted
-//! (a fan of 10,000 triangles would make 10⁸). So the two-ring operators (Δᴬ, Δᴸ, two-ring Δᶠ,
-//! and `auto` where it would use them) give a row only where the two-ring ball has at most
-//! [`MAX_TWO_RING_SUPPORT`] vertices; elsewhere the row is empty with status
-//! [`VertexStatus::SupportTooLarge`](crate::VertexStatus::SupportTooLarge). Rows kept have at most
-//! that many columns, and deciding costs `O(valence)` per row on common meshes (the ball counted
-//! with repetitions is small enough) and at most that many marks per row next to a vertex of high
-//! valence, so assembly stays near-linear in the mesh.
+//! has at most [`MAX_TWO_RING_SUPPORT`](crate::operator::MAX_TWO_RING_SUPPORT) vertices; the others
+//! are empty, as those operators leave them.
 
 use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use crate::error::{Error, Result};
 use crate::mesh::Topology;
-use crate::operator::sparse::{Ranker, Structure};
+use crate::operator::support::support_too_large;
+use crate::sparse::{carve, check_size, Ranker, Structure};
 
-/// The largest two-ring ball (a vertex, its neighbours and theirs) on which the two-ring operators
-/// give a row: 2,048 vertices, a hundred times the ball at valence 6, reached only next to a vertex
-/// of valence near 2,000. See the [module docs](self) for why there is a bound.
-pub const MAX_TWO_RING_SUPPORT: usize = 2048;
-
-thread_local! {
-    /// Per thread: per vertex, the last count of [`support_too_large`] that saw it, and that count.
-    static SUPPORT_MARKS: std::cell::RefCell<(Vec<u32>, u32)> =
-        const { std::cell::RefCell::new((Vec::new(), 0)) };
+/// The two-ring pattern of a [`Topology`], built once and handed to every assembly of Δᴬ or Δᴸ on
+/// it ([`crate::operator::assemble_with_pattern`]). Each assembly on it skips the merge and sort of
+/// every row; build it when assembling more than once on the same connectivity.
+#[derive(Debug, Clone)]
+pub struct TwoRingPattern {
+    /// The [`Topology::serial`] of the topology it was built from.
+    topology: u64,
+    /// `None` when some row is longer than a [`Position`] indexes; assembly then merges its rows.
+    rows: Option<TwoRing>,
 }
 
-/// Whether vertex `i`'s two-ring ball (`i`, its neighbours and theirs) has more than
-/// [`MAX_TWO_RING_SUPPORT`] vertices. Counted with repetitions first (`O(valence)`, and enough
-/// below the bound); exactly only above it.
-pub(crate) fn support_too_large(topology: &Topology, i: usize) -> bool {
-    let limit = MAX_TWO_RING_SUPPORT;
-    let ring = topology.one_ring(i);
-    // `i` and its ring are distinct, and so is each neighbour with its own ring.
-    let mut with_repetitions = 1 + ring.len();
-    if with_repetitions > limit {
-        return true;
+impl TwoRingPattern {
+    /// Builds the pattern of every vertex of `topology`, blocks in parallel.
+    pub fn new(topology: &Topology) -> Self {
+        Self {
+            topology: topology.serial(),
+            rows: TwoRing::new(topology),
+        }
     }
-    for &j in ring {
-        let v = topology.valence(j as usize);
-        if v + 1 > limit {
-            return true;
-        }
-        with_repetitions += v;
+
+    /// Memory held, in bytes.
+    pub fn heap_bytes(&self) -> usize {
+        self.rows.as_ref().map_or(0, TwoRing::heap_bytes)
     }
-    if with_repetitions <= limit {
-        return false;
+
+    /// The rows, when `topology` is the one the pattern was built from (or a clone of it).
+    ///
+    /// # Errors
+    /// [`Error::InvalidOption`] when the pattern was built from another topology.
+    pub(crate) fn rows_for(&self, topology: &Topology) -> Result<Option<&TwoRing>> {
+        if self.topology != topology.serial() {
+            return Err(Error::InvalidOption {
+                name: "pattern",
+                message: "the two-ring pattern was built from another topology".into(),
+            });
+        }
+        Ok(self.rows.as_ref())
     }
-    SUPPORT_MARKS.with(|cell| {
-        let (marks, count) = &mut *cell.borrow_mut();
-        let n = topology.vertex_count();
-        if marks.len() < n {
-            marks.resize(n, 0);
-        }
-        *count = count.wrapping_add(1);
-        if *count == 0 {
-            marks.fill(0);
-            *count = 1;
-        }
-        let stamp = *count;
-        let mut distinct = 0;
-        let mut see = |v: u32| {
-            let m = &mut marks[v as usize];
-            if *m != stamp {
-                *m = stamp;
-                distinct += 1;
-            }
-            distinct > limit
-        };
-        if see(i as u32) {
-            return true;
-        }
-        for &j in ring {
-            if see(j) || topology.one_ring(j as usize).iter().any(|&v| see(v)) {
-                return true;
-            }
-        }
-        false
-    })
 }
 
 /// A position within a row, at most two bytes (half the size of a column index), which limits rows
@@ -148,7 +115,7 @@ impl TwoRing {
     pub(crate) const BLOCK: usize = 8192;
 
     /// Builds the pattern of every vertex, blocks in parallel; `None` when some row is longer than
-    /// a [`Position`] can index.
+    /// a [`Position`] can index (or the rows hold more entries than a `u32` offset).
     pub(crate) fn new(topology: &Topology) -> Option<Self> {
         Self::with_limit(topology, usize::MAX)
     }
@@ -166,24 +133,20 @@ impl TwoRing {
             .collect::<Option<Vec<_>>>()?
             .into_iter()
             .unzip();
+        let total = rows.iter().map(|block| block.cols.len()).sum();
+        check_size(n, n, total).ok()?;
         let mut row_offsets = Vec::with_capacity(n + 1);
-        row_offsets.push(0);
+        row_offsets.push(0u32);
         for block in &rows {
             let base = row_offsets[row_offsets.len() - 1];
-            row_offsets.extend(block.offsets[1..].iter().map(|&o| base + o));
+            row_offsets.extend(block.offsets[1..].iter().map(|&o| base + o as u32));
         }
-        let mut col_indices = vec![0u32; row_offsets[n]];
+        let mut col_indices = vec![0u32; total];
         crate::memory::advise_huge_pages(&col_indices);
-        let mut rest = &mut col_indices[..];
-        let mut pieces = Vec::with_capacity(rows.len());
-        for block in &rows {
-            let (piece, r) = std::mem::take(&mut rest).split_at_mut(block.cols.len());
-            pieces.push((piece, &block.cols));
-            rest = r;
-        }
-        pieces
+        carve(&mut col_indices, rows.iter().map(|block| block.cols.len()))
             .into_par_iter()
-            .for_each(|(piece, cols)| piece.copy_from_slice(cols));
+            .zip(&rows)
+            .for_each(|(piece, block)| piece.copy_from_slice(&block.cols));
         let structure = Arc::new(Structure {
             row_offsets,
             col_indices,
@@ -203,7 +166,7 @@ impl TwoRing {
 
     /// Bytes held.
     pub(crate) fn heap_bytes(&self) -> usize {
-        self.structure.row_offsets.len() * std::mem::size_of::<usize>()
+        self.structure.row_offsets.len() * 4
             + self.structure.col_indices.len() * 4
             + self
                 .blocks
@@ -366,6 +329,7 @@ fn build_block(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::operator::MAX_TWO_RING_SUPPORT;
     use crate::shapes;
 
     /// Checks each row against the two-ring ball from [`Topology::k_ring`], and each position
@@ -380,7 +344,7 @@ mod tests {
         let (mut scratch, mut ball) = (vec![false; n], Vec::new());
         let mut rows = 0;
         for i in 0..n {
-            let row = &col_indices[row_offsets[i]..row_offsets[i + 1]];
+            let row = &col_indices[row_offsets[i] as usize..row_offsets[i + 1] as usize];
             let block = &pattern.blocks()[i / TwoRing::BLOCK];
             let r = i % TwoRing::BLOCK;
             let span = block.scatter_offsets[r]..block.scatter_offsets[r + 1];
@@ -481,11 +445,21 @@ mod tests {
     }
 
     #[test]
-    fn the_pattern_is_built_on_the_second_use() {
-        let topology = Topology::new(&shapes::torus(1.0, 0.4, 24, 12)).unwrap();
-        assert!(topology.two_ring_on_reuse().is_none());
-        let pattern = topology.two_ring_on_reuse().expect("built");
+    fn a_pattern_serves_its_topology_and_its_clones_only() {
+        let mesh = shapes::torus(1.0, 0.4, 24, 12);
+        let topology = Topology::new(&mesh).unwrap();
+        let pattern = TwoRingPattern::new(&topology);
         assert!(pattern.heap_bytes() > 24 * 12 * 19 * 4);
-        assert!(topology.two_ring_on_reuse().is_some());
+        assert!(pattern.rows_for(&topology).unwrap().is_some());
+        assert!(pattern.rows_for(&topology.clone()).unwrap().is_some());
+        // The same connectivity built again is another topology to the pattern.
+        let other = Topology::new(&mesh).unwrap();
+        assert!(matches!(
+            pattern.rows_for(&other),
+            Err(Error::InvalidOption {
+                name: "pattern",
+                ..
+            })
+        ));
     }
 }
