@@ -6,8 +6,9 @@
 //! Triangular Surfaces*. Each is assembled once into a sparse matrix; curvature, flows, fairing and the
 //! C ABI are built on "assemble `L`, apply it".
 //!
-//! Layers go one way: [`mesh`] (connectivity) → [`geometry`] → [`operator`] → [`curvature`], [`flow`],
-//! [`fairing`]; [`io`] beside them. The C ABI (`beltrami-ffi`), the command-line program
+//! Layers go one way: [`sparse`] (sparse algebra) and [`geometry`] → [`mesh`] (connectivity) →
+//! [`operator`] → [`curvature`] → [`flow`], [`fairing`]; [`io`] beside them (`scripts/check-layers`
+//! checks it). The C ABI (`beltrami-ffi`), the command-line program
 //! (`beltrami-cli`) and the paper's experiment (`beltrami-paper`) are crates of their own on top.
 //!
 //! ```

@@ -34,7 +34,8 @@ impl SparseMatrix {
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] or [`Error::InvalidOption`] when the arrays are not a valid CSR matrix
-    /// or its dimensions exceed what a `u32`-indexed matrix holds ([`check_size`]).
+    /// or its size exceeds what a `u32`-indexed matrix holds (more than `u32::MAX` entries, or more
+    /// than `i32::MAX` rows or columns, which faer's views index as `i32`).
     pub fn from_csr(
         nrows: usize,
         ncols: usize,
@@ -333,5 +334,54 @@ fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
             expected,
             found,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_faer_view_lends_the_arrays_and_reads_the_same_entries() {
+        // [[1, 0, 2], [0, 0, 0], [0, 3, 4]]: an empty row in the middle.
+        let m = SparseMatrix::from_csr(
+            3,
+            3,
+            vec![0, 2, 2, 4],
+            vec![0, 2, 1, 2],
+            vec![1., 2., 3., 4.],
+        )
+        .unwrap();
+        let view = m.as_faer();
+        assert_eq!(view.symbolic().row_ptr().as_ptr(), m.row_offsets().as_ptr());
+        assert_eq!(view.symbolic().col_idx().as_ptr(), m.col_indices().as_ptr());
+        assert_eq!(view.val().as_ptr(), m.values().as_ptr());
+        let dense = view.to_dense();
+        for r in 0..3 {
+            for c in 0..3 {
+                assert_eq!(dense[(r, c)], m.get(r, c), "({r}, {c})");
+            }
+        }
+    }
+
+    #[test]
+    fn sizes_past_the_index_types_are_typed_errors() {
+        let too_many = u32::MAX as usize + 1;
+        for (rows, cols, nnz, named) in [
+            (10, 10, too_many, too_many),
+            (i32::MAX as usize + 1, 1, 0, i32::MAX as usize + 1),
+            (1, i32::MAX as usize + 1, 0, i32::MAX as usize + 1),
+        ] {
+            match check_size(rows, cols, nnz) {
+                Err(Error::InvalidOption { name, message }) => {
+                    assert_eq!(name, "matrix size");
+                    assert!(message.contains(&named.to_string()), "{message}");
+                }
+                other => panic!("{rows} × {cols}, {nnz} entries: {other:?}"),
+            }
+        }
+        assert!(check_size(i32::MAX as usize, i32::MAX as usize, u32::MAX as usize).is_ok());
+        // from_csr refuses offsets that do not end at the number of values.
+        assert!(SparseMatrix::from_csr(1, 1, vec![0, 2], vec![0], vec![1.0]).is_err());
     }
 }

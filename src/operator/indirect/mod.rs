@@ -25,10 +25,10 @@
 //! Cost: O(Σ_j valence(j)) per vertex (two-ring support, about 19 columns at valence 6; at most
 //! `MAX_TWO_RING_SUPPORT` columns). Δᴬ and
 //! Δᴸ never build the gradient matrix: each block of rows computes the gradients it needs once and
-//! writes its rows straight from them ([`fused`]; [`divergence_of`] composes with an assembled
+//! writes its rows straight from them (`fused.rs`; [`divergence_of`] composes with an assembled
 //! one). A caller who assembles repeatedly on one connectivity (a flow, at every step) builds a
 //! [`TwoRingPattern`] once and passes it to [`crate::operator::assemble_with_pattern`]: the rows'
-//! columns, and where each gradient entry adds, then come from it ([`pattern`]).
+//! columns, and where each gradient entry adds, then come from it (`pattern.rs`).
 
 mod fused;
 mod pattern;
