@@ -310,10 +310,7 @@ pub(crate) unsafe fn write_csr(
     let ci = unsafe { optional_output(col_indices, col_indices_len, nnz, "col_indices") }?;
     let va = unsafe { optional_output(values, values_len, nnz, "values") }?;
     if let Some(o) = ro {
-        // Every offset is at most nnz, checked above to fit.
-        for (o, &r) in o.iter_mut().zip(m.row_offsets()) {
-            *o = r as u32;
-        }
+        o.copy_from_slice(m.row_offsets());
     }
     if let Some(o) = ci {
         o.copy_from_slice(m.col_indices());

@@ -486,10 +486,7 @@ fn operators_and_curvature_equal_the_rust_api() {
         assert_eq!((rows, cols, nnz), (m.nrows(), m.ncols(), m.nnz()));
         let (ro, ci, va) = csr_of(&op);
         assert_eq!(ro.len(), m.nrows() + 1);
-        assert!(ro
-            .iter()
-            .map(|&r| r as usize)
-            .eq(m.row_offsets().iter().copied()));
+        assert_eq!(ro, m.row_offsets());
         assert_eq!(ci, m.col_indices());
         assert_eq!(va, m.values(), "{rs}");
 

@@ -102,7 +102,7 @@ where
     let ((p, i), d) = rayon::join(
         || {
             rayon::join(
-                || m.row_offsets().iter().map(|&o| index(o)).collect(),
+                || m.row_offsets().iter().map(|&o| index(o as usize)).collect(),
                 || {
                     m.col_indices()
                         .par_iter()
