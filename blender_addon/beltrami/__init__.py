@@ -2,8 +2,9 @@
 
 The package is both a legacy add-on (``bl_info``, Blender 3.4+) and a 4.2+ extension
 (``blender_manifest.toml``). Only relative imports are used, so it works under either module name.
-Importing it needs no Blender: ``from beltrami import native`` is the numpy API (see ``native.py``);
-the Blender parts are imported by :func:`register`.
+The computations are the ``beltrami`` Python package's, reached through ``core.py`` (the wheel on
+4.2+, a bundled copy in the legacy zip). Importing this needs no Blender; the Blender parts are
+imported by :func:`register`.
 """
 
 bl_info = {

@@ -10,7 +10,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 import numpy as np
 
-from . import colormap, meshdata, native
+from . import colormap, core, meshdata
 from .option_docs import DOCS
 
 MEAN = "mean_curvature"
@@ -82,8 +82,9 @@ def _poll_mesh(context):
 
 
 def _error_text(e):
-    if isinstance(e, native.BeltramiError):
-        return "beltrami: %s (%s)" % (e.message, e.status)
+    kind = getattr(e, "kind", None)
+    if kind:
+        return "beltrami: %s (%s)" % (e.message, kind.replace("_", " "))
     return "beltrami: %s" % e
 
 
@@ -125,10 +126,10 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
         with _ModeGuard(obj):
             mesh = obj.data
             try:
-                p = meshdata.positions(mesh)
-                t = meshdata.triangles(mesh)
-                c = native.curvature(p, t, scheme=self.scheme, alpha=self.alpha)
-            except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
+                package = core.load()
+                m = package.Mesh(meshdata.positions(mesh), meshdata.triangles(mesh))
+                c = package.curvature(m, scheme=self.scheme, alpha=self.alpha)
+            except core.expected_errors() as e:
                 self.report({"ERROR"}, _error_text(e))
                 return {"CANCELLED"}
             meshdata.set_point_float(mesh, MEAN, c.mean)
@@ -141,7 +142,7 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
         message = "beltrami: H in [%.4g, %.4g], colours clipped at ±%.4g; %d invalid vertices" % (
             c.mean[c.valid].min() if c.valid.any() else 0.0,
             c.mean[c.valid].max() if c.valid.any() else 0.0, limit, invalid)
-        findings = native.summarize_findings(c.findings)
+        findings = core.summarize_defects(m.defects)
         if findings:
             # Defects are handled per vertex, not refused: say what was found.
             self.report({"WARNING"}, "%s; mesh defects: %s" % (message, findings))
@@ -169,7 +170,7 @@ class _FlowJob:
 
     def progress(self, step, total):
         self.step, self.total = step, total
-        return not self.cancel
+        return self.cancel  # true stops the core (beltrami.Cancelled)
 
     def _run(self):
         try:
@@ -200,7 +201,7 @@ class _FlowOperator:
             p = meshdata.positions(mesh)
             t = meshdata.triangles(mesh)
             run = self.prepare(context, mesh, p, t)
-        except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
+        except core.expected_errors() as e:
             run = _error_text(e)
         if isinstance(run, str):
             self._guard.__exit__()
@@ -210,11 +211,11 @@ class _FlowOperator:
 
     def _finish(self, context, result, error):
         try:
-            if isinstance(error, native.Cancelled):
+            if core.available() and isinstance(error, core.load().Cancelled):
                 self.report({"WARNING"}, "beltrami: cancelled; the mesh is unchanged")
                 return {"CANCELLED"}
             if error is not None:
-                if not isinstance(error, (native.BeltramiError, native.NativeUnavailable, ValueError)):
+                if not isinstance(error, core.expected_errors()):
                     raise error
                 self.report({"ERROR"}, _error_text(error))
                 return {"CANCELLED"}
@@ -238,7 +239,7 @@ class _FlowOperator:
                 wm.progress_begin(0, max(total, 1))
                 state["began"] = True
             wm.progress_update(step)
-            return True
+            return False  # go on
 
         result, error = None, None
         try:
@@ -345,7 +346,8 @@ class MESH_OT_beltrami_smooth(_FlowOperator, bpy.types.Operator):
             preserve_volume=self.preserve_volume,
             fixed=fixed,
         )
-        return lambda progress: native.smooth(p, t, progress=progress, **opts)
+        smooth = core.load().smooth
+        return lambda progress: smooth(p, t, progress=progress, **opts)
 
 
 class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
@@ -378,7 +380,8 @@ class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
             steps=_steps_or_default(self.steps),
             dt=_auto_dt(self.dt, self.flow, p, fairing=True),
         )
-        return lambda progress: native.fair_region(p, t, region, progress=progress, **opts)
+        fair_region = core.load().fair_region
+        return lambda progress: fair_region(p, t, region, progress=progress, **opts)
 
 
 class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
@@ -405,7 +408,7 @@ class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
             try:
                 p = meshdata.positions(mesh)
                 t = meshdata.triangles(mesh)
-                new_p, new_t = native.fill_holes(
+                new_p, new_t = core.load().fill_holes(
                     p,
                     t,
                     flow=self.flow,
@@ -414,7 +417,7 @@ class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
                     steps=_steps_or_default(self.steps),
                     dt=_auto_dt(self.dt, self.flow, p, fairing=True),
                 )
-            except (native.BeltramiError, native.NativeUnavailable, ValueError) as e:
+            except core.expected_errors() as e:
                 self.report({"ERROR"}, _error_text(e))
                 return {"CANCELLED"}
             n, f = len(p), len(t)

@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import native, operators
+from . import core, operators
 
 
 class VIEW3D_PT_beltrami(bpy.types.Panel):
@@ -18,15 +18,15 @@ class VIEW3D_PT_beltrami(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        if not native.available():
-            layout.label(text=native.unavailable_reason() or "native core unavailable", icon="ERROR")
+        if not core.available():
+            layout.label(text=core.unavailable_reason() or "beltrami package unavailable", icon="ERROR")
             return
         col = layout.column(align=True)
         col.operator(operators.MESH_OT_beltrami_curvature.bl_idname, icon="COLOR")
         col.operator(operators.MESH_OT_beltrami_smooth.bl_idname, icon="MOD_SMOOTH")
         col.operator(operators.MESH_OT_beltrami_fair_selection.bl_idname, icon="SMOOTHCURVE")
         col.operator(operators.MESH_OT_beltrami_fill_holes.bl_idname, icon="MOD_REMESH")
-        layout.label(text="core " + native.version())
+        layout.label(text="core " + core.version())
 
 
 class VIEW3D_MT_beltrami(bpy.types.Menu):

@@ -10,7 +10,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
-from harness import addon, activate, fresh_scene, native, positions, set_positions, triangles  # noqa: E402
+from harness import addon, activate, fresh_scene, package, positions, set_positions, triangles  # noqa: E402
 
 REPEATS = int(os.environ.get("BELTRAMI_BENCH_REPEATS", "3"))
 
@@ -42,7 +42,7 @@ def smooth_vs_laplacian(subdivisions):
     base = noisy_ico(subdivisions)
     n = len(base.data.vertices)
     ours, theirs, core = [], [], []
-    nat = native()
+    nat = package()
     p, t = positions(base), triangles(base)
     for _ in range(REPEATS):
         obj = copy_of(base)
@@ -73,7 +73,7 @@ def curvature_big(subdivisions=9):
     p = meshdata.positions(obj.data)
     tr = meshdata.triangles(obj.data)
     t1 = time.perf_counter()
-    c = native().curvature(p, tr, scheme="meyer")
+    c = package().curvature(p, tr, scheme="meyer")
     t2 = time.perf_counter()
     print("curvature %d triangles, %d vertices: operator %.3f s (read %.3f s, core %.3f s); goal < 2 s"
           % (nf, len(p), min(times), t1 - t0, t2 - t1), flush=True)

@@ -48,7 +48,7 @@ def addon_module_name():
 
 def install_addon():
     """Installs the built zip the way a user would and enables it; returns the module name."""
-    zip_path = os.environ["BELTRAMI_ZIP"]
+    zip_path = extension_zip() if EXTENSIONS else os.environ["BELTRAMI_ZIP"]
     if EXTENSIONS:
         bpy.ops.extensions.package_install_files(
             filepath=zip_path, repo="user_default", enable_on_install=True
@@ -71,11 +71,25 @@ def addon():
     return _module
 
 
-def native():
-    mod = addon()
+def extension_zip():
+    """The 4.2+ extension zip: ``BELTRAMI_EXTENSION_ZIP``, else the one blender_addon/build wrote
+    beside the legacy ``BELTRAMI_ZIP``."""
+    legacy = os.environ["BELTRAMI_ZIP"]
+    default = os.path.join(os.path.dirname(legacy),
+                           os.path.basename(legacy).replace("beltrami-blender-", "beltrami-blender-extension-", 1))
+    return os.environ.get("BELTRAMI_EXTENSION_ZIP") or default
+
+
+def core():
+    """The add-on's access module to the ``beltrami`` package (``core.py``)."""
     from importlib import import_module
 
-    return import_module(mod.__name__ + ".native")
+    return import_module(addon().__name__ + ".core")
+
+
+def package():
+    """The ``beltrami`` Python package as the enabled add-on uses it."""
+    return core().load()
 
 
 # --- scenes and meshes --------------------------------------------------------------------------

@@ -192,8 +192,7 @@ def suzanne_matches_command_line():
 
 @test
 def non_manifold_mesh_gets_curvature_and_a_findings_summary():
-    from harness import native as native_module
-    native = native_module()
+    from harness import core, package
     fresh_scene()
     # Two octahedra touching at one vertex (6): a non-manifold vertex with two closed fans.
     p = [(1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0), (0, 0, -1), (0, 0, 1)]
@@ -209,12 +208,15 @@ def non_manifold_mesh_gets_curvature_and_a_findings_summary():
         names = [a.name for a in obj.data.attributes]
         check("mean_curvature" in names and "curvature_valid" in names, "attributes %s" % names)
         valid = [bool(v) for v in point_attribute(obj, "curvature_valid")]
-        # Meyer's natural row at the pinch is usable; the fitting flags it, and only it.
-        check(valid[5] == (scheme == "meyer"), "%s: vertex 5 valid %s" % (scheme, valid[5]))
-        check(sum(valid) >= len(valid) - 1, "%s: %d of %d valid" % (scheme, sum(valid), len(valid)))
-    c = native.curvature(np.array(p, float), np.array(t, np.uint32), scheme="fitting")
-    check(c.findings == [(1, 5, 2, 2)], "findings %s" % c.findings)
-    summary = native.summarize_findings(c.findings)
+        # The pinch is flagged, and only it: the fitting has no row there, and Meyer's natural row
+        # has no angle defect to go with it (the curvature needs both).
+        check(not valid[5], "%s: vertex 5 valid" % scheme)
+        check(sum(valid) == len(valid) - 1, "%s: %d of %d valid" % (scheme, sum(valid), len(valid)))
+    mesh = package().Mesh(np.array(p, float), np.array(t, np.uint32))
+    # One non-manifold vertex (code 1): vertex 5, where two fans meet.
+    found = [(d.code, d.first, d.second, d.count) for d in mesh.defects]
+    check(found == [(1, 5, 2, 2)], "defects %s" % (mesh.defects,))
+    summary = core().summarize_defects(mesh.defects)
     check(summary == "1 non-manifold vertex (vertex 5)", summary)
     return summary
 

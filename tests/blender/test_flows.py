@@ -9,7 +9,7 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 from harness import (  # noqa: E402
-    addon, check, ico_sphere, main, native, object_from_arrays, positions, select_vertices,
+    addon, check, ico_sphere, main, object_from_arrays, package, positions, select_vertices,
     set_positions, test, triangles, volume,
 )
 
@@ -110,18 +110,18 @@ def diverging_time_step_is_an_error_and_leaves_mesh():
 @test
 def progress_reports_and_cancels():
     obj = noisy_sphere(3)
-    nat = native()
+    nat = package()
     p, t = positions(obj), triangles(obj)
     seen = []
-    out = nat.smooth(p, t, flow="mcf", steps=5, dt=1e-3, progress=lambda s, n: seen.append((s, n)) or True)
+    out = nat.smooth(p, t, flow="mcf", steps=5, dt=1e-3, progress=lambda s, n: seen.append((s, n)))
     check(seen and seen[-1] == (5, 5), "progress calls %s" % seen)
     check(out.shape == p.shape and not (out == p).all(), "no smoothing happened")
     try:
-        nat.smooth(p, t, flow="mcf", steps=50, dt=1e-3, progress=lambda s, n: s < 2)
+        nat.smooth(p, t, flow="mcf", steps=50, dt=1e-3, progress=lambda s, n: s >= 2)
     except nat.Cancelled as e:
-        check(e.status == "cancelled", "status %s" % e.status)
+        check(e.kind == "cancelled", "kind %s" % e.kind)
     else:
-        raise AssertionError("returning False from progress did not cancel")
+        raise AssertionError("returning True from progress did not cancel")
 
 
 def cap_setup(subdivisions=4, z0=0.75):
@@ -229,7 +229,7 @@ def fill_holes_writes_the_library_result_vertex_by_vertex():
     p0, t0 = meshdata.positions(obj.data), meshdata.triangles(obj.data)
     # An explicit dt, so that both sides take the same steps.
     options = dict(flow="sdf", continuity="g1", scheme="meyer", steps=20, dt=1e-2)
-    want_p, want_t = native().fill_holes(p0, t0, **options)
+    want_p, want_t = package().fill_holes(p0, t0, **options)
     result = bpy.ops.mesh.beltrami_fill_holes(**options)
     check(result == {"FINISHED"}, "operator returned %s" % result)
     p1 = positions(obj)

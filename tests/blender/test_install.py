@@ -7,7 +7,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy  # noqa: E402
 
-from harness import EXTENSIONS, addon_module_name, check, install_addon, main, native, test  # noqa: E402
+from harness import EXTENSIONS, addon, addon_module_name, check, core, install_addon, main, package, test  # noqa: E402
 
 OPERATORS = ("beltrami_curvature", "beltrami_smooth", "beltrami_fair_selection", "beltrami_fill_holes")
 
@@ -29,16 +29,22 @@ def installs_from_zip_and_registers():
 
 
 @test
-def bundled_native_core_loads():
-    nat = native()
-    check("BELTRAMI_LIBRARY" not in os.environ, "BELTRAMI_LIBRARY must not be set for this test")
-    check(nat.available(), "native core unavailable: %s" % nat.unavailable_reason())
-    path = nat.library_path()
-    check(os.sep + "lib" + os.sep in path and path.startswith(os.path.dirname(nat.__file__)),
-          "library not the bundled one: %s" % path)
-    missing = nat.missing_functions()
-    check(not missing, "the library lacks %s" % missing)
-    return "core %s" % nat.version()
+def bundled_package_loads():
+    glue = core()
+    check(glue.available(), "beltrami package unavailable: %s" % glue.unavailable_reason())
+    pkg = package()
+    addon_dir = os.path.dirname(addon().__file__)
+    for module in (pkg, pkg._native):
+        where = os.path.abspath(module.__file__)
+        if EXTENSIONS:
+            # Installed by Blender from the wheel the manifest lists, under the user's extensions.
+            check(where.startswith(os.environ["BLENDER_USER_RESOURCES"]) and "site-packages" in where,
+                  "%s not from the extension's wheel: %s" % (module.__name__, where))
+        else:
+            check(where.startswith(os.path.join(addon_dir, "vendor", "beltrami") + os.sep),
+                  "%s not the add-on's bundled copy: %s" % (module.__name__, where))
+    check(pkg.__version__ == glue.version() and pkg.__version__, "version %r" % pkg.__version__)
+    return "beltrami %s from %s" % (pkg.__version__, os.path.dirname(pkg.__file__))
 
 
 @test
@@ -59,24 +65,31 @@ def disable_and_enable_again():
 
 
 @test
-def native_rejects_wrong_dtype_before_c():
-    nat = native()
+def package_errors_are_typed():
+    # The compiled module raises the package's own exception classes, also where the add-on's
+    # module name (legacy: ``beltrami``) hides the package's.
+    pkg = package()
     import numpy as np
     p = np.zeros((3, 3), dtype=np.float64)
     p[1, 0] = p[2, 1] = 1.0
-    lib = nat.load()
     try:
-        lib.mesh_new(p.astype(np.float32).ravel(), 9, np.array([0, 1, 2], dtype=np.uint32), 3, None)
-    except Exception as e:  # ctypes.ArgumentError from the ndpointer check
-        check("argument 1" in str(e), "unexpected error text: %s" % e)
+        pkg.curvature(p, np.array([[0.0, 1.0, 2.4]]))
+    except pkg.InvalidInputError as e:
+        check(e.argument == "F" and e.face == 0, "argument %r, face %r: %s" % (e.argument, e.face, e))
     else:
-        raise AssertionError("a float32 array was passed to C")
+        raise AssertionError("a fractional vertex index was accepted")
     try:
-        nat.curvature(p, np.array([[0, 1, 2]]), scheme="no-such-scheme")
-    except nat.BeltramiError as e:
-        check(e.status == "invalid option" and "no-such-scheme" in e.message, "error was %s: %s" % (e.status, e.message))
+        pkg.curvature(p, np.array([[0, 1, 2]]), scheme="no-such-scheme")
+    except pkg.InvalidInputError as e:
+        check("no-such-scheme" in e.message and e.kind, "error was %s: %s" % (e.kind, e.message))
     else:
         raise AssertionError("an unknown scheme was accepted")
+    try:
+        pkg.smooth(p, np.array([[0, 1, 2]]), steps=3, progress=lambda step, total: True)
+    except pkg.Cancelled as e:
+        check(e.kind == "cancelled", "kind %s" % e.kind)
+    else:
+        raise AssertionError("a progress callback returning True did not cancel")
 
 
 main(__file__)
