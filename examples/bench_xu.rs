@@ -3,12 +3,13 @@
 //! fitting Δᶠ; best of `--repeat` rounds (each round calls every operator once, so all see the same
 //! machine load), with each time's ratio to Δ⁴'s. "via ∇ matrix" times the
 //! general composition `indirect::divergence_of` on an assembled gradient, for comparison with the
-//! fused assembly `assemble` uses. Δᴬ and Δᴸ merge their rows at their first call on a topology,
-//! build its two-ring pattern at the second and reuse it from then on: the plain rows time calls on
-//! one topology (the pattern built), "1st call" and "2nd call" that call on a topology built
-//! afresh (untimed) for each round. First calls are also compared with Δ⁴'s first call on a fresh
-//! topology: every operator's first call reads a topology just written, and Δᴰ's also builds the
-//! vertices across the ring edges, which the topology keeps.
+//! fused assembly `assemble` uses. Δᴬ and Δᴸ are timed both ways a caller can assemble them: the
+//! plain rows by `assemble`, which merges and sorts every row, and "with pattern" by
+//! `assemble_with_pattern` on a `TwoRingPattern` built once beforehand (untimed; as a flow does);
+//! "two-ring pattern" times building that pattern. "1st call" rows time an assembly on a topology
+//! built afresh (untimed) for each round and are also compared with Δ⁴'s first call: every
+//! operator's first call reads a topology just written, and Δᴰ's also builds the vertices across
+//! the ring edges, which the topology keeps.
 //!
 //! ```text
 //! cargo run --release --example bench_xu -- [--faces N] [--repeat K] [--consecutive]
@@ -16,7 +17,7 @@
 
 use std::time::Instant;
 
-use beltrami::operator::{gradient, indirect};
+use beltrami::operator::{assemble_with_pattern, gradient, indirect, TwoRingPattern};
 use beltrami::{assemble, shapes, Scheme, Topology};
 
 /// Seconds one call of `f` takes.
@@ -47,15 +48,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let repeat = repeat.max(1);
     let mesh = shapes::benchmark_mesh(faces);
     let topology = Topology::new(&mesh)?;
-    let (mesh, topology) = (&mesh, &topology);
+    let pattern = TwoRingPattern::new(&topology);
+    let (mesh, topology, pattern) = (&mesh, &topology, &pattern);
     let scheme = |s: Scheme| move || drop(assemble(mesh, topology, s).expect("assembles"));
-    // The `calls`-th assembly on a topology built afresh, timed alone.
-    let nth_call = |s: Scheme, calls: usize| {
+    let with_pattern = |s: Scheme| {
+        move || drop(assemble_with_pattern(mesh, topology, s, pattern).expect("assembles"))
+    };
+    // The first assembly on a topology built afresh, timed alone.
+    let first_call = |s: Scheme| {
         move || {
             let fresh = Topology::new(mesh).expect("builds");
-            for _ in 1..calls {
-                drop(assemble(mesh, &fresh, s).expect("assembles"));
-            }
             time(&mut || drop(assemble(mesh, &fresh, s).expect("assembles")))
         }
     };
@@ -72,18 +74,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         ("Δᴬ", timed(scheme(Scheme::AveragedGradient))),
         ("Δᴸ", timed(scheme(Scheme::LoopGradient))),
-        ("Δ⁴, 1st call", Box::new(nth_call(Scheme::Meyer, 1))),
-        ("Δᴰ, 1st call", Box::new(nth_call(Scheme::Direct, 1))),
+        (
+            "Δᴬ with pattern",
+            timed(with_pattern(Scheme::AveragedGradient)),
+        ),
+        ("Δᴸ with pattern", timed(with_pattern(Scheme::LoopGradient))),
+        (
+            "two-ring pattern",
+            timed(|| drop(TwoRingPattern::new(topology))),
+        ),
+        ("Δ⁴, 1st call", Box::new(first_call(Scheme::Meyer))),
+        ("Δᴰ, 1st call", Box::new(first_call(Scheme::Direct))),
         (
             "Δᴬ, 1st call",
-            Box::new(nth_call(Scheme::AveragedGradient, 1)),
+            Box::new(first_call(Scheme::AveragedGradient)),
         ),
-        (
-            "Δᴬ, 2nd call",
-            Box::new(nth_call(Scheme::AveragedGradient, 2)),
-        ),
-        ("Δᴸ, 1st call", Box::new(nth_call(Scheme::LoopGradient, 1))),
-        ("Δᴸ, 2nd call", Box::new(nth_call(Scheme::LoopGradient, 2))),
+        ("Δᴸ, 1st call", Box::new(first_call(Scheme::LoopGradient))),
         (
             "Δᴬ via ∇ᴬ matrix",
             timed(|| {
@@ -141,9 +147,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     );
     println!(
-        "topology {:.1} MB, {:.1} MB with the two-ring pattern",
+        "topology {:.1} MB, {:.1} MB with the vertices across the ring edges; two-ring pattern {:.1} MB",
         Topology::new(mesh)?.heap_bytes() as f64 / 1e6,
-        topology.heap_bytes() as f64 / 1e6
+        topology.heap_bytes() as f64 / 1e6,
+        pattern.heap_bytes() as f64 / 1e6
     );
     let base = rows[0].1;
     let first = rows
