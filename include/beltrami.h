@@ -179,6 +179,34 @@ typedef enum beltrami_gradient {
 } beltrami_gradient;
 
 /**
+ * The mass matrix `M` kept with the stiffness matrix `C` by `beltrami_operator_new_with_mass`.
+ * The values are part of the ABI; the names are the command line's `--mass-kind` names.
+ */
+typedef enum beltrami_mass_kind {
+  /**
+   * The scheme's own: mixed for meyer, barycentric for desbrun, the identity for polthier, the
+   * cotangent weight sums for umbrella-cot (then `L = M⁻¹C` at the valid rows).
+   */
+  BELTRAMI_MASS_KIND_SCHEME = 0,
+  /**
+   * A third of each face's area to each corner (lumped): "barycentric".
+   */
+  BELTRAMI_MASS_KIND_BARYCENTRIC = 1,
+  /**
+   * The circumcentric Voronoi share of each corner (lumped): "voronoi".
+   */
+  BELTRAMI_MASS_KIND_VORONOI = 2,
+  /**
+   * Meyer et al.'s mixed Voronoi area (lumped): "mixed".
+   */
+  BELTRAMI_MASS_KIND_MIXED = 3,
+  /**
+   * The consistent P1 mass matrix, `A/6` on the diagonal and `A/12` off it (sparse): "galerkin".
+   */
+  BELTRAMI_MASS_KIND_GALERKIN = 4,
+} beltrami_mass_kind;
+
+/**
  * A geometric flow. The values are part of the ABI.
  */
 typedef enum beltrami_flow {
@@ -469,6 +497,26 @@ enum beltrami_status beltrami_operator_new(const struct beltrami_mesh *mesh,
                                            struct beltrami_operator **out);
 
 /**
+ * Assembles the operator of `scheme` on `mesh`, as `beltrami_operator_new`, and keeps the
+ * stiffness matrix `C` (the cotangent matrix of the whole mesh, boundary rows included; symmetric,
+ * negative semi-definite) and the mass matrix `M` of `mass_kind`, read back with
+ * `beltrami_operator_stiffness_csr`, `beltrami_operator_mass_csr` and
+ * `beltrami_operator_mass_diagonal`. The operator's own matrix is the scheme's whatever
+ * `mass_kind` is; with `BELTRAMI_MASS_KIND_SCHEME` it equals `M⁻¹C` at the valid rows.
+ *
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_OPTION` (a value outside the
+ * enumerations), `BELTRAMI_UNSUPPORTED` (a scheme outside the cotangent family: umbrella-cot,
+ * polthier, desbrun, meyer).
+ *
+ * # Safety
+ * `mesh` must be a live handle; `out` must be writable.
+ */
+enum beltrami_status beltrami_operator_new_with_mass(const struct beltrami_mesh *mesh,
+                                                     beltrami_scheme scheme,
+                                                     beltrami_mass_kind mass_kind,
+                                                     struct beltrami_operator **out);
+
+/**
  * Assembles a discrete surface gradient (`3N × N`).
  *
  * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_OPTION`, `BELTRAMI_UNSUPPORTED`.
@@ -528,6 +576,62 @@ enum beltrami_status beltrami_operator_csr(const struct beltrami_operator *op,
                                            size_t *out_rows,
                                            size_t *out_cols,
                                            size_t *out_nnz);
+
+/**
+ * Copies the stiffness matrix `C` (`N × N`) in CSR form, with the arguments, the two-call rule
+ * and the `uint32_t` arrays of `beltrami_operator_csr`.
+ *
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`,
+ * `BELTRAMI_UNSUPPORTED` (the operator was not made by `beltrami_operator_new_with_mass`).
+ *
+ * # Safety
+ * As for `beltrami_operator_csr`.
+ */
+enum beltrami_status beltrami_operator_stiffness_csr(const struct beltrami_operator *op,
+                                                     uint32_t *row_offsets,
+                                                     size_t row_offsets_len,
+                                                     uint32_t *col_indices,
+                                                     size_t col_indices_len,
+                                                     double *values,
+                                                     size_t values_len,
+                                                     size_t *out_rows,
+                                                     size_t *out_cols,
+                                                     size_t *out_nnz);
+
+/**
+ * Copies the mass matrix `M` (`N × N`) in CSR form, for every kind: a lumped `M` has one stored
+ * entry per row, its diagonal; the Galerkin one its full pattern. Arguments, two-call rule and
+ * `uint32_t` arrays as for `beltrami_operator_csr`.
+ *
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`,
+ * `BELTRAMI_UNSUPPORTED` (the operator was not made by `beltrami_operator_new_with_mass`).
+ *
+ * # Safety
+ * As for `beltrami_operator_csr`.
+ */
+enum beltrami_status beltrami_operator_mass_csr(const struct beltrami_operator *op,
+                                                uint32_t *row_offsets,
+                                                size_t row_offsets_len,
+                                                uint32_t *col_indices,
+                                                size_t col_indices_len,
+                                                double *values,
+                                                size_t values_len,
+                                                size_t *out_rows,
+                                                size_t *out_cols,
+                                                size_t *out_nnz);
+
+/**
+ * Copies the diagonal of a lumped mass matrix (`N` values; `out_len` must be `N`).
+ *
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_UNSUPPORTED` (no pair
+ * kept, or the Galerkin `M`, which is not diagonal: read it with `beltrami_operator_mass_csr`).
+ *
+ * # Safety
+ * `op` must be a live handle; `out` must hold `out_len` values.
+ */
+enum beltrami_status beltrami_operator_mass_diagonal(const struct beltrami_operator *op,
+                                                     double *out,
+                                                     size_t out_len);
 
 /**
  * `out = L f` for a scalar field: `f_len` must be the column count, `out_len` the row count.
@@ -590,6 +694,28 @@ enum beltrami_status beltrami_curvature(const struct beltrami_mesh *mesh,
                                         double *gaussian,
                                         uint8_t *status,
                                         size_t n);
+
+/**
+ * Principal curvatures at every vertex from the weighted quartic osculating jet on the two-ring
+ * (the Rust API's `jet::principal_curvatures`); `n` must be `N`. Each output may be NULL to skip
+ * it: `k1` and `k2` (`N` each, `k1 ≥ k2`; on a sphere of radius r with outward normals both are
+ * 1/r), `d1` and `d2` (`3N` each, interleaved unit directions of `k1` and `k2`, `d2 = normal × d1`),
+ * `normal` (`3N`, the fit's unit normal on the side of the mesh's orientation), `status` (`N`, as
+ * `beltrami_operator_vertex_status`; vertices with status ≥ 16 hold zeros).
+ *
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`.
+ *
+ * # Safety
+ * `mesh` must be a live handle; non-NULL outputs must hold their lengths and not overlap.
+ */
+enum beltrami_status beltrami_principal_curvatures(const struct beltrami_mesh *mesh,
+                                                   double *k1,
+                                                   double *k2,
+                                                   double *d1,
+                                                   double *d2,
+                                                   double *normal,
+                                                   uint8_t *status,
+                                                   size_t n);
 
 /**
  * Makes smoothing options with the defaults, into `*out`.

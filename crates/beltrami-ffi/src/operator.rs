@@ -9,7 +9,7 @@ use super::{
     Failure, FfiResult,
 };
 use beltrami::curvature;
-use beltrami::operator::{self, gradient, Operator, Scheme};
+use beltrami::operator::{self, gradient, jet, MassKind, MassMatrix, Operator, Scheme};
 
 /// A discretization of the Laplace–Beltrami operator. The values are part of the ABI; the names are
 /// the command line's `--scheme` names (see `beltrami_scheme_from_name`).
@@ -56,6 +56,52 @@ pub enum beltrami_gradient {
     BELTRAMI_GRADIENT_AVERAGED = 0,
     /// ∇ᴸ, the Loop limit gradient.
     BELTRAMI_GRADIENT_LOOP = 1,
+}
+
+/// The mass matrix `M` kept with the stiffness matrix `C` by `beltrami_operator_new_with_mass`.
+/// The values are part of the ABI; the names are the command line's `--mass-kind` names.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum beltrami_mass_kind {
+    /// The scheme's own: mixed for meyer, barycentric for desbrun, the identity for polthier, the
+    /// cotangent weight sums for umbrella-cot (then `L = M⁻¹C` at the valid rows).
+    BELTRAMI_MASS_KIND_SCHEME = 0,
+    /// A third of each face's area to each corner (lumped): "barycentric".
+    BELTRAMI_MASS_KIND_BARYCENTRIC = 1,
+    /// The circumcentric Voronoi share of each corner (lumped): "voronoi".
+    BELTRAMI_MASS_KIND_VORONOI = 2,
+    /// Meyer et al.'s mixed Voronoi area (lumped): "mixed".
+    BELTRAMI_MASS_KIND_MIXED = 3,
+    /// The consistent P1 mass matrix, `A/6` on the diagonal and `A/12` off it (sparse): "galerkin".
+    BELTRAMI_MASS_KIND_GALERKIN = 4,
+}
+
+/// A `beltrami_mass_kind` as it crosses the boundary (see [`RawScheme`]).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RawMassKind(pub u32);
+
+impl From<beltrami_mass_kind> for RawMassKind {
+    fn from(k: beltrami_mass_kind) -> Self {
+        RawMassKind(k as u32)
+    }
+}
+
+/// The Rust mass kind for a C value (`None`: the scheme's own).
+pub(crate) fn mass_kind_from_raw(raw: RawMassKind) -> FfiResult<Option<MassKind>> {
+    use beltrami_mass_kind::*;
+    Ok(match raw.0 {
+        k if k == BELTRAMI_MASS_KIND_SCHEME as u32 => None,
+        k if k == BELTRAMI_MASS_KIND_BARYCENTRIC as u32 => Some(MassKind::Barycentric),
+        k if k == BELTRAMI_MASS_KIND_VORONOI as u32 => Some(MassKind::Voronoi),
+        k if k == BELTRAMI_MASS_KIND_MIXED as u32 => Some(MassKind::Mixed),
+        k if k == BELTRAMI_MASS_KIND_GALERKIN as u32 => Some(MassKind::Galerkin),
+        k => {
+            return Err(invalid_option(format!(
+                "mass kind value {k} is not a beltrami_mass_kind"
+            )))
+        }
+    })
 }
 
 /// A `beltrami_scheme` as it crosses the boundary: a 32-bit integer, checked before use so that a
@@ -182,6 +228,58 @@ pub unsafe extern "C" fn beltrami_operator_new(
         non_null(out, "out")?;
         let scheme = scheme_from_raw(scheme, alpha)?;
         let op = operator::assemble(&mesh.mesh, &mesh.topology, scheme)?;
+        let op = beltrami_operator {
+            op,
+            mesh_id: mesh.id,
+        };
+        unsafe { *out = Box::into_raw(Box::new(op)) };
+        Ok(())
+    })
+}
+
+/// The schemes with a stiffness/mass pair: the cotangent family.
+const PAIR_SCHEMES: [Scheme; 4] = [
+    Scheme::UmbrellaCot,
+    Scheme::Polthier,
+    Scheme::Desbrun,
+    Scheme::Meyer,
+];
+
+/// Assembles the operator of `scheme` on `mesh`, as `beltrami_operator_new`, and keeps the
+/// stiffness matrix `C` (the cotangent matrix of the whole mesh, boundary rows included; symmetric,
+/// negative semi-definite) and the mass matrix `M` of `mass_kind`, read back with
+/// `beltrami_operator_stiffness_csr`, `beltrami_operator_mass_csr` and
+/// `beltrami_operator_mass_diagonal`. The operator's own matrix is the scheme's whatever
+/// `mass_kind` is; with `BELTRAMI_MASS_KIND_SCHEME` it equals `M⁻¹C` at the valid rows.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_OPTION` (a value outside the
+/// enumerations), `BELTRAMI_UNSUPPORTED` (a scheme outside the cotangent family: umbrella-cot,
+/// polthier, desbrun, meyer).
+///
+/// # Safety
+/// `mesh` must be a live handle; `out` must be writable.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_new_with_mass(
+    mesh: *const beltrami_mesh,
+    scheme: RawScheme,
+    mass_kind: RawMassKind,
+    out: *mut *mut beltrami_operator,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        non_null(out, "out")?;
+        let scheme = scheme_from_raw(scheme, -1.0)?;
+        let kind = mass_kind_from_raw(mass_kind)?;
+        if !PAIR_SCHEMES.contains(&scheme) {
+            return Err(Failure::new(
+                beltrami_status::BELTRAMI_UNSUPPORTED,
+                format!(
+                    "scheme '{scheme}' has no stiffness/mass pair; use umbrella-cot, polthier, \
+                     desbrun or meyer"
+                ),
+            ));
+        }
+        let op = operator::assemble_with_pair(&mesh.mesh, &mesh.topology, scheme, kind)?;
         let op = beltrami_operator {
             op,
             mesh_id: mesh.id,
@@ -378,6 +476,131 @@ pub unsafe extern "C" fn beltrami_operator_csr(
     })
 }
 
+/// The operator's kept pair, or `BELTRAMI_UNSUPPORTED` when it has none.
+fn pair_of(op: &beltrami_operator) -> FfiResult<(&operator::SparseMatrix, &MassMatrix)> {
+    match (op.op.stiffness(), op.op.mass()) {
+        (Some(c), Some(m)) => Ok((c, m)),
+        _ => Err(Failure::new(
+            beltrami_status::BELTRAMI_UNSUPPORTED,
+            "the operator keeps no stiffness/mass pair: assemble it with \
+             beltrami_operator_new_with_mass",
+        )),
+    }
+}
+
+/// Copies the stiffness matrix `C` (`N × N`) in CSR form, with the arguments, the two-call rule
+/// and the `uint32_t` arrays of `beltrami_operator_csr`.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`,
+/// `BELTRAMI_UNSUPPORTED` (the operator was not made by `beltrami_operator_new_with_mass`).
+///
+/// # Safety
+/// As for `beltrami_operator_csr`.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_stiffness_csr(
+    op: *const beltrami_operator,
+    row_offsets: *mut u32,
+    row_offsets_len: usize,
+    col_indices: *mut u32,
+    col_indices_len: usize,
+    values: *mut f64,
+    values_len: usize,
+    out_rows: *mut usize,
+    out_cols: *mut usize,
+    out_nnz: *mut usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let (c, _) = pair_of(op)?;
+        unsafe {
+            write_csr(
+                c,
+                row_offsets,
+                row_offsets_len,
+                col_indices,
+                col_indices_len,
+                values,
+                values_len,
+                out_rows,
+                out_cols,
+                out_nnz,
+            )
+        }
+    })
+}
+
+/// Copies the mass matrix `M` (`N × N`) in CSR form, for every kind: a lumped `M` has one stored
+/// entry per row, its diagonal; the Galerkin one its full pattern. Arguments, two-call rule and
+/// `uint32_t` arrays as for `beltrami_operator_csr`.
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`,
+/// `BELTRAMI_UNSUPPORTED` (the operator was not made by `beltrami_operator_new_with_mass`).
+///
+/// # Safety
+/// As for `beltrami_operator_csr`.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_mass_csr(
+    op: *const beltrami_operator,
+    row_offsets: *mut u32,
+    row_offsets_len: usize,
+    col_indices: *mut u32,
+    col_indices_len: usize,
+    values: *mut f64,
+    values_len: usize,
+    out_rows: *mut usize,
+    out_cols: *mut usize,
+    out_nnz: *mut usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let (_, m) = pair_of(op)?;
+        let m = m.to_sparse();
+        unsafe {
+            write_csr(
+                &m,
+                row_offsets,
+                row_offsets_len,
+                col_indices,
+                col_indices_len,
+                values,
+                values_len,
+                out_rows,
+                out_cols,
+                out_nnz,
+            )
+        }
+    })
+}
+
+/// Copies the diagonal of a lumped mass matrix (`N` values; `out_len` must be `N`).
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_UNSUPPORTED` (no pair
+/// kept, or the Galerkin `M`, which is not diagonal: read it with `beltrami_operator_mass_csr`).
+///
+/// # Safety
+/// `op` must be a live handle; `out` must hold `out_len` values.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_operator_mass_diagonal(
+    op: *const beltrami_operator,
+    out: *mut f64,
+    out_len: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let op = unsafe { handle(op, "op") }?;
+        let (_, m) = pair_of(op)?;
+        let d = m.diagonal().ok_or_else(|| {
+            Failure::new(
+                beltrami_status::BELTRAMI_UNSUPPORTED,
+                "the galerkin mass matrix is not diagonal: read it with \
+                 beltrami_operator_mass_csr",
+            )
+        })?;
+        let out = unsafe { output(out, out_len, d.len(), "out") }?;
+        out.copy_from_slice(d);
+        Ok(())
+    })
+}
+
 /// `out = L f` for a scalar field: `f_len` must be the column count, `out_len` the row count.
 /// `f` and `out` must not overlap.
 ///
@@ -528,6 +751,57 @@ pub unsafe extern "C" fn beltrami_curvature(
         }
         if let Some(o) = status {
             for (o, s) in o.iter_mut().zip(op.op.status()) {
+                *o = *s as u8;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Principal curvatures at every vertex from the weighted quartic osculating jet on the two-ring
+/// (the Rust API's `jet::principal_curvatures`); `n` must be `N`. Each output may be NULL to skip
+/// it: `k1` and `k2` (`N` each, `k1 ≥ k2`; on a sphere of radius r with outward normals both are
+/// 1/r), `d1` and `d2` (`3N` each, interleaved unit directions of `k1` and `k2`, `d2 = normal × d1`),
+/// `normal` (`3N`, the fit's unit normal on the side of the mesh's orientation), `status` (`N`, as
+/// `beltrami_operator_vertex_status`; vertices with status ≥ 16 hold zeros).
+///
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`.
+///
+/// # Safety
+/// `mesh` must be a live handle; non-NULL outputs must hold their lengths and not overlap.
+#[no_mangle]
+pub unsafe extern "C" fn beltrami_principal_curvatures(
+    mesh: *const beltrami_mesh,
+    k1: *mut f64,
+    k2: *mut f64,
+    d1: *mut f64,
+    d2: *mut f64,
+    normal: *mut f64,
+    status: *mut u8,
+    n: usize,
+) -> beltrami_status {
+    boundary(|| {
+        let mesh = unsafe { handle(mesh, "mesh") }?;
+        check_len("n", mesh.mesh.vertex_count(), n)?;
+        let k1 = unsafe { optional_output(k1, n, n, "k1") }?;
+        let k2 = unsafe { optional_output(k2, n, n, "k2") }?;
+        let d1 = unsafe { optional_output(d1, 3 * n, 3 * n, "d1") }?;
+        let d2 = unsafe { optional_output(d2, 3 * n, 3 * n, "d2") }?;
+        let normal = unsafe { optional_output(normal, 3 * n, 3 * n, "normal") }?;
+        let status = unsafe { optional_output(status, n, n, "status") }?;
+        let pc = jet::principal_curvatures(&mesh.mesh, &mesh.topology)?;
+        for (o, v) in [(k1, &pc.k1), (k2, &pc.k2)] {
+            if let Some(o) = o {
+                o.copy_from_slice(v);
+            }
+        }
+        for (o, v) in [(d1, &pc.d1), (d2, &pc.d2), (normal, &pc.normal)] {
+            if let Some(o) = o {
+                o.copy_from_slice(v.as_flattened());
+            }
+        }
+        if let Some(o) = status {
+            for (o, s) in o.iter_mut().zip(&pc.status) {
                 *o = *s as u8;
             }
         }

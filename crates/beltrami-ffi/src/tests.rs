@@ -1358,3 +1358,388 @@ fn orient_turns_flipped_faces_back() {
     assert_eq!((flipped, non_orientable), (4, 0));
     assert_eq!(out, sphere.faces().as_flattened());
 }
+
+/// A matrix read by the two-call rule through one of the CSR entry points.
+type CsrCall = unsafe extern "C" fn(
+    *const beltrami_operator,
+    *mut u32,
+    usize,
+    *mut u32,
+    usize,
+    *mut f64,
+    usize,
+    *mut usize,
+    *mut usize,
+    *mut usize,
+) -> beltrami_status;
+
+fn csr_by(call: CsrCall, op: &COp) -> (usize, usize, Vec<u32>, Vec<u32>, Vec<f64>) {
+    let (mut rows, mut cols, mut nnz) = (0, 0, 0);
+    let s = unsafe {
+        call(
+            op.0,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            &mut rows,
+            &mut cols,
+            &mut nnz,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    let (mut ro, mut ci, mut va) = (vec![0u32; rows + 1], vec![0u32; nnz], vec![0.0; nnz]);
+    let (ro_len, ci_len, va_len) = (ro.len(), ci.len(), va.len());
+    let s = unsafe {
+        call(
+            op.0,
+            ro.as_mut_ptr(),
+            ro_len,
+            ci.as_mut_ptr(),
+            ci_len,
+            va.as_mut_ptr(),
+            va_len,
+            &mut rows,
+            &mut cols,
+            &mut nnz,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    (rows, cols, ro, ci, va)
+}
+
+fn assert_csr_eq(
+    got: &(usize, usize, Vec<u32>, Vec<u32>, Vec<f64>),
+    m: &beltrami::operator::SparseMatrix,
+    what: &str,
+) {
+    assert_eq!((got.0, got.1), (m.nrows(), m.ncols()), "{what}: shape");
+    assert!(
+        got.2
+            .iter()
+            .map(|&r| r as usize)
+            .eq(m.row_offsets().iter().copied()),
+        "{what}: row offsets"
+    );
+    assert_eq!(got.3, m.col_indices(), "{what}: columns");
+    assert_eq!(got.4, m.values(), "{what}: values");
+}
+
+const PAIR_SCHEMES: [(beltrami_scheme, Scheme); 4] = [
+    (
+        beltrami_scheme::BELTRAMI_SCHEME_UMBRELLA_COT,
+        Scheme::UmbrellaCot,
+    ),
+    (beltrami_scheme::BELTRAMI_SCHEME_POLTHIER, Scheme::Polthier),
+    (beltrami_scheme::BELTRAMI_SCHEME_DESBRUN, Scheme::Desbrun),
+    (beltrami_scheme::BELTRAMI_SCHEME_MEYER, Scheme::Meyer),
+];
+
+const MASS_KINDS: [(beltrami_mass_kind, Option<beltrami::operator::MassKind>); 5] = {
+    use beltrami::operator::MassKind as K;
+    use beltrami_mass_kind::*;
+    [
+        (BELTRAMI_MASS_KIND_SCHEME, None),
+        (BELTRAMI_MASS_KIND_BARYCENTRIC, Some(K::Barycentric)),
+        (BELTRAMI_MASS_KIND_VORONOI, Some(K::Voronoi)),
+        (BELTRAMI_MASS_KIND_MIXED, Some(K::Mixed)),
+        (BELTRAMI_MASS_KIND_GALERKIN, Some(K::Galerkin)),
+    ]
+};
+
+fn op_with_mass(c: &CMesh, scheme: beltrami_scheme, kind: beltrami_mass_kind) -> COp {
+    let mut out = null_mut();
+    let s = unsafe { beltrami_operator_new_with_mass(c.0, scheme.into(), kind.into(), &mut out) };
+    expect(s, BELTRAMI_OK, "");
+    COp(out)
+}
+
+#[test]
+fn stiffness_and_mass_equal_the_rust_pair() {
+    // A closed sphere and a jittered grid (a boundary, obtuse corners for voronoi's negative shares).
+    for mesh in [
+        shapes::icosphere(1.3, 2),
+        shapes::jittered_grid(6, 5, 0.3, 11),
+    ] {
+        let topology = Topology::new(&mesh).unwrap();
+        let n = mesh.vertex_count();
+        let c = CMesh::new(&mesh);
+        for (cs, rs) in PAIR_SCHEMES {
+            for (ck, rk) in MASS_KINDS {
+                let rust =
+                    beltrami::operator::assemble_with_pair(&mesh, &topology, rs, rk).unwrap();
+                let op = op_with_mass(&c, cs, ck);
+                let what = format!("{rs}/{ck:?}");
+                assert_csr_eq(&csr_of_op(&op), rust.matrix(), &format!("{what} L"));
+                let stiffness = csr_by(beltrami_operator_stiffness_csr, &op);
+                assert_csr_eq(&stiffness, rust.stiffness().unwrap(), &format!("{what} C"));
+                let m = rust.mass().unwrap();
+                let mass = csr_by(beltrami_operator_mass_csr, &op);
+                assert_csr_eq(&mass, &m.to_sparse(), &format!("{what} M"));
+                let mut d = vec![7.0; n];
+                let s = unsafe { beltrami_operator_mass_diagonal(op.0, d.as_mut_ptr(), n) };
+                match m.diagonal() {
+                    Some(want) => {
+                        expect(s, BELTRAMI_OK, "");
+                        assert_eq!(d, want, "{what} diagonal");
+                        // A lumped M has one stored entry per row.
+                        assert_eq!(mass.4.len(), n, "{what}");
+                    }
+                    None => {
+                        expect(s, BELTRAMI_UNSUPPORTED, "beltrami_operator_mass_csr");
+                        assert!(d.iter().all(|&x| x == 7.0), "{what}: written on failure");
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn csr_of_op(op: &COp) -> (usize, usize, Vec<u32>, Vec<u32>, Vec<f64>) {
+    csr_by(beltrami_operator_csr, op)
+}
+
+#[test]
+fn pair_calls_check_schemes_kinds_and_lengths() {
+    let mesh = shapes::icosphere(1.0, 1);
+    let n = mesh.vertex_count();
+    let c = CMesh::new(&mesh);
+    let mut out = null_mut();
+    let meyer = beltrami_scheme::BELTRAMI_SCHEME_MEYER;
+    let mixed = beltrami_mass_kind::BELTRAMI_MASS_KIND_MIXED;
+    unsafe {
+        let s = beltrami_operator_new_with_mass(c.0, meyer.into(), RawMassKind(5), &mut out);
+        expect(
+            s,
+            BELTRAMI_INVALID_OPTION,
+            "mass kind value 5 is not a beltrami_mass_kind",
+        );
+        let s = beltrami_operator_new_with_mass(c.0, RawScheme(99), mixed.into(), &mut out);
+        expect(s, BELTRAMI_INVALID_OPTION, "scheme value 99");
+        let mayer = beltrami_scheme::BELTRAMI_SCHEME_MAYER;
+        let s = beltrami_operator_new_with_mass(c.0, mayer.into(), mixed.into(), &mut out);
+        expect(
+            s,
+            BELTRAMI_UNSUPPORTED,
+            "scheme 'mayer' has no stiffness/mass pair",
+        );
+        assert!(out.is_null(), "no handle written on failure");
+        let s = beltrami_operator_new_with_mass(null(), meyer.into(), mixed.into(), &mut out);
+        expect(s, BELTRAMI_NULL_ARGUMENT, "mesh is NULL");
+        let s = beltrami_operator_new_with_mass(c.0, meyer.into(), mixed.into(), null_mut());
+        expect(s, BELTRAMI_NULL_ARGUMENT, "out is NULL");
+    }
+
+    // An operator without a pair.
+    let plain = COp::new(&c, meyer, 0.0);
+    let (mut r, mut cc, mut z) = (0, 0, 0);
+    for call in [
+        beltrami_operator_stiffness_csr as CsrCall,
+        beltrami_operator_mass_csr,
+    ] {
+        let s = unsafe {
+            call(
+                plain.0,
+                null_mut(),
+                0,
+                null_mut(),
+                0,
+                null_mut(),
+                0,
+                &mut r,
+                &mut cc,
+                &mut z,
+            )
+        };
+        expect(s, BELTRAMI_UNSUPPORTED, "beltrami_operator_new_with_mass");
+    }
+    let mut d = vec![0.0; n];
+    let s = unsafe { beltrami_operator_mass_diagonal(plain.0, d.as_mut_ptr(), n) };
+    expect(s, BELTRAMI_UNSUPPORTED, "keeps no stiffness/mass pair");
+
+    // Sizes first; wrong lengths and NULL out-pointers are refused and write nothing.
+    let op = op_with_mass(&c, meyer, beltrami_mass_kind::BELTRAMI_MASS_KIND_GALERKIN);
+    let s = unsafe {
+        beltrami_operator_mass_csr(
+            op.0,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            &mut r,
+            &mut cc,
+            &mut z,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    // Galerkin: the diagonal and one entry per edge each way.
+    assert_eq!((r, cc, z), (n, n, n + 2 * (3 * mesh.face_count() / 2)));
+    let mut ro = vec![9u32; r];
+    let s = unsafe {
+        beltrami_operator_mass_csr(
+            op.0,
+            ro.as_mut_ptr(),
+            r,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            &mut r,
+            &mut cc,
+            &mut z,
+        )
+    };
+    expect(
+        s,
+        BELTRAMI_INVALID_LENGTH,
+        &format!("row_offsets has length {n}, expected {}", n + 1),
+    );
+    assert!(ro.iter().all(|&x| x == 9));
+    let s = unsafe {
+        beltrami_operator_stiffness_csr(
+            op.0,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            null_mut(),
+            0,
+            null_mut(),
+            &mut cc,
+            &mut z,
+        )
+    };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "out_rows is NULL");
+    let mut d = vec![0.0; n + 1];
+    let lumped = op_with_mass(&c, meyer, mixed);
+    let s = unsafe { beltrami_operator_mass_diagonal(lumped.0, d.as_mut_ptr(), n + 1) };
+    expect(
+        s,
+        BELTRAMI_INVALID_LENGTH,
+        &format!("out has length {}, expected {n}", n + 1),
+    );
+    let s = unsafe { beltrami_operator_mass_diagonal(lumped.0, null_mut(), n) };
+    expect(s, BELTRAMI_NULL_ARGUMENT, "out is NULL");
+}
+
+#[test]
+fn principal_curvatures_equal_the_rust_jet() {
+    for mesh in [
+        shapes::icosphere(2.0, 3),
+        shapes::jittered_grid(7, 6, 0.3, 5),
+    ] {
+        let topology = Topology::new(&mesh).unwrap();
+        let n = mesh.vertex_count();
+        let c = CMesh::new(&mesh);
+        let rust = beltrami::operator::jet::principal_curvatures(&mesh, &topology).unwrap();
+        let (mut k1, mut k2, mut st) = (vec![0.0; n], vec![0.0; n], vec![0u8; n]);
+        let (mut d1, mut d2, mut nn) = (vec![0.0; 3 * n], vec![0.0; 3 * n], vec![0.0; 3 * n]);
+        let s = unsafe {
+            beltrami_principal_curvatures(
+                c.0,
+                k1.as_mut_ptr(),
+                k2.as_mut_ptr(),
+                d1.as_mut_ptr(),
+                d2.as_mut_ptr(),
+                nn.as_mut_ptr(),
+                st.as_mut_ptr(),
+                n,
+            )
+        };
+        expect(s, BELTRAMI_OK, "");
+        assert_eq!(k1, rust.k1);
+        assert_eq!(k2, rust.k2);
+        assert_eq!(d1, rust.d1.as_flattened());
+        assert_eq!(d2, rust.d2.as_flattened());
+        assert_eq!(nn, rust.normal.as_flattened());
+        let want: Vec<u8> = rust.status.iter().map(|s| *s as u8).collect();
+        assert_eq!(st, want);
+        // Skipped outputs leave the others as they were.
+        let mut only = vec![0.0; n];
+        let s = unsafe {
+            beltrami_principal_curvatures(
+                c.0,
+                null_mut(),
+                only.as_mut_ptr(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                null_mut(),
+                n,
+            )
+        };
+        expect(s, BELTRAMI_OK, "");
+        assert_eq!(only, rust.k2);
+    }
+    // The sphere of radius 2: k1 = k2 = 1/2.
+    let mesh = shapes::icosphere(2.0, 3);
+    let n = mesh.vertex_count();
+    let c = CMesh::new(&mesh);
+    let (mut k1, mut k2) = (vec![0.0; n], vec![0.0; n]);
+    let s = unsafe {
+        beltrami_principal_curvatures(
+            c.0,
+            k1.as_mut_ptr(),
+            k2.as_mut_ptr(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            n,
+        )
+    };
+    expect(s, BELTRAMI_OK, "");
+    assert!(k1.iter().chain(&k2).all(|k| (k - 0.5).abs() < 5e-3));
+    assert!(k1.iter().zip(&k2).all(|(a, b)| a >= b));
+}
+
+#[test]
+fn principal_curvatures_check_lengths_and_nulls() {
+    let mesh = shapes::icosphere(1.0, 1);
+    let n = mesh.vertex_count();
+    let c = CMesh::new(&mesh);
+    let mut k1 = vec![3.0; n];
+    let mut d1 = vec![3.0; 3 * n];
+    let nul = null_mut();
+    unsafe {
+        let s = beltrami_principal_curvatures(
+            c.0,
+            k1.as_mut_ptr(),
+            nul,
+            nul,
+            nul,
+            nul,
+            null_mut(),
+            n + 1,
+        );
+        expect(
+            s,
+            BELTRAMI_INVALID_LENGTH,
+            &format!("n has length {}, expected {n}", n + 1),
+        );
+        let s = beltrami_principal_curvatures(
+            null(),
+            k1.as_mut_ptr(),
+            nul,
+            nul,
+            nul,
+            nul,
+            null_mut(),
+            n,
+        );
+        expect(s, BELTRAMI_NULL_ARGUMENT, "mesh is NULL");
+        // A misaligned d1 is refused before k1 is written.
+        let bad = (d1.as_mut_ptr() as *mut u8).add(1) as *mut f64;
+        let s =
+            beltrami_principal_curvatures(c.0, k1.as_mut_ptr(), nul, bad, nul, nul, null_mut(), n);
+        expect(s, BELTRAMI_NULL_ARGUMENT, "d1 is misaligned");
+    }
+    assert!(
+        k1.iter().chain(&d1).all(|&x| x == 3.0),
+        "written on failure"
+    );
+}
