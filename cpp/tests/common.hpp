@@ -122,6 +122,63 @@ inline Soup paraboloid(int n, double noise = 0.2) {
     return s;
 }
 
+/// An open cylinder x^2 + y^2 = r^2, 0 <= z <= h: `around` x `along` quads split alternately,
+/// counter-clockwise seen from outside (so the outward normal gives k1 = 1/r, k2 = 0).
+inline Soup cylinder(double r, double h, int around, int along) {
+    Soup s;
+    const double pi = std::acos(-1.0);
+    for (int j = 0; j <= along; ++j)
+        for (int i = 0; i < around; ++i) {
+            const double t = 2.0 * pi * (i + 0.5 * (j % 2)) / around;
+            s.coords.insert(s.coords.end(), {r * std::cos(t), r * std::sin(t), h * j / along});
+        }
+    auto id = [around](int i, int j) { return std::uint32_t(j * around + (i % around)); };
+    for (int j = 0; j < along; ++j)
+        for (int i = 0; i < around; ++i) {
+            // Rows are offset by half a step, so the triangles are near-equilateral.
+            if (j % 2 == 0) {
+                for (auto v : {id(i, j), id(i + 1, j), id(i, j + 1), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)})
+                    s.tris.push_back(v);
+            } else {
+                for (auto v : {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1)})
+                    s.tris.push_back(v);
+            }
+        }
+    return s;
+}
+
+/// Principal curvatures through the C ABI alone.
+struct PrincipalReference {
+    std::vector<double> k1, k2, d1, d2, normal;
+    std::vector<std::uint8_t> status;
+};
+
+inline PrincipalReference principal_reference(const Soup& s) {
+    PrincipalReference r;
+    const std::size_t n = s.nv();
+    r.k1.resize(n);
+    r.k2.resize(n);
+    r.d1.resize(3 * n);
+    r.d2.resize(3 * n);
+    r.normal.resize(3 * n);
+    r.status.resize(n);
+    beltrami_mesh* m = nullptr;
+    if (beltrami_mesh_new(s.coords.data(), s.coords.size(), s.tris.data(), s.tris.size(), &m) != BELTRAMI_OK ||
+        beltrami_principal_curvatures(m, r.k1.data(), r.k2.data(), r.d1.data(), r.d2.data(), r.normal.data(),
+                                      r.status.data(), n) != BELTRAMI_OK) {
+        std::fprintf(stderr, "principal_reference: %s\n", beltrami_last_error_message());
+        std::abort();
+    }
+    beltrami_mesh_free(m);
+    return r;
+}
+
+/// Whether vertex i of a cylinder soup lies at least `margin` from both rims.
+inline bool away_from_rims(const Soup& s, std::size_t i, double h, double margin) {
+    const double z = s.coords[3 * i + 2];
+    return z >= margin && z <= h - margin;
+}
+
 /// What the adapters must reproduce, computed through the C ABI alone.
 struct Reference {
     std::vector<double> mean, normal, lf;

@@ -108,6 +108,38 @@ void run(const char* name, const test::Soup& s) {
     for (auto v : vertices(g)) CHECK(test::close(4 * h4[v], h1[v], 1e-12), "%s: scaling through vertex_point_map", name);
 }
 
+/// principal_curvatures() through vertex maps equals the C ABI's; on the cylinder of radius r,
+/// k1 = 1/r, k2 = 0 away from the rims, d1 round the axis and d2 along it.
+template <class G>
+void principal(const char* name, const test::Soup& s, double r, double h) {
+    using vd = typename boost::graph_traits<G>::vertex_descriptor;
+    const G g = build<G>(s);
+    const auto idx = soup_index(g, s);
+    const test::PrincipalReference ref = test::principal_reference(s);
+    std::map<vd, double> k1, k2;
+    std::map<vd, Vector> d1, d2;
+    std::map<vd, bool> ok;
+    beltrami::cgal::principal_curvatures(g, boost::make_assoc_property_map(k1), boost::make_assoc_property_map(k2),
+                                         boost::make_assoc_property_map(d1), boost::make_assoc_property_map(d2),
+                                         boost::make_assoc_property_map(ok));
+    double e1 = 0.0, e2 = 0.0, axial = 0.0;
+    for (auto v : vertices(g)) {
+        const std::size_t i = idx.at(v);
+        CHECK(k1[v] == ref.k1[i] && k2[v] == ref.k2[i], "%s: k at %zu", name, i);
+        CHECK(d1[v] == Vector(ref.d1[3 * i], ref.d1[3 * i + 1], ref.d1[3 * i + 2]) &&
+                  d2[v] == Vector(ref.d2[3 * i], ref.d2[3 * i + 1], ref.d2[3 * i + 2]),
+              "%s: d at %zu", name, i);
+        CHECK(ok[v] == (ref.status[i] < 16), "%s: valid at %zu", name, i);
+        if (test::away_from_rims(s, i, h, 0.5)) {
+            e1 = std::fmax(e1, std::fabs(k1[v] * r - 1.0));
+            e2 = std::fmax(e2, std::fabs(k2[v] * r));
+            axial = std::fmax(axial, std::fmax(std::fabs(d1[v].z()), 1.0 - std::fabs(d2[v].z())));
+        }
+    }
+    std::printf("%s: max |k1 r - 1| = %.2e, max |k2 r| = %.2e, direction error %.2e\n", name, e1, e2, axial);
+    CHECK(e1 < 1e-2 && e2 < 1e-2 && axial < 1e-3, "%s: %g %g %g", name, e1, e2, axial);
+}
+
 }  // namespace
 
 int main() {
@@ -117,6 +149,10 @@ int main() {
     run<SurfaceMesh>("Surface_mesh cap", cap);
     run<Polyhedron>("Polyhedron_3 sphere", sphere);
     run<Polyhedron>("Polyhedron_3 cap", cap);
+
+    const test::Soup cyl = test::cylinder(0.8, 3.0, 40, 40);
+    principal<SurfaceMesh>("Surface_mesh cylinder", cyl, 0.8, 3.0);
+    principal<Polyhedron>("Polyhedron_3 cylinder", cyl, 0.8, 3.0);
 
     // A quad is refused with a message, not read as a triangle.
     SurfaceMesh quad;

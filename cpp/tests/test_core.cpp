@@ -148,5 +148,131 @@ int main() {
         CHECK(std::all_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f == 0; }),
               "the filled mesh still has a boundary");
     }
+    // The stiffness/mass pair: equal to the C ABI's arrays, and the closed forms of C and M.
+    {
+        beltrami::Mesh sphere{beltrami::span<const double>(s.coords), beltrami::span<const std::uint32_t>(s.tris)};
+        double area = 0.0;  // the triangles' total area, computed here independently
+        for (std::size_t t = 0; t < s.nf(); ++t) {
+            const double* a = &s.coords[3 * s.tris[3 * t]];
+            const double* b = &s.coords[3 * s.tris[3 * t + 1]];
+            const double* c3 = &s.coords[3 * s.tris[3 * t + 2]];
+            const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+            const double v[3] = {c3[0] - a[0], c3[1] - a[1], c3[2] - a[2]};
+            const double w[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+            area += 0.5 * std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        }
+        for (auto kind : {beltrami::MassKind::scheme, beltrami::MassKind::barycentric, beltrami::MassKind::voronoi,
+                          beltrami::MassKind::mixed, beltrami::MassKind::galerkin}) {
+            const beltrami::Operator pair = beltrami::Operator::with_mass(sphere, beltrami::Scheme::meyer, kind);
+            const beltrami::Csr c = pair.stiffness(), m = pair.mass();
+            beltrami_operator* raw = nullptr;
+            beltrami::check(beltrami_operator_new_with_mass(sphere.get(), BELTRAMI_SCHEME_MEYER,
+                                                            static_cast<beltrami_mass_kind>(kind), &raw));
+            std::size_t rows = 0, cols = 0, nnz = 0;
+            beltrami::check(beltrami_operator_stiffness_csr(raw, nullptr, 0, nullptr, 0, nullptr, 0, &rows, &cols, &nnz));
+            std::vector<std::uint32_t> ro(rows + 1), ci(nnz);
+            std::vector<double> va(nnz);
+            beltrami::check(beltrami_operator_stiffness_csr(raw, ro.data(), ro.size(), ci.data(), ci.size(), va.data(),
+                                                            va.size(), &rows, &cols, &nnz));
+            beltrami_operator_free(raw);
+            CHECK(c.rows == n && c.cols == n && c.row_offsets == ro && c.col_indices == ci && c.values == va,
+                  "kind %d: stiffness differs from the C ABI's", int(kind));
+            // C is symmetric with zero row sums (C 1 = 0).
+            double row_sum_max = 0.0, scale = 0.0;
+            for (std::size_t r = 0; r < n; ++r) {
+                double sum = 0.0;
+                for (std::uint32_t k = c.row_offsets[r]; k < c.row_offsets[r + 1]; ++k) {
+                    sum += c.values[k];
+                    scale = std::fmax(scale, std::fabs(c.values[k]));
+                    const std::uint32_t j = c.col_indices[k];
+                    double back = 0.0;
+                    for (std::uint32_t q = c.row_offsets[j]; q < c.row_offsets[j + 1]; ++q)
+                        if (c.col_indices[q] == r) back = c.values[q];
+                    CHECK(back == c.values[k], "C not symmetric at (%zu, %u)", r, j);
+                }
+                row_sum_max = std::fmax(row_sum_max, std::fabs(sum));
+            }
+            CHECK(row_sum_max <= 1e-12 * scale, "C 1 = %g, not 0", row_sum_max);
+            // Every mass kind sums to the total area.
+            double total = 0.0;
+            for (double x : m.values) total += x;
+            CHECK(std::fabs(total - area) <= 1e-12 * area, "kind %d: mass %.17g, area %.17g", int(kind), total, area);
+            if (kind == beltrami::MassKind::galerkin) {
+                CHECK(m.values.size() == c.values.size(), "galerkin M has C's pattern: %zu vs %zu", m.values.size(),
+                      c.values.size());
+                try {
+                    pair.mass_diagonal();
+                    CHECK(false, "no exception for the galerkin diagonal");
+                } catch (const beltrami::Error& e) {
+                    CHECK(e.status() == beltrami::Status::unsupported, "status %d", int(e.status()));
+                }
+            } else {
+                const std::vector<double> d = pair.mass_diagonal();
+                CHECK(m.values.size() == n && d == m.values, "kind %d: lumped M is its diagonal", int(kind));
+            }
+        }
+        // The scheme's own mass: L = M^-1 C at every (valid) row of the closed sphere.
+        const beltrami::Operator own = beltrami::Operator::with_mass(sphere, beltrami::Scheme::meyer);
+        const beltrami::Csr l = own.csr(), c = own.stiffness();
+        const std::vector<double> d = own.mass_diagonal();
+        CHECK(l.col_indices == c.col_indices, "L and C share a pattern");
+        double worst = 0.0;
+        for (std::size_t r = 0; r < n; ++r)
+            for (std::uint32_t k = c.row_offsets[r]; k < c.row_offsets[r + 1]; ++k)
+                worst = std::fmax(worst, std::fabs(l.values[k] - c.values[k] / d[r]) / std::fabs(l.values[k]));
+        CHECK(worst < 1e-12, "L = M^-1 C to %g", worst);
+        try {
+            beltrami::Operator::with_mass(sphere, beltrami::Scheme::mayer);
+            CHECK(false, "no exception for a scheme without a pair");
+        } catch (const beltrami::Error& e) {
+            CHECK(e.status() == beltrami::Status::unsupported, "status %d", int(e.status()));
+            CHECK(std::strstr(e.what(), "no stiffness/mass pair") != nullptr, "message '%s'", e.what());
+        }
+        try {
+            op.stiffness();
+            CHECK(false, "no exception for an operator without a pair");
+        } catch (const beltrami::Error& e) {
+            CHECK(e.status() == beltrami::Status::unsupported, "status %d", int(e.status()));
+        }
+    }
+    // Principal curvatures: equal to the C ABI's, and the closed forms of the sphere and cylinder.
+    {
+        // Level 4: at level 3 the valence-4 vertices' two-rings are too coarse (|k r - 1| = 2.8e-2).
+        const test::Soup fine = test::octasphere(1.5, 4);
+        const std::size_t nf4 = fine.nv();
+        beltrami::Mesh sphere{beltrami::span<const double>(fine.coords), beltrami::span<const std::uint32_t>(fine.tris)};
+        const beltrami::PrincipalCurvatures p = beltrami::principal_curvatures(sphere);
+        const test::PrincipalReference pr = test::principal_reference(fine);
+        CHECK(p.k1 == pr.k1 && p.k2 == pr.k2 && p.d1 == pr.d1 && p.d2 == pr.d2 && p.normal == pr.normal &&
+                  p.status == pr.status,
+              "principal curvatures differ from the C ABI's");
+        double worst = 0.0;
+        for (std::size_t i = 0; i < nf4; ++i) {
+            CHECK(p.k1[i] >= p.k2[i], "k1 < k2 at %zu", i);
+            worst = std::fmax(worst, std::fmax(std::fabs(p.k1[i] * 1.5 - 1.0), std::fabs(p.k2[i] * 1.5 - 1.0)));
+        }
+        std::printf("sphere r = 1.5, %zu vertices: max |k r - 1| = %.2e\n", nf4, worst);
+        CHECK(worst < 1e-2, "sphere: max |k r - 1| = %g", worst);
+
+        const double r = 0.8, h = 3.0;
+        const test::Soup cyl = test::cylinder(r, h, 40, 40);
+        beltrami::Mesh cm{beltrami::span<const double>(cyl.coords), beltrami::span<const std::uint32_t>(cyl.tris)};
+        const beltrami::PrincipalCurvatures q = beltrami::principal_curvatures(cm);
+        double e1 = 0.0, e2 = 0.0, axial = 0.0;
+        std::size_t inner = 0;
+        for (std::size_t i = 0; i < cyl.nv(); ++i) {
+            if (!test::away_from_rims(cyl, i, h, 0.5)) continue;
+            ++inner;
+            CHECK(beltrami::is_valid(q.status[i]), "cylinder vertex %zu status %d", i, int(q.status[i]));
+            e1 = std::fmax(e1, std::fabs(q.k1[i] * r - 1.0));
+            e2 = std::fmax(e2, std::fabs(q.k2[i] * r));
+            // d1 goes round the axis, d2 along it.
+            axial = std::fmax(axial, std::fmax(std::fabs(q.d1[3 * i + 2]), 1.0 - std::fabs(q.d2[3 * i + 2])));
+        }
+        std::printf("cylinder r = %g, %zu inner vertices: max |k1 r - 1| = %.2e, max |k2 r| = %.2e, "
+                    "direction error %.2e\n", r, inner, e1, e2, axial);
+        CHECK(inner > 0, "no inner cylinder vertices");
+        CHECK(e1 < 1e-2 && e2 < 1e-2 && axial < 1e-3, "cylinder: %g %g %g", e1, e2, axial);
+    }
     return test::finish("test_core");
 }

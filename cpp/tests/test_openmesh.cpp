@@ -113,6 +113,39 @@ void run(const char* name, const test::Soup& s, beltrami::Scheme scheme) {
     }
 }
 
+/// principal_curvatures() writes v:k1, v:k2, v:d1, v:d2 and v:principal_valid equal to the C ABI's;
+/// on the cylinder of radius r, k1 = 1/r and k2 = 0 away from the rims.
+void principal(const char* name, const test::Soup& s, double cylinder_r, double cylinder_h) {
+    using M = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
+    M mesh = build<M>(s);
+    const test::PrincipalReference ref = test::principal_reference(s);
+    beltrami::openmesh::principal_curvatures(mesh);
+    OpenMesh::VPropHandleT<double> pk1, pk2;
+    OpenMesh::VPropHandleT<OpenMesh::Vec3d> pd1, pd2;
+    OpenMesh::VPropHandleT<bool> pv;
+    CHECK(mesh.get_property_handle(pk1, "v:k1") && mesh.get_property_handle(pk2, "v:k2") &&
+              mesh.get_property_handle(pd1, "v:d1") && mesh.get_property_handle(pd2, "v:d2") &&
+              mesh.get_property_handle(pv, "v:principal_valid"),
+          "%s: properties missing", name);
+    double e1 = 0.0, e2 = 0.0;
+    for (std::size_t i = 0; i < s.nv(); ++i) {
+        const M::VertexHandle v{int(i)};
+        CHECK(mesh.property(pk1, v) == ref.k1[i] && mesh.property(pk2, v) == ref.k2[i], "%s: k at %zu", name, i);
+        for (int k = 0; k < 3; ++k)
+            CHECK(mesh.property(pd1, v)[k] == ref.d1[3 * i + k] && mesh.property(pd2, v)[k] == ref.d2[3 * i + k],
+                  "%s: d at %zu", name, i);
+        CHECK(mesh.property(pv, v) == (ref.status[i] < 16), "%s: valid at %zu", name, i);
+        if (cylinder_r > 0 && test::away_from_rims(s, i, cylinder_h, 0.5)) {
+            e1 = std::fmax(e1, std::fabs(mesh.property(pk1, v) * cylinder_r - 1.0));
+            e2 = std::fmax(e2, std::fabs(mesh.property(pk2, v) * cylinder_r));
+        }
+    }
+    if (cylinder_r > 0) {
+        std::printf("%s: max |k1 r - 1| = %.2e, max |k2 r| = %.2e\n", name, e1, e2);
+        CHECK(e1 < 1e-2 && e2 < 1e-2, "%s: %g %g", name, e1, e2);
+    }
+}
+
 }  // namespace
 
 int main() {
@@ -125,6 +158,9 @@ int main() {
     run<DMesh>("double cap meyer", cap, beltrami::Scheme::meyer);
     run<FMesh>("float cap mayer", cap, beltrami::Scheme::mayer);
     run<FMesh>("float sphere umbrella-uniform", sphere, beltrami::Scheme::umbrella_uniform);
+
+    principal("principal sphere", sphere, 0.0, 0.0);
+    principal("principal cylinder", test::cylinder(0.8, 3.0, 40, 40), 0.8, 3.0);
 
     return test::finish("test_openmesh");
 }

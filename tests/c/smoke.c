@@ -227,10 +227,49 @@ static void test_sphere(void) {
     free(s.tri);
 }
 
+/* The stiffness/mass pair and principal curvatures from C: the Galerkin mass sums to the sphere's
+ * area (to the discretization), its diagonal is refused, and k1 = k2 = 1/r. */
+static void test_pair_and_principal(void) {
+    const double r = 1.5, pi = acos(-1.0);
+    soup s = octasphere(r, 4);
+    beltrami_mesh *mesh = NULL;
+    CHECK_STATUS(beltrami_mesh_new(s.pos, 3 * s.nv, s.tri, 3 * s.nf, &mesh), BELTRAMI_OK);
+    if (!mesh) return;
+    beltrami_operator *op = NULL;
+    CHECK_STATUS(beltrami_operator_new_with_mass(mesh, BELTRAMI_SCHEME_MAYER, BELTRAMI_MASS_KIND_MIXED, &op),
+                 BELTRAMI_UNSUPPORTED);
+    CHECK_STATUS(beltrami_operator_new_with_mass(mesh, BELTRAMI_SCHEME_MEYER, (beltrami_mass_kind)9, &op),
+                 BELTRAMI_INVALID_OPTION);
+    CHECK_STATUS(beltrami_operator_new_with_mass(mesh, BELTRAMI_SCHEME_MEYER, BELTRAMI_MASS_KIND_GALERKIN, &op),
+                 BELTRAMI_OK);
+    size_t rows = 0, cols = 0, nnz = 0;
+    CHECK_STATUS(beltrami_operator_mass_csr(op, NULL, 0, NULL, 0, NULL, 0, &rows, &cols, &nnz), BELTRAMI_OK);
+    uint32_t *ro = malloc(sizeof(uint32_t) * (rows + 1)), *ci = malloc(sizeof(uint32_t) * nnz);
+    double *va = malloc(sizeof(double) * nnz), total = 0.0;
+    CHECK_STATUS(beltrami_operator_mass_csr(op, ro, rows + 1, ci, nnz, va, nnz, &rows, &cols, &nnz), BELTRAMI_OK);
+    for (size_t k = 0; k < nnz; k++) total += va[k];
+    CHECK(fabs(total / (4 * pi * r * r) - 1.0) < 2e-2, "mass %.6f vs sphere area %.6f", total, 4 * pi * r * r);
+    double *d = malloc(sizeof(double) * s.nv);
+    CHECK_STATUS(beltrami_operator_mass_diagonal(op, d, s.nv), BELTRAMI_UNSUPPORTED);
+    double *k1 = malloc(sizeof(double) * s.nv), *k2 = malloc(sizeof(double) * s.nv);
+    CHECK_STATUS(beltrami_principal_curvatures(mesh, k1, k2, NULL, NULL, NULL, NULL, s.nv), BELTRAMI_OK);
+    for (size_t i = 0; i < s.nv; i++)
+        CHECK(fabs(k1[i] * r - 1.0) < 1e-2 && fabs(k2[i] * r - 1.0) < 1e-2 && k1[i] >= k2[i],
+              "vertex %zu: k1 %.6f k2 %.6f", i, k1[i], k2[i]);
+    CHECK_STATUS(beltrami_principal_curvatures(mesh, k1, k2, NULL, NULL, NULL, NULL, s.nv + 1),
+                 BELTRAMI_INVALID_LENGTH);
+    free(ro); free(ci); free(va); free(d); free(k1); free(k2);
+    beltrami_operator_free(op);
+    beltrami_mesh_free(mesh);
+    free(s.pos);
+    free(s.tri);
+}
+
 int main(void) {
     test_version();
     test_errors();
     test_sphere();
+    test_pair_and_principal();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

@@ -172,6 +172,32 @@ void mean_curvature_normals(const G& g, VertexVectorMap normal,
         put(normal, ix.vertices[i], vec(FT(hn[3 * i]), FT(hn[3 * i + 1]), FT(hn[3 * i + 2])));
 }
 
+/// Principal curvatures k1 >= k2 (FT-valued vertex maps), their unit directions d1, d2
+/// (Vector_3-valued maps; d2 = n x d1) and the fit's validity (a bool-valued map), from the
+/// osculating jet on the two-ring. Invalid vertices get 0, null vectors and false. The `scheme`
+/// parameter is not used (the jet is the one method).
+template <class G, class VertexScalarMap, class VertexVectorMap, class VertexBoolMap,
+          class NP = CGAL::parameters::Default_named_parameters>
+void principal_curvatures(const G& g, VertexScalarMap k1, VertexScalarMap k2, VertexVectorMap d1,
+                          VertexVectorMap d2, VertexBoolMap valid,
+                          const NP& np = CGAL::parameters::default_values()) {
+    using GT = detail::geom_traits_t<G, NP>;
+    using FT = typename GT::FT;
+    const GT gt = CGAL::parameters::choose_parameter<GT>(
+        CGAL::parameters::get_parameter(np, CGAL::internal_np::geom_traits));
+    const auto ix = detail::index(g, np);
+    const PrincipalCurvatures p = beltrami::principal_curvatures(ix.mesh);
+    auto vec = gt.construct_vector_3_object();
+    for (std::size_t i = 0; i < ix.vertices.size(); ++i) {
+        const auto v = ix.vertices[i];
+        put(k1, v, FT(p.k1[i]));
+        put(k2, v, FT(p.k2[i]));
+        put(d1, v, vec(FT(p.d1[3 * i]), FT(p.d1[3 * i + 1]), FT(p.d1[3 * i + 2])));
+        put(d2, v, vec(FT(p.d2[3 * i]), FT(p.d2[3 * i + 1]), FT(p.d2[3 * i + 2])));
+        put(valid, v, is_valid(p.status[i]));
+    }
+}
+
 /// The operator of the scheme named in `np`, assembled on `g`.
 template <class G, class NP = CGAL::parameters::Default_named_parameters>
 Operator laplacian(const G& g, const NP& np = CGAL::parameters::default_values()) {

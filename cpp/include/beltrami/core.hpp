@@ -82,6 +82,16 @@ enum class Gradient : int {
     loop = BELTRAMI_GRADIENT_LOOP,
 };
 
+/// The mass matrix kept with the stiffness matrix by `Operator::with_mass` (the C ABI's
+/// `beltrami_mass_kind`); `scheme` is the scheme's own.
+enum class MassKind : int {
+    scheme = BELTRAMI_MASS_KIND_SCHEME,
+    barycentric = BELTRAMI_MASS_KIND_BARYCENTRIC,
+    voronoi = BELTRAMI_MASS_KIND_VORONOI,
+    mixed = BELTRAMI_MASS_KIND_MIXED,
+    galerkin = BELTRAMI_MASS_KIND_GALERKIN,
+};
+
 /// Parses a command-line scheme name ("meyer", "fitting-2ring", ...).
 inline Scheme scheme_from_name(const std::string& name) {
     beltrami_scheme s{};
@@ -244,6 +254,15 @@ public:
         check(beltrami_operator_new(mesh.get(), static_cast<beltrami_scheme>(scheme), alpha, &o));
         return Operator(o);
     }
+    /// The operator of a cotangent-family scheme (umbrella_cot, polthier, desbrun, meyer) with its
+    /// stiffness matrix C and mass matrix M of `kind` kept (`stiffness()`, `mass()`); other
+    /// schemes throw `Status::unsupported`.
+    static Operator with_mass(const Mesh& mesh, Scheme scheme, MassKind kind = MassKind::scheme) {
+        beltrami_operator* o = nullptr;
+        check(beltrami_operator_new_with_mass(mesh.get(), static_cast<beltrami_scheme>(scheme),
+                                              static_cast<beltrami_mass_kind>(kind), &o));
+        return Operator(o);
+    }
     /// A discrete surface gradient (3N x N; rows 3i..3i+2 are x, y, z at vertex i).
     static Operator gradient(const Mesh& mesh, Gradient kind) {
         beltrami_operator* o = nullptr;
@@ -256,18 +275,17 @@ public:
     std::size_t nnz() const { return dims()[2]; }
 
     /// The matrix, read by the two-call rule (sizes first, then the arrays).
-    Csr csr() const {
-        Csr c;
-        std::size_t nnz = 0;
-        check(beltrami_operator_csr(get(), nullptr, 0, nullptr, 0, nullptr, 0, &c.rows, &c.cols,
-                                    &nnz));
-        c.row_offsets.resize(c.rows + 1);
-        c.col_indices.resize(nnz);
-        c.values.resize(nnz);
-        check(beltrami_operator_csr(get(), c.row_offsets.data(), c.row_offsets.size(),
-                                    c.col_indices.data(), c.col_indices.size(), c.values.data(),
-                                    c.values.size(), &c.rows, &c.cols, &nnz));
-        return c;
+    Csr csr() const { return read_csr(beltrami_operator_csr); }
+    /// The stiffness matrix C (N x N, symmetric); throws `Status::unsupported` unless the
+    /// operator came from `with_mass`.
+    Csr stiffness() const { return read_csr(beltrami_operator_stiffness_csr); }
+    /// The mass matrix M (N x N): a lumped one holds its diagonal, one entry per row.
+    Csr mass() const { return read_csr(beltrami_operator_mass_csr); }
+    /// The diagonal of a lumped M (N values); throws `Status::unsupported` for galerkin.
+    std::vector<double> mass_diagonal() const {
+        std::vector<double> out(cols());
+        check(beltrami_operator_mass_diagonal(get(), out.data(), out.size()));
+        return out;
     }
     /// out = L f (f: cols values, out: rows values; they must not overlap).
     void apply(span<const double> f, span<double> out) const {
@@ -293,6 +311,21 @@ public:
 private:
     explicit Operator(beltrami_operator* o) : handle_(o) {}
     std::array<std::size_t, 3> dims() const;
+    using CsrCall = beltrami_status (*)(const beltrami_operator*, std::uint32_t*, std::size_t,
+                                        std::uint32_t*, std::size_t, double*, std::size_t,
+                                        std::size_t*, std::size_t*, std::size_t*);
+    Csr read_csr(CsrCall call) const {
+        Csr c;
+        std::size_t nnz = 0;
+        check(call(get(), nullptr, 0, nullptr, 0, nullptr, 0, &c.rows, &c.cols, &nnz));
+        c.row_offsets.resize(c.rows + 1);
+        c.col_indices.resize(nnz);
+        c.values.resize(nnz);
+        check(call(get(), c.row_offsets.data(), c.row_offsets.size(), c.col_indices.data(),
+                   c.col_indices.size(), c.values.data(), c.values.size(), &c.rows, &c.cols,
+                   &nnz));
+        return c;
+    }
     std::unique_ptr<beltrami_operator, detail::OperatorFree> handle_;
 };
 
@@ -338,6 +371,30 @@ inline Curvature curvature(const Mesh& mesh, const Operator& op) {
     curvature(mesh, op, span<double>(c.mean), span<double>(c.mean_normal),
               span<double>(c.gaussian), span<std::uint8_t>(c.status), n);
     return c;
+}
+
+/// Per-vertex principal curvatures from the osculating jet (k1 >= k2; directions and normals
+/// interleaved, 3N values; vertices with status >= 16 hold zeros).
+struct PrincipalCurvatures {
+    std::vector<double> k1, k2;
+    std::vector<double> d1, d2;  ///< unit directions of k1 and k2; d2 = normal x d1
+    std::vector<double> normal;  ///< the fit's unit normal, on the side of the mesh's orientation
+    std::vector<std::uint8_t> status;
+};
+
+/// Principal curvatures and directions at every vertex (`beltrami_principal_curvatures`).
+inline PrincipalCurvatures principal_curvatures(const Mesh& mesh) {
+    const std::size_t n = mesh.vertex_count();
+    PrincipalCurvatures p;
+    p.k1.resize(n);
+    p.k2.resize(n);
+    p.d1.resize(3 * n);
+    p.d2.resize(3 * n);
+    p.normal.resize(3 * n);
+    p.status.resize(n);
+    check(beltrami_principal_curvatures(mesh.get(), p.k1.data(), p.k2.data(), p.d1.data(),
+                                        p.d2.data(), p.normal.data(), p.status.data(), n));
+    return p;
 }
 
 /// A geometric flow (the C ABI's `beltrami_flow`).

@@ -6,6 +6,11 @@
 //   "v:mean_curvature_normal"  OpenMesh::Vec3d     1/2 L x (points inward on a sphere)
 //   "v:lbo_valid"              bool                whether the operator's row is usable there;
 //                                                  where false the two above are 0
+// principal_curvatures() writes (names in PrincipalNames):
+//   "v:k1", "v:k2"             double              principal curvatures, k1 >= k2 (1/r on a sphere)
+//   "v:d1", "v:d2"             OpenMesh::Vec3d     their unit directions, d2 = n x d1
+//   "v:principal_valid"        bool                whether the jet fit is usable there;
+//                                                  where false the four above are 0
 // plus, for apply() and gradient(), the caller's names (double in, double or Vec3d out).
 //
 // Vertex i of the beltrami mesh is OpenMesh's VertexHandle(i); faces keep OpenMesh's halfedge
@@ -28,6 +33,15 @@ struct Names {
     std::string mean_curvature = "v:mean_curvature";
     std::string mean_curvature_normal = "v:mean_curvature_normal";
     std::string valid = "v:lbo_valid";
+};
+
+/// The property names principal_curvatures() writes.
+struct PrincipalNames {
+    std::string k1 = "v:k1";
+    std::string k2 = "v:k2";
+    std::string d1 = "v:d1";
+    std::string d2 = "v:d2";
+    std::string valid = "v:principal_valid";
 };
 
 template <class Traits>
@@ -115,6 +129,26 @@ void curvature(OmTriMesh<Traits>& mesh, Scheme scheme = Scheme::meyer, const Nam
     const Mesh bmesh = to_mesh(mesh);
     const Operator op = Operator::laplacian(bmesh, scheme, alpha);
     write_curvature(mesh, bmesh, op, names);
+}
+
+/// Principal curvatures and directions from the osculating jet into the properties named by
+/// `names` (see the file's header).
+template <class Traits>
+void principal_curvatures(OmTriMesh<Traits>& mesh, const PrincipalNames& names = {}) {
+    const PrincipalCurvatures p = beltrami::principal_curvatures(to_mesh(mesh));
+    auto pk1 = detail::vertex_property<double>(mesh, names.k1);
+    auto pk2 = detail::vertex_property<double>(mesh, names.k2);
+    auto pd1 = detail::vertex_property<OpenMesh::Vec3d>(mesh, names.d1);
+    auto pd2 = detail::vertex_property<OpenMesh::Vec3d>(mesh, names.d2);
+    auto pv = detail::vertex_property<bool>(mesh, names.valid);
+    for (std::size_t i = 0; i < mesh.n_vertices(); ++i) {
+        const typename OmTriMesh<Traits>::VertexHandle v{int(i)};
+        mesh.property(pk1, v) = p.k1[i];
+        mesh.property(pk2, v) = p.k2[i];
+        mesh.property(pd1, v) = OpenMesh::Vec3d(p.d1[3 * i], p.d1[3 * i + 1], p.d1[3 * i + 2]);
+        mesh.property(pd2, v) = OpenMesh::Vec3d(p.d2[3 * i], p.d2[3 * i + 1], p.d2[3 * i + 2]);
+        mesh.property(pv, v) = is_valid(p.status[i]);
+    }
 }
 
 /// `to = L from` for double vertex properties; `to` is created when missing.
