@@ -1359,6 +1359,9 @@ fn orient_turns_flipped_faces_back() {
     assert_eq!(out, sphere.faces().as_flattened());
 }
 
+/// Rows, columns, row offsets, column indices and values.
+type CsrArrays = (usize, usize, Vec<u32>, Vec<u32>, Vec<f64>);
+
 /// A matrix read by the two-call rule through one of the CSR entry points.
 type CsrCall = unsafe extern "C" fn(
     *const beltrami_operator,
@@ -1373,7 +1376,7 @@ type CsrCall = unsafe extern "C" fn(
     *mut usize,
 ) -> beltrami_status;
 
-fn csr_by(call: CsrCall, op: &COp) -> (usize, usize, Vec<u32>, Vec<u32>, Vec<f64>) {
+fn csr_by(call: CsrCall, op: &COp) -> CsrArrays {
     let (mut rows, mut cols, mut nnz) = (0, 0, 0);
     let s = unsafe {
         call(
@@ -1410,11 +1413,7 @@ fn csr_by(call: CsrCall, op: &COp) -> (usize, usize, Vec<u32>, Vec<u32>, Vec<f64
     (rows, cols, ro, ci, va)
 }
 
-fn assert_csr_eq(
-    got: &(usize, usize, Vec<u32>, Vec<u32>, Vec<f64>),
-    m: &beltrami::operator::SparseMatrix,
-    what: &str,
-) {
+fn assert_csr_eq(got: &CsrArrays, m: &beltrami::operator::SparseMatrix, what: &str) {
     assert_eq!((got.0, got.1), (m.nrows(), m.ncols()), "{what}: shape");
     assert!(
         got.2
@@ -1497,7 +1496,7 @@ fn stiffness_and_mass_equal_the_rust_pair() {
     }
 }
 
-fn csr_of_op(op: &COp) -> (usize, usize, Vec<u32>, Vec<u32>, Vec<f64>) {
+fn csr_of_op(op: &COp) -> CsrArrays {
     csr_by(beltrami_operator_csr, op)
 }
 
