@@ -256,6 +256,13 @@ impl SparseMatrix {
         Ok(y)
     }
 
+    /// The row offsets, column indices and values, moved out without a copy unless another matrix
+    /// shares the structure (then the structure is copied).
+    pub fn into_raw_parts(self) -> (Vec<u32>, Vec<u32>, Vec<f64>) {
+        let structure = Arc::try_unwrap(self.structure).unwrap_or_else(|shared| (*shared).clone());
+        (structure.row_offsets, structure.col_indices, self.values)
+    }
+
     /// The matrix as faer's borrowed CSR view, without a copy (`.to_owned()` gives faer's own).
     pub fn as_faer(&self) -> faer::sparse::SparseRowMatRef<'_, u32, f64> {
         // SAFETY: the offsets are non-decreasing and end at the number of entries, each row's

@@ -66,54 +66,32 @@ pub(crate) fn faces_array<'py>(
 
 /// A CSR matrix as `(indptr, indices, data, (nrows, ncols))`, ready for
 /// `scipy.sparse.csr_matrix((data, indices, indptr), shape)`. Indices are int32 when they fit (what
-/// scipy would otherwise convert them to), else int64. The three arrays are copied side by side
-/// with the GIL released: the copy is most of what a call adds to the assembly.
-pub(crate) fn csr<'py>(py: Python<'py>, m: &SparseMatrix) -> CsrParts<'py> {
+/// scipy would otherwise convert them to), else int64. In the int32 case the matrix's own vectors
+/// become the numpy arrays: nothing is copied.
+pub(crate) fn csr(py: Python<'_>, m: SparseMatrix) -> CsrParts<'_> {
+    let shape = (m.nrows(), m.ncols());
     let small = m.nnz() <= i32::MAX as usize && m.ncols() <= i32::MAX as usize;
-    let (indptr, indices, data) = if small {
-        let (p, i, d) = py.detach(|| copy_parts::<i32>(m));
+    let (offsets, columns, values) = m.into_raw_parts();
+    let (indptr, indices) = if small {
+        // Same size and alignment, and every index is below 2³¹: a reinterpretation, not a copy.
+        let p: Vec<i32> = bytemuck::cast_vec(offsets);
+        let i: Vec<i32> = bytemuck::cast_vec(columns);
         (
             PyArray1::from_vec(py, p).into_any(),
             PyArray1::from_vec(py, i).into_any(),
-            d,
         )
     } else {
-        let (p, i, d) = py.detach(|| copy_parts::<i64>(m));
+        let (p, i) = py.detach(|| rayon::join(|| widen(&offsets), || widen(&columns)));
         (
             PyArray1::from_vec(py, p).into_any(),
             PyArray1::from_vec(py, i).into_any(),
-            d,
         )
     };
-    (
-        indptr,
-        indices,
-        PyArray1::from_vec(py, data),
-        (m.nrows(), m.ncols()),
-    )
+    (indptr, indices, PyArray1::from_vec(py, values), shape)
 }
 
-/// Row offsets and column indices as `I`, and the values, copied in parallel.
-fn copy_parts<I>(m: &SparseMatrix) -> (Vec<I>, Vec<I>, Vec<f64>)
-where
-    I: TryFrom<usize> + Send + Default + Copy,
-{
-    let index = |v: usize| I::try_from(v).unwrap_or_default();
-    let ((p, i), d) = rayon::join(
-        || {
-            rayon::join(
-                || m.row_offsets().iter().map(|&o| index(o as usize)).collect(),
-                || {
-                    m.col_indices()
-                        .par_iter()
-                        .map(|&c| index(c as usize))
-                        .collect()
-                },
-            )
-        },
-        || m.values().par_iter().copied().collect(),
-    );
-    (p, i, d)
+fn widen(v: &[u32]) -> Vec<i64> {
+    v.par_iter().map(|&x| i64::from(x)).collect()
 }
 
 /// What [`csr`] gives.

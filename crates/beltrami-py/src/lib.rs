@@ -115,7 +115,7 @@ fn laplacian<'py>(
     let op = py
         .detach(|| assemble(&m.mesh, &m.topology, scheme))
         .py_err(py, None)?;
-    Ok(csr(py, op.matrix()))
+    Ok(csr(py, op.into_parts().0))
 }
 
 /// The per-vertex status codes of `scheme`'s operator.
@@ -162,7 +162,7 @@ fn stiffness_mass<'py>(
             }
         })
         .py_err(py, None)?;
-    Ok((csr(py, &c), csr(py, &mass)))
+    Ok((csr(py, c), csr(py, mass)))
 }
 
 /// A gradient operator as CSR parts: `loop`, `averaged` (3n × n) or `face` (3m × n).
@@ -198,7 +198,7 @@ fn gradient_matrix<'py>(
             ))
         }
     };
-    Ok(csr(py, &matrix))
+    Ok(csr(py, matrix))
 }
 
 type CurvatureArrays<'py> = (
