@@ -60,18 +60,27 @@ use crate::sparse::{carve, compact_rows, row_blocks};
 /// # Ok::<(), beltrami::Error>(())
 /// ```
 pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
+    gradient_operator(mesh, topology, Scheme::AveragedGradient, true, |i, w| {
+        averaged_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+    })
+}
+
+/// The `3N × N` operator of `scheme` whose row at vertex `i` is `row(i, w)` (`with_centre`: the
+/// row has the centre entry `w[n]`).
+fn gradient_operator(
+    mesh: &TriMesh,
+    topology: &Topology,
+    scheme: Scheme,
+    with_centre: bool,
+    row: impl Fn(usize, &mut [[f64; 3]]) -> VertexStatus + Sync,
+) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
-    let (matrix, status) =
-        assemble_gradient(topology, true, |i, w| averaged_row(mesh, topology, i, w))?;
-    Ok(Operator::new(Scheme::AveragedGradient, matrix, status).with_non_manifold(topology, false))
+    let (matrix, status) = assemble_gradient(topology, with_centre, row)?;
+    Ok(Operator::new(scheme, matrix, status).with_non_manifold(topology, false))
 }
 
-/// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre).
-fn averaged_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
-    averaged_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
-}
-
-/// [`averaged_row`] with face degeneracy from `degenerate(f)` (the fused Δᴬ assembly evaluates it
+/// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre), with face
+/// degeneracy from `degenerate(f)` (the fused Δᴬ assembly evaluates it
 /// once per face instead of once per fan holding the face).
 pub(crate) fn averaged_row_with(
     mesh: &TriMesh,
@@ -271,14 +280,9 @@ where
 /// # Errors
 /// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
 pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    crate::operator::check_topology(mesh, topology)?;
-    let (matrix, status) =
-        assemble_gradient(topology, false, |i, w| loop_row(mesh, topology, i, w))?;
-    Ok(Operator::new(Scheme::LoopGradient, matrix, status).with_non_manifold(topology, false))
-}
-
-fn loop_row(mesh: &TriMesh, topology: &Topology, i: usize, w: &mut [[f64; 3]]) -> VertexStatus {
-    loop_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+    gradient_operator(mesh, topology, Scheme::LoopGradient, false, |i, w| {
+        loop_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+    })
 }
 
 /// ∇ᴸ's weights at vertex `i`: `w[k]` for neighbour `k` (no centre entry; all written when valid); face
