@@ -45,7 +45,9 @@ use crate::operator::gradient::averaged_gradient;
 use crate::operator::indirect::divergence_row;
 use crate::operator::meyer::meyer;
 use crate::operator::support::support_too_large;
-use crate::operator::{assemble_rows, one_ring_status, Operator, Scheme, VertexStatus};
+use crate::operator::{
+    assemble_rows, fan_normal_and_mean_edge, one_ring_status, Operator, Scheme, VertexStatus,
+};
 
 /// Largest tangential defect, relative to the mean one-ring edge length, for which `auto` treats a
 /// parameter-domain condition (Theorem 2.1's, or the symmetry (4.4)) as holding.
@@ -163,18 +165,8 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
 
 /// The fan's unit area-weighted normal and mean edge length.
 fn frame(mesh: &TriMesh, topology: &Topology, i: usize) -> ([f64; 3], f64) {
-    let pos = mesh.positions();
-    let ring = topology.one_ring(i);
-    let m = ring.len();
-    let p = pos[i];
-    let at = |k: usize| pos[ring[k % m] as usize];
-    let mut nn = [0.0; 3];
-    let mut len = 0.0;
-    for k in 0..m {
-        nn = add(nn, cross(sub(at(k), p), sub(at(k + 1), p)));
-        len += norm(sub(at(k), p));
-    }
-    (scale(nn, 1.0 / norm(nn)), len / m as f64)
+    let (nn, len) = fan_normal_and_mean_edge(mesh, topology, i);
+    (scale(nn, 1.0 / norm(nn)), len)
 }
 
 fn meets_theorem_2_1(mesh: &TriMesh, topology: &Topology, i: usize) -> bool {

@@ -50,7 +50,10 @@ use crate::error::Result;
 use crate::geometry::{add, cross, dot, norm, principal_from_forms, scale, sub};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::fitting::MIN_RCOND;
-use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Scheme, VertexStatus};
+use crate::operator::{
+    assemble_rows, fan_normal_and_mean_edge, one_ring_status, Operator, RowBuilder, Scheme,
+    VertexStatus,
+};
 
 /// Width of the Gaussian kernel relative to the largest sample distance.
 pub const KERNEL_WIDTH: f64 = 0.4;
@@ -266,17 +269,7 @@ fn fit_vertex(
         return Err(status);
     }
     let pos = mesh.positions();
-    let ring = topology.one_ring(i);
-    let m = ring.len();
-    let p = pos[i];
-    let at = |k: usize| pos[ring[k % m] as usize];
-    let mut nn = [0.0; 3];
-    let mut h = 0.0;
-    for k in 0..m {
-        nn = add(nn, cross(sub(at(k), p), sub(at(k + 1), p)));
-        h += norm(sub(at(k), p));
-    }
-    h /= m as f64;
+    let (nn, h) = fan_normal_and_mean_edge(mesh, topology, i);
     let l = norm(nn);
     if !(l > 0.0) || !(h > 0.0) {
         return Err(VertexStatus::Degenerate);

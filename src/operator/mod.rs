@@ -587,3 +587,26 @@ pub(crate) fn one_ring_status(
 ) -> Option<VertexStatus> {
     gradient::ring_status_with(topology, i, |f| mesh.is_degenerate(f))
 }
+
+/// Around vertex `i`: the sum of the fan's `(p_k − p_i) × (p_{k+1} − p_i)` (twice the
+/// area-weighted normal, not normalised) and the mean length of the edges at `i`.
+#[inline]
+pub(crate) fn fan_normal_and_mean_edge(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+) -> ([f64; 3], f64) {
+    use crate::geometry::{add, cross, norm, sub};
+    let pos = mesh.positions();
+    let ring = topology.one_ring(i);
+    let m = ring.len();
+    let p = pos[i];
+    let at = |k: usize| pos[ring[k % m] as usize];
+    let mut nn = [0.0; 3];
+    let mut len = 0.0;
+    for k in 0..m {
+        nn = add(nn, cross(sub(at(k), p), sub(at(k + 1), p)));
+        len += norm(sub(at(k), p));
+    }
+    (nn, len / m as f64)
+}
