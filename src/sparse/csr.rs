@@ -171,6 +171,21 @@ impl SparseMatrix {
         (offsets[r] as usize, offsets[r + 1] as usize)
     }
 
+    /// `y[r] = row(cols, vals)` with row `r`'s columns and values, for every row (`y.len() == nrows`),
+    /// in parallel blocks of rows.
+    #[inline]
+    fn rows_into<T: Send>(&self, y: &mut [T], row: impl Fn(&[u32], &[f64]) -> T + Sync) {
+        const CHUNK: usize = 2048;
+        y.par_chunks_mut(CHUNK).enumerate().for_each(|(b, ys)| {
+            let r0 = b * CHUNK;
+            for (k, yr) in ys.iter_mut().enumerate() {
+                let (s, e) = self.span(r0 + k);
+                // Slices first, so the loop carries one bounds check (the gather) per entry.
+                *yr = row(&self.structure.col_indices[s..e], &self.values[s..e]);
+            }
+        });
+    }
+
     /// The entry at `(r, c)`, zero when not stored.
     pub fn get(&self, r: usize, c: usize) -> f64 {
         let (cols, vals) = self.row(r);
@@ -191,19 +206,12 @@ impl SparseMatrix {
     pub fn apply_into(&self, x: &[f64], y: &mut [f64]) -> Result<()> {
         check_len("x", self.ncols, x.len())?;
         check_len("y", self.nrows, y.len())?;
-        const CHUNK: usize = 2048;
-        y.par_chunks_mut(CHUNK).enumerate().for_each(|(b, ys)| {
-            let r0 = b * CHUNK;
-            for (k, yr) in ys.iter_mut().enumerate() {
-                let r = r0 + k;
-                let (s, e) = self.span(r);
-                let (cols, vals) = (&self.structure.col_indices[s..e], &self.values[s..e]);
-                let mut acc = 0.0;
-                for (&c, &w) in cols.iter().zip(vals) {
-                    acc += w * x[c as usize];
-                }
-                *yr = acc;
+        self.rows_into(y, |cols, vals| {
+            let mut acc = 0.0;
+            for (&c, &w) in cols.iter().zip(vals) {
+                acc += w * x[c as usize];
             }
+            acc
         });
         Ok(())
     }
@@ -225,23 +233,15 @@ impl SparseMatrix {
     pub fn apply_vec3_into(&self, x: &[[f64; 3]], y: &mut [[f64; 3]]) -> Result<()> {
         check_len("x", self.ncols, x.len())?;
         check_len("y", self.nrows, y.len())?;
-        const CHUNK: usize = 2048;
-        y.par_chunks_mut(CHUNK).enumerate().for_each(|(b, ys)| {
-            let r0 = b * CHUNK;
-            for (k, yr) in ys.iter_mut().enumerate() {
-                let r = r0 + k;
-                let (s, e) = self.span(r);
-                // Slices first, so the loop carries one bounds check (the gather) per entry.
-                let (cols, vals) = (&self.structure.col_indices[s..e], &self.values[s..e]);
-                let mut acc = [0.0; 3];
-                for (&c, &w) in cols.iter().zip(vals) {
-                    let p = x[c as usize];
-                    acc[0] += w * p[0];
-                    acc[1] += w * p[1];
-                    acc[2] += w * p[2];
-                }
-                *yr = acc;
+        self.rows_into(y, |cols, vals| {
+            let mut acc = [0.0; 3];
+            for (&c, &w) in cols.iter().zip(vals) {
+                let p = x[c as usize];
+                acc[0] += w * p[0];
+                acc[1] += w * p[1];
+                acc[2] += w * p[2];
             }
+            acc
         });
         Ok(())
     }
