@@ -51,6 +51,12 @@ impl<'a> Tokens<'a> {
         if self.pos >= self.data.len() {
             return None;
         }
+        Some((self.take_token(), self.line))
+    }
+
+    /// The token starting at the current byte (up to the next separator or the end), moving past it.
+    #[inline]
+    fn take_token(&mut self) -> &'a [u8] {
         let start = self.pos;
         while self
             .data
@@ -59,7 +65,7 @@ impl<'a> Tokens<'a> {
         {
             self.pos += 1;
         }
-        Some((&self.data[start..self.pos], self.line))
+        &self.data[start..self.pos]
     }
 
     /// Moves to the newline that ends the current comment (not past it).
@@ -91,17 +97,7 @@ impl<'a> Tokens<'a> {
                     self.pos += 1;
                     return rest;
                 }
-                Some(_) => {
-                    let start = self.pos;
-                    while self
-                        .data
-                        .get(self.pos)
-                        .is_some_and(|&b| !self.is_separator(b))
-                    {
-                        self.pos += 1;
-                    }
-                    rest.push(&self.data[start..self.pos]);
-                }
+                Some(_) => rest.push(self.take_token()),
             }
         }
     }
