@@ -539,7 +539,8 @@ pub fn principal_curvatures(
         .collect())
 }
 
-fn invalid_curvatures(status: VertexStatus) -> PrincipalCurvatures {
+/// The curvatures of a vertex without a usable fit: all zero, with its `status`.
+pub(crate) fn invalid_curvatures(status: VertexStatus) -> PrincipalCurvatures {
     PrincipalCurvatures {
         k1: 0.0,
         k2: 0.0,

@@ -49,7 +49,7 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::geometry::{add, cross, dot, norm, principal_from_forms, scale, sub};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::fitting::MIN_RCOND;
+use crate::operator::fitting::{invalid_curvatures, PrincipalCurvatures, MIN_RCOND};
 use crate::operator::{
     assemble_rows, fan_normal_and_mean_edge, one_ring_status, Operator, RowBuilder, Scheme,
     VertexStatus,
@@ -318,15 +318,7 @@ fn derivatives(c: &Coeffs) -> (f64, f64, f64, f64, f64) {
 }
 
 /// One vertex's principal curvatures (physical units) from its fit.
-struct Principal {
-    k1: f64,
-    k2: f64,
-    d1: [f64; 3],
-    d2: [f64; 3],
-    normal: [f64; 3],
-}
-
-fn principal(fit: &VertexFit) -> Principal {
+fn principal(fit: &VertexFit) -> PrincipalCurvatures {
     let (zx, zy, zxx, zxy, zyy) = derivatives(&fit.c);
     let (g11, g12, g22) = (1.0 + zx * zx, zx * zy, 1.0 + zy * zy);
     let det = g11 * g22 - g12 * g12;
@@ -341,12 +333,13 @@ fn principal(fit: &VertexFit) -> Principal {
     );
     let (k1, k2, d1) = principal_from_forms([gi11, gi12, gi22], [b11, b12, b22], t1, t2);
     let inv_h = 1.0 / fit.h;
-    Principal {
+    PrincipalCurvatures {
         k1: k1 * inv_h,
         k2: k2 * inv_h,
         d1,
         d2: cross(normal, d1),
         normal,
+        status: status_of(fit),
     }
 }
 
@@ -392,7 +385,7 @@ pub fn principal_curvatures_with(
 ) -> Result<PrincipalCurvatureField> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
-    let per_vertex: Vec<(Principal, VertexStatus)> = (0..n)
+    let per_vertex: Vec<PrincipalCurvatures> = (0..n)
         .into_par_iter()
         .map(|i| {
             SCRATCH.with(|cell| {
@@ -406,12 +399,12 @@ pub fn principal_curvatures_with(
                             .chain(&pc.normal)
                             .all(|v| v.is_finite());
                         if finite {
-                            (pc, status_of(&fit))
+                            pc
                         } else {
-                            (zero_principal(), VertexStatus::Degenerate)
+                            invalid_curvatures(VertexStatus::Degenerate)
                         }
                     }
-                    Err(status) => (zero_principal(), status),
+                    Err(status) => invalid_curvatures(status),
                 }
             })
         })
@@ -426,7 +419,7 @@ pub fn principal_curvatures_with(
         normal: Vec::with_capacity(n),
         status: Vec::with_capacity(n),
     };
-    for (pc, status) in per_vertex {
+    for pc in per_vertex {
         out.k1.push(pc.k1);
         out.k2.push(pc.k2);
         out.mean.push(0.5 * (pc.k1 + pc.k2));
@@ -434,19 +427,9 @@ pub fn principal_curvatures_with(
         out.d1.push(pc.d1);
         out.d2.push(pc.d2);
         out.normal.push(pc.normal);
-        out.status.push(status);
+        out.status.push(pc.status);
     }
     Ok(out)
-}
-
-fn zero_principal() -> Principal {
-    Principal {
-        k1: 0.0,
-        k2: 0.0,
-        d1: [0.0; 3],
-        d2: [0.0; 3],
-        normal: [0.0; 3],
-    }
 }
 
 /// Writes the jet's Laplace–Beltrami row at vertex `i` and returns its status.
