@@ -255,107 +255,24 @@ impl Topology {
         // ordering pass rejects it.
         let parts = rayon::current_num_threads().clamp(1, 8);
         let run = faces.len().div_ceil(parts).max(1);
-        // Per part and vertex: `[count, turn]`, side by side so one cache line serves both.
-        let mut counts: Vec<Vec<[u32; 2]>> = faces
-            .par_chunks(run)
-            .map(|run| {
-                let mut count = vec![[0u32; 2]; n];
-                crate::memory::advise_huge_pages(&count);
-                for &[a, b, c] in run {
-                    for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
-                        let [c, t] = &mut count[v as usize];
-                        *c += 1;
-                        *t = t.wrapping_add(next).wrapping_sub(prev);
-                    }
-                }
-                count
-            })
-            .collect();
-        // The ring offsets, whether each fan looks open, and each part's first slot per vertex in
-        // place of its count. A vertex's corners are scattered into the first slots of its own span
-        // of `fan_faces` (the ring is at least as long), and ordering a fan reads them out before
-        // writing the span: no separate corner array to allocate and fault in.
-        let mut offsets: Vec<u32> = Vec::with_capacity(n + 1);
-        offsets.push(0u32);
-        let mut boundary = vec![false; n];
-        let mut acc = 0u32;
-        for (v, open) in boundary.iter_mut().enumerate() {
-            let mut turn = 0u32;
-            let mut slot = acc;
-            for count in &mut counts {
-                let [c, t] = &mut count[v];
-                slot += std::mem::replace(c, slot);
-                turn = turn.wrapping_add(*t);
-            }
-            *open = turn != 0;
-            acc = slot + u32::from(*open);
-            offsets.push(acc);
-        }
-        let total = acc as usize;
+        let mut counts = count_corners(faces, n, run);
+        let (mut offsets, mut boundary) = ring_offsets(&mut counts, n);
+        let total = offsets[n] as usize;
         let mut ring = vec![0u32; total];
         crate::memory::advise_huge_pages(&ring);
         let mut fan_faces: Vec<u32> = vec![0u32; total];
         crate::memory::advise_huge_pages(&fan_faces);
-        {
-            // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and
-            // `fan_faces` is borrowed uniquely for the lifetime of the view. The parts write
-            // disjoint slots.
-            let slots: &[AtomicU32] =
-                unsafe { &*(fan_faces.as_mut_slice() as *mut [u32] as *const [AtomicU32]) };
-            faces
-                .par_chunks(run)
-                .zip(counts.par_iter_mut())
-                .enumerate()
-                .for_each(|(p, (run_faces, fill))| {
-                    let first_face = p * run;
-                    for (f, tri) in run_faces.iter().enumerate() {
-                        for (l, &v) in tri.iter().enumerate() {
-                            let slot = &mut fill[v as usize][0];
-                            slots[*slot as usize]
-                                .store((3 * (first_face + f) + l) as u32, Ordering::Relaxed);
-                            *slot += 1;
-                        }
-                    }
-                });
-        }
+        scatter_corners(faces, run, &mut counts, &mut fan_faces);
         drop(counts);
 
-        const BLOCK: usize = 4096;
-        let blocks: Vec<_> = row_blocks(n, BLOCK).collect();
-        let pieces = carve_by_offsets(&mut ring, &offsets, &blocks)
-            .into_iter()
-            .zip(carve_by_offsets(&mut fan_faces, &offsets, &blocks))
-            .zip(carve(&mut boundary, blocks.iter().map(|&(lo, hi)| hi - lo)));
-        // Per block: the first error (strict), or the vertices that need the slow path.
-        let outcomes: Vec<BlockOutcome> = blocks
-            .into_par_iter()
-            .zip(pieces.collect::<Vec<_>>())
-            .map(|((lo, hi), ((r, f), bd))| {
-                let base = offsets[lo] as usize;
-                let mut heap = Vec::new();
-                let mut slow = Vec::new();
-                for v in lo..hi {
-                    let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
-                    let corners = span.len() - usize::from(bd[v - lo]);
-                    let mut stack = [0u32; LANES];
-                    let cids: &[u32] = if corners <= LANES {
-                        stack[..corners].copy_from_slice(&f[span.start..][..corners]);
-                        &stack[..corners]
-                    } else {
-                        heap.clear();
-                        heap.extend_from_slice(&f[span.start..][..corners]);
-                        &heap
-                    };
-                    let out = (&mut r[span.clone()], &mut f[span]);
-                    match order_fan(v, cids, faces, out) {
-                        Ok(is_boundary) => bd[v - lo] = is_boundary,
-                        Err(e) if strict => return (Some((v, e)), slow),
-                        Err(_) => slow.push(v as u32),
-                    }
-                }
-                (None, slow)
-            })
-            .collect();
+        let outcomes = order_fans(
+            faces,
+            &offsets,
+            &mut ring,
+            &mut fan_faces,
+            &mut boundary,
+            strict,
+        );
         if let Some((_, e)) = outcomes
             .iter()
             .filter_map(|(e, _)| e.clone())
@@ -800,12 +717,194 @@ struct SlowVertex {
     defects: Vec<Defect>,
 }
 
+/// Orders every vertex's fan into its span of `ring`/`fan_faces` (its corners scattered there
+/// first), in parallel blocks of vertices: per block, the first error (strict), or the vertices
+/// that need the slow path.
+fn order_fans(
+    faces: &[[u32; 3]],
+    offsets: &[u32],
+    ring: &mut [u32],
+    fan_faces: &mut [u32],
+    boundary: &mut [bool],
+    strict: bool,
+) -> Vec<BlockOutcome> {
+    let n = boundary.len();
+    const BLOCK: usize = 4096;
+    let blocks: Vec<_> = row_blocks(n, BLOCK).collect();
+    let pieces = carve_by_offsets(ring, offsets, &blocks)
+        .into_iter()
+        .zip(carve_by_offsets(fan_faces, offsets, &blocks))
+        .zip(carve(boundary, blocks.iter().map(|&(lo, hi)| hi - lo)));
+    // Per block: the first error (strict), or the vertices that need the slow path.
+    blocks
+        .into_par_iter()
+        .zip(pieces.collect::<Vec<_>>())
+        .map(|((lo, hi), ((r, f), bd))| {
+            let base = offsets[lo] as usize;
+            let mut heap = Vec::new();
+            let mut slow = Vec::new();
+            for v in lo..hi {
+                let span = offsets[v] as usize - base..offsets[v + 1] as usize - base;
+                let corners = span.len() - usize::from(bd[v - lo]);
+                let mut stack = [0u32; LANES];
+                let cids: &[u32] = if corners <= LANES {
+                    stack[..corners].copy_from_slice(&f[span.start..][..corners]);
+                    &stack[..corners]
+                } else {
+                    heap.clear();
+                    heap.extend_from_slice(&f[span.start..][..corners]);
+                    &heap
+                };
+                let out = (&mut r[span.clone()], &mut f[span]);
+                match order_fan(v, cids, faces, out) {
+                    Ok(is_boundary) => bd[v - lo] = is_boundary,
+                    Err(e) if strict => return (Some((v, e)), slow),
+                    Err(_) => slow.push(v as u32),
+                }
+            }
+            (None, slow)
+        })
+        .collect()
+}
+
+/// Per part of `run` faces and per vertex: `[count, turn]`, the vertex's corners in the part and
+/// their `next − prev` summed (see [`Topology::build`]).
+fn count_corners(faces: &[[u32; 3]], n: usize, run: usize) -> Vec<Vec<[u32; 2]>> {
+    // Per part and vertex: `[count, turn]`, side by side so one cache line serves both.
+    faces
+        .par_chunks(run)
+        .map(|run| {
+            let mut count = vec![[0u32; 2]; n];
+            crate::memory::advise_huge_pages(&count);
+            for &[a, b, c] in run {
+                for (v, next, prev) in [(a, b, c), (b, c, a), (c, a, b)] {
+                    let [c, t] = &mut count[v as usize];
+                    *c += 1;
+                    *t = t.wrapping_add(next).wrapping_sub(prev);
+                }
+            }
+            count
+        })
+        .collect()
+}
+
+/// The ring offsets and whether each fan looks open, from the parts' counts; each part's count
+/// is replaced by its first slot per vertex.
+fn ring_offsets(counts: &mut [Vec<[u32; 2]>], n: usize) -> (Vec<u32>, Vec<bool>) {
+    // A vertex's corners are scattered into the first slots of its own span of `fan_faces` (the ring is at least as long), and ordering a fan reads them out before
+    // writing the span: no separate corner array to allocate and fault in.
+    let mut offsets: Vec<u32> = Vec::with_capacity(n + 1);
+    offsets.push(0u32);
+    let mut boundary = vec![false; n];
+    let mut acc = 0u32;
+    for (v, open) in boundary.iter_mut().enumerate() {
+        let mut turn = 0u32;
+        let mut slot = acc;
+        for count in counts.iter_mut() {
+            let [c, t] = &mut count[v];
+            slot += std::mem::replace(c, slot);
+            turn = turn.wrapping_add(*t);
+        }
+        *open = turn != 0;
+        acc = slot + u32::from(*open);
+        offsets.push(acc);
+    }
+    (offsets, boundary)
+}
+
+/// Writes each corner id `3f + l` into its vertex's next slot of `fan_faces`, advancing the
+/// parts' slots in `counts`.
+fn scatter_corners(
+    faces: &[[u32; 3]],
+    run: usize,
+    counts: &mut [Vec<[u32; 2]>],
+    fan_faces: &mut [u32],
+) {
+    // SAFETY: `AtomicU32` has the size, alignment and bit validity of `u32`, and
+    // `fan_faces` is borrowed uniquely for the lifetime of the view. The parts write
+    // disjoint slots.
+    let slots: &[AtomicU32] = unsafe { &*(fan_faces as *mut [u32] as *const [AtomicU32]) };
+    faces
+        .par_chunks(run)
+        .zip(counts.par_iter_mut())
+        .enumerate()
+        .for_each(|(p, (run_faces, fill))| {
+            let first_face = p * run;
+            for (f, tri) in run_faces.iter().enumerate() {
+                for (l, &v) in tri.iter().enumerate() {
+                    let slot = &mut fill[v as usize][0];
+                    slots[*slot as usize]
+                        .store((3 * (first_face + f) + l) as u32, Ordering::Relaxed);
+                    *slot += 1;
+                }
+            }
+        });
+}
+
 /// The slow path at vertex `v` with corners `cs` (`[next, prev, face]`, in face order): drops
 /// exact duplicates, links each corner to the next across consistent edges only, and orders the
 /// fans. Edges are reported from their lower end, faces from their lowest vertex, so each defect is
 /// listed once.
 fn analyse_vertex(v: u32, cs: &[[u32; 3]]) -> SlowVertex {
     let mut defects = Vec::new();
+    let kept = distinct_corners(v, cs, &mut defects);
+    let (neighbours, bad_edges, on_boundary) = classify_edges(v, &kept, &mut defects);
+    let mut fans = corner_fans(&kept);
+    if bad_edges == 0 && fans.len() == 1 {
+        // Manifold once the duplicates are gone: the usual layout.
+        let fan = fans.pop().expect("one fan");
+        let mut faces = fan.faces;
+        if !fan.closed {
+            faces.push(NO_VERTEX);
+        }
+        return SlowVertex {
+            boundary: !fan.closed,
+            ring: fan.ring,
+            faces,
+            fans: None,
+            on_boundary: false,
+            defects,
+        };
+    }
+    if kept.is_empty() {
+        return SlowVertex {
+            ring: Vec::new(),
+            faces: Vec::new(),
+            boundary: true,
+            fans: None,
+            on_boundary: false,
+            defects,
+        };
+    }
+    defects.insert(
+        0,
+        Defect::NonManifoldVertex {
+            vertex: v as usize,
+            fans: fans.len(),
+        },
+    );
+    // Distinct neighbours in fan order, with no faces: operators that walk fans see none here.
+    let mut ring = Vec::with_capacity(neighbours.len());
+    for fan in &fans {
+        for &j in &fan.ring {
+            if !ring.contains(&j) {
+                ring.push(j);
+            }
+        }
+    }
+    SlowVertex {
+        faces: vec![NO_VERTEX; ring.len()],
+        ring,
+        boundary: true,
+        fans: Some(fans),
+        on_boundary,
+        defects,
+    }
+}
+
+/// The corners `cs` of vertex `v` without exact duplicates, reporting duplicate and opposite
+/// faces (from the face's lowest vertex).
+fn distinct_corners(v: u32, cs: &[[u32; 3]], defects: &mut Vec<Defect>) -> Vec<[u32; 3]> {
     let lowest = |c: &[u32; 3]| v < c[0] && v < c[1];
     let mut kept: Vec<[u32; 3]> = Vec::with_capacity(cs.len());
     for c in cs {
@@ -828,19 +927,26 @@ fn analyse_vertex(v: u32, cs: &[[u32; 3]]) -> SlowVertex {
         }
         kept.push(*c);
     }
-    // Uses of each neighbour as `next` and as `prev`: an edge is consistent when it has one of each.
-    let uses = |x: u32| {
-        let as_next = kept.iter().filter(|d| d[0] == x).count();
-        let as_prev = kept.iter().filter(|d| d[1] == x).count();
-        (as_next, as_prev)
-    };
-    let consistent = |x: u32| uses(x) == (1, 1);
+    kept
+}
+
+/// Uses of neighbour `x` as `next` and as `prev` among the corners `kept`: the edge to `x` is
+/// consistent when it has one of each.
+fn corner_uses(kept: &[[u32; 3]], x: u32) -> (usize, usize) {
+    let as_next = kept.iter().filter(|d| d[0] == x).count();
+    let as_prev = kept.iter().filter(|d| d[1] == x).count();
+    (as_next, as_prev)
+}
+
+/// The distinct neighbours of `v` (sorted), how many of its edges are non-manifold or inconsistent
+/// (each reported from its lower end), and whether one of its edges is a boundary edge.
+fn classify_edges(v: u32, kept: &[[u32; 3]], defects: &mut Vec<Defect>) -> (Vec<u32>, usize, bool) {
     let mut neighbours: Vec<u32> = kept.iter().flat_map(|c| [c[0], c[1]]).collect();
     neighbours.sort_unstable();
     neighbours.dedup();
     let (mut bad_edges, mut on_boundary) = (0usize, false);
     for &x in &neighbours {
-        let (a, b) = uses(x);
+        let (a, b) = corner_uses(kept, x);
         if a + b == 1 {
             on_boundary = true;
         } else if a + b >= 3 {
@@ -868,12 +974,18 @@ fn analyse_vertex(v: u32, cs: &[[u32; 3]]) -> SlowVertex {
             }
         }
     }
+    (neighbours, bad_edges, on_boundary)
+}
+
+/// The corners `kept` linked into fans across consistent edges: first the open fans (from the
+/// corners nothing precedes), then the closed ones.
+fn corner_fans(kept: &[[u32; 3]]) -> Vec<Fan> {
     // Corner k = face (v, next, prev) is followed by the corner whose `next` is its `prev`.
     let m = kept.len();
     let succ: Vec<Option<usize>> = (0..m)
         .map(|k| {
             let x = kept[k][1];
-            if consistent(x) {
+            if corner_uses(kept, x) == (1, 1) {
                 kept.iter().position(|d| d[0] == x)
             } else {
                 None
@@ -921,61 +1033,14 @@ fn analyse_vertex(v: u32, cs: &[[u32; 3]]) -> SlowVertex {
             fans.push(walk(start, &mut seen));
         }
     }
-    if bad_edges == 0 && fans.len() == 1 {
-        // Manifold once the duplicates are gone: the usual layout.
-        let fan = fans.pop().expect("one fan");
-        let mut faces = fan.faces;
-        if !fan.closed {
-            faces.push(NO_VERTEX);
-        }
-        return SlowVertex {
-            boundary: !fan.closed,
-            ring: fan.ring,
-            faces,
-            fans: None,
-            on_boundary: false,
-            defects,
-        };
-    }
-    if m == 0 {
-        return SlowVertex {
-            ring: Vec::new(),
-            faces: Vec::new(),
-            boundary: true,
-            fans: None,
-            on_boundary: false,
-            defects,
-        };
-    }
-    defects.insert(
-        0,
-        Defect::NonManifoldVertex {
-            vertex: v as usize,
-            fans: fans.len(),
-        },
-    );
-    // Distinct neighbours in fan order, with no faces: operators that walk fans see none here.
-    let mut ring = Vec::with_capacity(neighbours.len());
-    for fan in &fans {
-        for &j in &fan.ring {
-            if !ring.contains(&j) {
-                ring.push(j);
-            }
-        }
-    }
-    SlowVertex {
-        faces: vec![NO_VERTEX; ring.len()],
-        ring,
-        boundary: true,
-        fans: Some(fans),
-        on_boundary,
-        defects,
-    }
+    fans
 }
 
 /// Orders the corners `cids` (ids `3f + l`) around `v` into a fan written to `(ring, fan_faces)`
 /// (exactly the ring's length; [`NO_VERTEX`] as the face after an open fan's last neighbour),
 /// checking manifoldness; returns whether the fan is open.
+// Kept whole: the hot per-vertex step of `Topology::new`, whose stack lanes and heap fallbacks
+// are borrowed across all its passes.
 fn order_fan(
     v: usize,
     cids: &[u32],
