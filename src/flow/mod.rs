@@ -308,6 +308,8 @@ pub fn implicit_time_step(mesh: &TriMesh, topology: &Topology, flow: Flow) -> f6
 
 /// [`evolve`] with vertices where `H` is prescribed as 0 (`h_zero`, fourth-order flows): the G⁰
 /// condition of fairing.
+// Kept whole: each step's guards roll the mesh back to `last_good` and update the one running
+// state, report and solver.
 pub(crate) fn evolve_with(
     mesh: &mut TriMesh,
     topology: &Topology,
@@ -316,45 +318,7 @@ pub(crate) fn evolve_with(
     h_zero: Option<&[bool]>,
     progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<FlowReport> {
-    crate::operator::check_topology(mesh, topology)?;
-    if !(options.dt > 0.0 && options.dt.is_finite()) {
-        return Err(Error::InvalidOption {
-            name: "dt",
-            message: format!("must be positive and finite, got {}", options.dt),
-        });
-    }
-    if let StepControl::StabilityFraction(f) = options.step_control {
-        if !(f > 0.0 && f <= 1.0) {
-            return Err(Error::InvalidOption {
-                name: "step_control",
-                message: format!("the fraction of the stability bound must be in (0, 1], got {f}"),
-            });
-        }
-    }
-    if options.flow == Flow::Willmore && !is_area_normalized(options.scheme) {
-        return Err(Error::InvalidOption {
-            name: "scheme",
-            message: format!(
-                "willmore flow needs a Δ scaled like the Laplace–Beltrami operator (rows divided by \
-                 a vertex area), so that H and H² − K are curvatures; the rows of {} are not \
-                 (its H has the wrong unit and the flow blows up at once): use meyer, desbrun, \
-                 mayer, fitting or auto",
-                options.scheme
-            ),
-        });
-    }
-    let n = mesh.vertex_count();
-    for (what, mask) in [("fixed", fixed), ("h_zero", h_zero)] {
-        if let Some(m) = mask {
-            if m.len() != n {
-                return Err(Error::LengthMismatch {
-                    what,
-                    expected: n,
-                    found: m.len(),
-                });
-            }
-        }
-    }
+    check_inputs(mesh, topology, options, fixed, h_zero)?;
     let held = constraint_mask(topology, options.constraint, fixed);
     let diagonal = {
         let (lo, hi) = mesh.bounding_box();
@@ -474,6 +438,57 @@ pub(crate) fn evolve_with(
         }
     }
     Ok(report)
+}
+
+/// The errors [`evolve_with`] gives before it moves anything: a foreign topology, an unusable
+/// option, or a mask of the wrong length.
+fn check_inputs(
+    mesh: &TriMesh,
+    topology: &Topology,
+    options: &FlowOptions,
+    fixed: Option<&[bool]>,
+    h_zero: Option<&[bool]>,
+) -> Result<()> {
+    crate::operator::check_topology(mesh, topology)?;
+    if !(options.dt > 0.0 && options.dt.is_finite()) {
+        return Err(Error::InvalidOption {
+            name: "dt",
+            message: format!("must be positive and finite, got {}", options.dt),
+        });
+    }
+    if let StepControl::StabilityFraction(f) = options.step_control {
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(Error::InvalidOption {
+                name: "step_control",
+                message: format!("the fraction of the stability bound must be in (0, 1], got {f}"),
+            });
+        }
+    }
+    if options.flow == Flow::Willmore && !is_area_normalized(options.scheme) {
+        return Err(Error::InvalidOption {
+            name: "scheme",
+            message: format!(
+                "willmore flow needs a Δ scaled like the Laplace–Beltrami operator (rows divided by \
+                 a vertex area), so that H and H² − K are curvatures; the rows of {} are not \
+                 (its H has the wrong unit and the flow blows up at once): use meyer, desbrun, \
+                 mayer, fitting or auto",
+                options.scheme
+            ),
+        });
+    }
+    let n = mesh.vertex_count();
+    for (what, mask) in [("fixed", fixed), ("h_zero", h_zero)] {
+        if let Some(m) = mask {
+            if m.len() != n {
+                return Err(Error::LengthMismatch {
+                    what,
+                    expected: n,
+                    found: m.len(),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Whether the scheme's rows are divided by a vertex area, so that `Lx ≈ −2H n` in units of

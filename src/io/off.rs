@@ -61,20 +61,21 @@ fn header(word: &[u8]) -> std::result::Result<Homogeneous, String> {
 /// Whether vertices carry a fourth, homogeneous coordinate (`4OFF`).
 struct Homogeneous(bool);
 
-pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
-    let mut tokens = text::Tokens::with_comments(bytes, 1, b'#');
-    let end = |tokens: &text::Tokens, what: &str| {
-        at_line(
-            FORMAT,
-            tokens.line(),
-            format!("the file ends before {what}"),
-        )
-    };
+/// The error for data that ends before `what`.
+fn ends_before(tokens: &text::Tokens, what: &str) -> crate::Error {
+    at_line(
+        FORMAT,
+        tokens.line(),
+        format!("the file ends before {what}"),
+    )
+}
 
+/// The header keyword and the counts `[vertices, faces, edges]` after it (on its line or the next).
+fn header_and_counts(tokens: &mut text::Tokens) -> Result<(Homogeneous, [usize; 3])> {
     let (keyword, n) = tokens
         .next_token()
-        .ok_or_else(|| end(&tokens, "the OFF header"))?;
-    let Homogeneous(homogeneous) = header(keyword).map_err(|m| at_line(FORMAT, n, m))?;
+        .ok_or_else(|| ends_before(tokens, "the OFF header"))?;
+    let homogeneous = header(keyword).map_err(|m| at_line(FORMAT, n, m))?;
     let mut counts_words = tokens.rest_of_line();
     let mut counts_line = n;
     if counts_words.first() == Some(&&b"BINARY"[..]) {
@@ -83,7 +84,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
     if counts_words.is_empty() {
         let (first, n) = tokens
             .next_token()
-            .ok_or_else(|| end(&tokens, "the element counts"))?;
+            .ok_or_else(|| ends_before(tokens, "the element counts"))?;
         counts_words = vec![first];
         counts_words.extend(tokens.rest_of_line());
         counts_line = n;
@@ -107,6 +108,12 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
                 )
             })?;
     }
+    Ok((homogeneous, counts))
+}
+
+pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
+    let mut tokens = text::Tokens::with_comments(bytes, 1, b'#');
+    let (Homogeneous(homogeneous), counts) = header_and_counts(&mut tokens)?;
     let [vertex_count, face_count, _edges] = counts;
 
     // A vertex takes at least six bytes ("0 0 0\n"), a face at least eight.
@@ -117,7 +124,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
         for x in &mut p[..dimension] {
             let (word, n) = tokens
                 .next_token()
-                .ok_or_else(|| end(&tokens, &format!("the end of vertex {v}")))?;
+                .ok_or_else(|| ends_before(&tokens, &format!("the end of vertex {v}")))?;
             *x = text::parse_f64(word).ok_or_else(|| {
                 at_line(
                     FORMAT,
@@ -138,7 +145,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
     for f in 0..face_count {
         let (word, n) = tokens
             .next_token()
-            .ok_or_else(|| end(&tokens, &format!("face {f}")))?;
+            .ok_or_else(|| ends_before(&tokens, &format!("face {f}")))?;
         let corners = text::parse_i64(word)
             .and_then(|c| usize::try_from(c).ok())
             .ok_or_else(|| {
@@ -158,7 +165,7 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<TriMesh> {
         polygon.clear();
         for c in 0..corners {
             let (word, n) = tokens.next_token().ok_or_else(|| {
-                end(
+                ends_before(
                     &tokens,
                     &format!("the end of face {f} ({corners} corners announced, {c} given)"),
                 )

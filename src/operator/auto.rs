@@ -75,27 +75,7 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         .collect();
     let choice: Vec<Choice> = (0..n)
         .into_par_iter()
-        .map(|i| {
-            match one_ring_status(mesh, topology, i) {
-                // No theorem holds at a non-manifold vertex; Δ⁴'s natural row is the one row there.
-                Some(VertexStatus::NonManifold) => return Choice::Meyer,
-                Some(s) => return Choice::None(s),
-                None => {}
-            }
-            let ring = topology.one_ring(i);
-            if meets_theorem_2_1(mesh, topology, i) {
-                Choice::Meyer
-            } else if symmetric[i]
-                && ring.iter().all(|&j| symmetric[j as usize])
-                && !support_too_large(topology, i)
-            {
-                Choice::Averaged
-            } else if ring.len() >= 5 || support_too_large(topology, i) {
-                Choice::Fitting
-            } else {
-                Choice::Fitting2
-            }
-        })
+        .map(|i| choose(mesh, topology, &symmetric, i))
         .collect();
     let meyer_op = if choice.contains(&Choice::Meyer) {
         Some(meyer(mesh, topology)?)
@@ -161,6 +141,29 @@ pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         },
     })?;
     Ok(Operator::new(Scheme::Auto, matrix, status))
+}
+
+/// The scheme `auto` uses at vertex `i` (`symmetric`: where the one-ring has the symmetry (4.4)).
+fn choose(mesh: &TriMesh, topology: &Topology, symmetric: &[bool], i: usize) -> Choice {
+    match one_ring_status(mesh, topology, i) {
+        // No theorem holds at a non-manifold vertex; Δ⁴'s natural row is the one row there.
+        Some(VertexStatus::NonManifold) => return Choice::Meyer,
+        Some(s) => return Choice::None(s),
+        None => {}
+    }
+    let ring = topology.one_ring(i);
+    if meets_theorem_2_1(mesh, topology, i) {
+        Choice::Meyer
+    } else if symmetric[i]
+        && ring.iter().all(|&j| symmetric[j as usize])
+        && !support_too_large(topology, i)
+    {
+        Choice::Averaged
+    } else if ring.len() >= 5 || support_too_large(topology, i) {
+        Choice::Fitting
+    } else {
+        Choice::Fitting2
+    }
 }
 
 /// The fan's unit area-weighted normal and mean edge length.

@@ -62,28 +62,12 @@ fn tangent_basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (x, y)
 }
 
-/// The intrinsic tufted cover of `mesh`, with mollified lengths.
-pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTriangulation {
-    let faces = mesh.faces();
-    let pos = mesh.positions();
-    let mut face_len = face_lengths(mesh);
-    mollify(&mut face_len, faces, mollify_factor);
-    let nf = faces.len();
-    let mut tail = vec![0u32; 6 * nf];
-    let mut length = vec![0.0; 6 * nf];
-    for (f, t) in faces.iter().enumerate() {
-        for k in 0..3 {
-            let l = face_len[3 * f + k];
-            let (front, back) = (cover_halfedge(f, k, false), cover_halfedge(f, k, true));
-            tail[front] = t[k];
-            tail[back] = t[(k + 1) % 3];
-            length[front] = l;
-            length[back] = l;
-        }
-    }
+/// The original half-edges grouped by unordered vertex pair: `keys` (pair, half-edge) sorted, and
+/// per group `(first half-edge, start, end)` in `keys`.
+fn edge_groups(faces: &[[u32; 3]]) -> (Vec<(u64, u32)>, Vec<(u32, u32, u32)>) {
     // Group the original half-edges by unordered vertex pair; within a group they are in order of
     // appearance.
-    let mut keys: Vec<(u64, u32)> = (0..3 * nf)
+    let mut keys: Vec<(u64, u32)> = (0..3 * faces.len())
         .into_par_iter()
         .map(|h| {
             let t = faces[h / 3];
@@ -104,6 +88,29 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
         i = j;
     }
     groups.par_sort_unstable();
+    (keys, groups)
+}
+
+/// The intrinsic tufted cover of `mesh`, with mollified lengths.
+pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTriangulation {
+    let faces = mesh.faces();
+    let pos = mesh.positions();
+    let mut face_len = face_lengths(mesh);
+    mollify(&mut face_len, faces, mollify_factor);
+    let nf = faces.len();
+    let mut tail = vec![0u32; 6 * nf];
+    let mut length = vec![0.0; 6 * nf];
+    for (f, t) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let l = face_len[3 * f + k];
+            let (front, back) = (cover_halfedge(f, k, false), cover_halfedge(f, k, true));
+            tail[front] = t[k];
+            tail[back] = t[(k + 1) % 3];
+            length[front] = l;
+            length[back] = l;
+        }
+    }
+    let (keys, groups) = edge_groups(faces);
     let front = |h: usize| cover_halfedge(h / 3, h % 3, false);
     let back = |h: usize| cover_halfedge(h / 3, h % 3, true);
     let mut twin = vec![0u32; 6 * nf];

@@ -476,6 +476,8 @@ fn gather_neighbours(
 /// [`super::divergence_row`] on the block's gradients: row `i` (in the block) merged into the first
 /// `merge.acc_len` of `merge.acc_cols`/`merge.acc_vals`, distinct columns in no order; empty unless
 /// the row is valid (a non-finite row is [`VertexStatus::Degenerate`]).
+// Kept whole: the inner loop of fused Δᴬ/Δᴸ assembly, run once per vertex over one set of borrowed
+// block buffers.
 fn merged_row(
     mesh: &TriMesh,
     topology: &Topology,
