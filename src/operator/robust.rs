@@ -62,12 +62,17 @@ fn tangent_basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (x, y)
 }
 
-/// The original half-edges grouped by unordered vertex pair: `keys` (pair, half-edge) sorted, and
-/// per group `(first half-edge, start, end)` in `keys`.
-fn edge_groups(faces: &[[u32; 3]]) -> (Vec<(u64, u32)>, Vec<(u32, u32, u32)>) {
+/// An original half-edge keyed by its unordered vertex pair: `(pair, half-edge)`.
+type PairKey = (u64, u32);
+
+/// A group of half-edges on one vertex pair: `(first half-edge, start, end)` in the sorted keys.
+type EdgeGroup = (u32, u32, u32);
+
+/// The original half-edges grouped by unordered vertex pair: the keys sorted, and the groups.
+fn edge_groups(faces: &[[u32; 3]]) -> (Vec<PairKey>, Vec<EdgeGroup>) {
     // Group the original half-edges by unordered vertex pair; within a group they are in order of
     // appearance.
-    let mut keys: Vec<(u64, u32)> = (0..3 * faces.len())
+    let mut keys: Vec<PairKey> = (0..3 * faces.len())
         .into_par_iter()
         .map(|h| {
             let t = faces[h / 3];
@@ -77,7 +82,7 @@ fn edge_groups(faces: &[[u32; 3]]) -> (Vec<(u64, u32)>, Vec<(u32, u32, u32)>) {
         .collect();
     keys.par_sort_unstable();
     // Groups numbered as geometry-central numbers edges: by first appearance.
-    let mut groups: Vec<(u32, u32, u32)> = Vec::new(); // (first half-edge, start, end) in keys
+    let mut groups: Vec<EdgeGroup> = Vec::new();
     let mut i = 0;
     while i < keys.len() {
         let mut j = i + 1;
