@@ -62,6 +62,40 @@ fn tangent_basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (x, y)
 }
 
+/// An original half-edge keyed by its unordered vertex pair: `(pair, half-edge)`.
+type PairKey = (u64, u32);
+
+/// A group of half-edges on one vertex pair: `(first half-edge, start, end)` in the sorted keys.
+type EdgeGroup = (u32, u32, u32);
+
+/// The original half-edges grouped by unordered vertex pair: the keys sorted, and the groups.
+fn edge_groups(faces: &[[u32; 3]]) -> (Vec<PairKey>, Vec<EdgeGroup>) {
+    // Group the original half-edges by unordered vertex pair; within a group they are in order of
+    // appearance.
+    let mut keys: Vec<PairKey> = (0..3 * faces.len())
+        .into_par_iter()
+        .map(|h| {
+            let t = faces[h / 3];
+            let (a, b) = (t[h % 3], t[(h % 3 + 1) % 3]);
+            ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), h as u32)
+        })
+        .collect();
+    keys.par_sort_unstable();
+    // Groups numbered as geometry-central numbers edges: by first appearance.
+    let mut groups: Vec<EdgeGroup> = Vec::new();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
+        }
+        groups.push((keys[i].1, i as u32, j as u32));
+        i = j;
+    }
+    groups.par_sort_unstable();
+    (keys, groups)
+}
+
 /// The intrinsic tufted cover of `mesh`, with mollified lengths.
 pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTriangulation {
     let faces = mesh.faces();
@@ -81,29 +115,7 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
             length[back] = l;
         }
     }
-    // Group the original half-edges by unordered vertex pair; within a group they are in order of
-    // appearance.
-    let mut keys: Vec<(u64, u32)> = (0..3 * nf)
-        .into_par_iter()
-        .map(|h| {
-            let t = faces[h / 3];
-            let (a, b) = (t[h % 3], t[(h % 3 + 1) % 3]);
-            ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), h as u32)
-        })
-        .collect();
-    keys.par_sort_unstable();
-    // Groups numbered as geometry-central numbers edges: by first appearance.
-    let mut groups: Vec<(u32, u32, u32)> = Vec::new(); // (first half-edge, start, end) in keys
-    let mut i = 0;
-    while i < keys.len() {
-        let mut j = i + 1;
-        while j < keys.len() && keys[j].0 == keys[i].0 {
-            j += 1;
-        }
-        groups.push((keys[i].1, i as u32, j as u32));
-        i = j;
-    }
-    groups.par_sort_unstable();
+    let (keys, groups) = edge_groups(faces);
     let front = |h: usize| cover_halfedge(h / 3, h % 3, false);
     let back = |h: usize| cover_halfedge(h / 3, h % 3, true);
     let mut twin = vec![0u32; 6 * nf];
