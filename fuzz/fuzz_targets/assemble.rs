@@ -5,6 +5,7 @@
 #![no_main]
 
 use arbitrary::Arbitrary;
+use beltrami::operator::{assemble_with_pattern, TwoRingPattern};
 use beltrami::{assemble, curvature, Scheme, Topology};
 use beltrami_fuzz::{check_operator, SmallMesh};
 use libfuzzer_sys::fuzz_target;
@@ -48,25 +49,27 @@ fuzz_target!(|input: Input| {
                 }
             }
         }
-        // Twice on one topology: Δᴬ and Δᴸ switch to the cached two-ring pattern the second time.
-        if matches!(scheme, Scheme::AveragedGradient | Scheme::LoopGradient) {
-            let again = assemble(&mesh, &topology, scheme).expect("second assembly");
-            assert_eq!(again.status(), op.status(), "{scheme}: statuses on reuse");
+        // Δᴬ and Δᴸ again on a held two-ring pattern: the same rows as the merged assembly.
+        if scheme.has_two_ring_pattern() {
+            let pattern = TwoRingPattern::new(&topology);
+            let again = assemble_with_pattern(&mesh, &topology, scheme, &pattern)
+                .unwrap_or_else(|e| panic!("{scheme}: assembly on a pattern failed: {e}"));
+            assert_eq!(again.status(), op.status(), "{scheme}: statuses on a pattern");
             let (a, b) = (again.matrix(), op.matrix());
             assert_eq!(
                 a.row_offsets(),
                 b.row_offsets(),
-                "{scheme}: pattern on reuse"
+                "{scheme}: pattern assembly"
             );
             assert_eq!(
                 a.col_indices(),
                 b.col_indices(),
-                "{scheme}: pattern on reuse"
+                "{scheme}: pattern assembly"
             );
             for (x, y) in a.values().iter().zip(b.values()) {
                 assert!(
                     (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
-                    "{scheme}: values on reuse {x:e} vs {y:e}"
+                    "{scheme}: values on a pattern {x:e} vs {y:e}"
                 );
             }
         }
