@@ -1412,13 +1412,7 @@ fn csr_by(call: CsrCall, op: &COp) -> CsrArrays {
 
 fn assert_csr_eq(got: &CsrArrays, m: &beltrami::operator::SparseMatrix, what: &str) {
     assert_eq!((got.0, got.1), (m.nrows(), m.ncols()), "{what}: shape");
-    assert!(
-        got.2
-            .iter()
-            .map(|&r| r as usize)
-            .eq(m.row_offsets().iter().copied()),
-        "{what}: row offsets"
-    );
+    assert_eq!(got.2, m.row_offsets(), "{what}: row offsets");
     assert_eq!(got.3, m.col_indices(), "{what}: columns");
     assert_eq!(got.4, m.values(), "{what}: values");
 }
