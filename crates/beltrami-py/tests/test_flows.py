@@ -1,9 +1,7 @@
 """Flows, fairing and hole filling against the same computations written with libigl's matrices
 and scipy's solvers, and the progress and cancellation contract."""
 
-import os
 import signal
-import threading
 
 import igl
 import numpy as np
@@ -143,16 +141,20 @@ def test_a_raising_callback_cancels_with_its_own_exception(call):
     assert np.array_equal(V, before[0]) and np.array_equal(F, before[1])
 
 
-def test_ctrl_c_cancels_a_long_flow_and_leaves_the_input():
+def test_ctrl_c_cancels_a_flow_and_leaves_the_input():
     V, F = icosphere(3)
     before = V.copy()
-    timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            beltrami.smooth(V, F, steps=10**7, dt=1e-9)
-    finally:
-        timer.cancel()
+    steps_seen = []
+
+    def progress(step, total):
+        steps_seen.append(step)
+        if step == 3:
+            # What Ctrl-C does, at a known step: the interrupt arrives while the flow runs.
+            signal.raise_signal(signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        beltrami.smooth(V, F, steps=50, dt=1e-9, progress=progress)
+    assert steps_seen[-1] == 3, "the flow stops at the step the interrupt came in"
     assert np.array_equal(V, before)
 
 
