@@ -20,7 +20,7 @@ fn run(path: Option<&str>) -> Result<(), Box<dyn std::error::Error>> {
     let topology = Topology::new(&mesh)?;
     // κ₁ ≥ κ₂ and H = (κ₁+κ₂)/2 from the osculating jet; K as the angle defect over the mixed area.
     let jet = jet::principal_curvatures(&mesh, &topology)?;
-    let (gaussian, gaussian_valid) = curvature::gaussian_curvature(&mesh, &topology);
+    let (gaussian, gaussian_valid) = curvature::gaussian_curvature(&mesh, &topology)?;
     let n = mesh.vertex_count();
     let valid: Vec<usize> = (0..n)
         .filter(|&i| jet.status[i].is_valid() && gaussian_valid[i])

@@ -418,7 +418,7 @@ struct Estimate {
 fn from_operator(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Estimate {
     let op = assemble(mesh, topology, scheme).expect("assemble");
     let h = curvature::mean_curvature(mesh, topology, &op).expect("H");
-    let (k, k_valid) = curvature::gaussian_curvature(mesh, topology);
+    let (k, k_valid) = curvature::gaussian_curvature(mesh, topology).expect("K");
     let valid: Vec<bool> = op
         .status()
         .iter()

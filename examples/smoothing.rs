@@ -36,7 +36,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut options = FlowOptions::default(); // semi-implicit, Meyer's Δ⁴
     options.flow = Flow::MeanCurvature;
     options.steps = 3;
-    options.dt = implicit_time_step(&mesh, &topology, options.flow);
+    options.dt = implicit_time_step(&mesh, &topology, options.flow)?;
     options.preserve_volume = true;
 
     let (noise_before, volume_before) = (radial_noise(&mesh), curvature::enclosed_volume(&mesh));

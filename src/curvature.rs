@@ -12,10 +12,13 @@
 //! Vertices whose operator row is invalid get 0 in every output; read [`Operator::status`].
 
 use crate::error::Result;
-use crate::geometry::{add, angle_at, cross, dot, norm, scale, sub};
+use crate::geometry::{angle_at, dot, norm, scale};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::meyer::mixed_area;
 use crate::operator::{one_ring_status, Operator};
+
+/// The shared measures, also reachable here where curvature users look for them.
+pub use crate::mesh::measure::{enclosed_volume, surface_area, vertex_normals};
 
 /// The mean curvature normal `½Δx` at every vertex.
 ///
@@ -41,31 +44,6 @@ pub fn mean_curvature_normal_into(
         *v = scale(*v, 0.5);
     }
     Ok(())
-}
-
-/// Area-weighted vertex normals (unit; zero at isolated vertices).
-pub fn vertex_normals(mesh: &TriMesh) -> Vec<[f64; 3]> {
-    let pos = mesh.positions();
-    let mut normals = vec![[0.0; 3]; mesh.vertex_count()];
-    for &[a, b, c] in mesh.faces() {
-        // The cross product's length is twice the area: area weighting for free.
-        let n = cross(
-            sub(pos[b as usize], pos[a as usize]),
-            sub(pos[c as usize], pos[a as usize]),
-        );
-        for v in [a, b, c] {
-            normals[v as usize] = add(normals[v as usize], n);
-        }
-    }
-    for n in normals.iter_mut() {
-        let l = norm(*n);
-        *n = if l > 0.0 {
-            scale(*n, 1.0 / l)
-        } else {
-            [0.0; 3]
-        };
-    }
-    normals
 }
 
 /// Signed `κ₁ + κ₂` (the paper's tables' quantity) from `Δx`.
@@ -127,7 +105,11 @@ fn signed_lengths(mesh: &TriMesh, op: &Operator, v: &[[f64; 3]]) -> Result<Vec<f
 
 /// Gaussian curvature by the angle defect `(2π − Σθ) / 𝒜_M` at interior vertices; 0 (and flagged by
 /// the second vector) at boundary, isolated and degenerate vertices.
-pub fn gaussian_curvature(mesh: &TriMesh, topology: &Topology) -> (Vec<f64>, Vec<bool>) {
+///
+/// # Errors
+/// [`Topology::check_belongs_to`]'s, for a topology of another mesh.
+pub fn gaussian_curvature(mesh: &TriMesh, topology: &Topology) -> Result<(Vec<f64>, Vec<bool>)> {
+    topology.check_belongs_to(mesh)?;
     let pos = mesh.positions();
     let n = mesh.vertex_count();
     let mut k = vec![0.0; n];
@@ -156,19 +138,5 @@ pub fn gaussian_curvature(mesh: &TriMesh, topology: &Topology) -> (Vec<f64>, Vec
             }
         }
     }
-    (k, valid)
-}
-
-/// Total surface area.
-pub fn surface_area(mesh: &TriMesh) -> f64 {
-    (0..mesh.face_count()).map(|f| mesh.face_area(f)).sum()
-}
-
-/// Enclosed volume of a closed mesh (divergence theorem; positive for outward orientation).
-pub fn enclosed_volume(mesh: &TriMesh) -> f64 {
-    let pos = mesh.positions();
-    mesh.faces()
-        .iter()
-        .map(|&[a, b, c]| dot(pos[a as usize], cross(pos[b as usize], pos[c as usize])) / 6.0)
-        .sum()
+    Ok((k, valid))
 }

@@ -37,10 +37,12 @@ pub mod mesh;
 pub mod operator;
 pub mod shapes;
 pub mod sparse;
+pub mod surface;
 
 pub use error::{Error, Result};
 pub use mesh::{Topology, TriMesh};
 pub use operator::{assemble, Operator, Scheme, SparseMatrix, VertexStatus};
+pub use surface::Surface;
 
 /// The README's Rust examples, compiled and run as doc tests so they cannot drift.
 #[cfg(doctest)]

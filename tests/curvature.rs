@@ -179,7 +179,7 @@ fn gaussian_curvature_by_angle_defect_matches_sphere_and_torus() {
     for level in 1..=5 {
         let mesh = shapes::icosphere(r, level);
         let t = Topology::new(&mesh).unwrap();
-        let (k, valid) = curvature::gaussian_curvature(&mesh, &t);
+        let (k, valid) = curvature::gaussian_curvature(&mesh, &t).unwrap();
         assert!(valid.iter().all(|&v| v));
         let err = k
             .iter()
@@ -197,7 +197,7 @@ fn gaussian_curvature_by_angle_defect_matches_sphere_and_torus() {
         let mesh = shapes::torus(big, small, nu, nv);
         let uv = shapes::torus_parameters(nu, nv, 0.0, None);
         let t = Topology::new(&mesh).unwrap();
-        let (k, _) = curvature::gaussian_curvature(&mesh, &t);
+        let (k, _) = curvature::gaussian_curvature(&mesh, &t).unwrap();
         let errors: Vec<f64> = k
             .iter()
             .zip(&uv)
@@ -243,7 +243,7 @@ fn gauss_bonnet_sum_of_angle_defects_is_two_pi_chi() {
             / 2;
         let euler = mesh.vertex_count() as f64 - edges as f64 + mesh.face_count() as f64;
         assert_eq!(euler, chi, "{name}");
-        let (k, valid) = curvature::gaussian_curvature(&mesh, &t);
+        let (k, valid) = curvature::gaussian_curvature(&mesh, &t).unwrap();
         let total: f64 = (0..mesh.vertex_count())
             .map(|i| {
                 assert!(valid[i], "{name} v{i}");

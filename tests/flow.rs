@@ -741,7 +741,7 @@ fn willmore_refuses_schemes_without_an_area_scale() {
 fn semi_implicit_flows_give_the_same_bytes_on_one_and_two_threads() {
     let start = shapes::jittered_torus(1.0, 0.4, 160, 80, 0.3, 7);
     let topology = Topology::new(&start).unwrap();
-    let l = beltrami::flow::mean_edge_length(&start, &topology);
+    let l = beltrami::flow::mean_edge_length(&start, &topology).unwrap();
     for (flow, dt) in [
         (Flow::SurfaceDiffusion, l.powi(4)),
         (Flow::MeanCurvature, l * l),

@@ -105,8 +105,8 @@ fn outside_the_two_ring_every_scheme_is_unchanged_by_a_pinch() {
     let inside_auto = within_rings(&t, pinch, 3);
     // `jet` grows its two-ring where it has too few points, which here reaches the third ring.
     let inside_jet = within_rings(&t, pinch, 3);
-    let (k, kv) = curvature::gaussian_curvature(&mesh, &t);
-    let (kr, krv) = curvature::gaussian_curvature(&reference, &tr);
+    let (k, kv) = curvature::gaussian_curvature(&mesh, &t).unwrap();
+    let (kr, krv) = curvature::gaussian_curvature(&reference, &tr).unwrap();
     for scheme in Scheme::ALL {
         let op = assemble(&mesh, &t, scheme).unwrap();
         let opr = assemble(&reference, &tr, scheme).unwrap();

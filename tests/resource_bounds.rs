@@ -323,7 +323,7 @@ fn curvature_is_linear() {
             let op = assemble(mesh, &topology, Scheme::Meyer).expect("assembles");
             measure(|| {
                 let h = curvature::mean_curvature(mesh, &topology, &op).expect("lengths agree");
-                let (k, _) = curvature::gaussian_curvature(mesh, &topology);
+                let (k, _) = curvature::gaussian_curvature(mesh, &topology).unwrap();
                 (h, k)
             })
             .1

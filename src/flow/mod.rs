@@ -297,13 +297,16 @@ pub const IMPLICIT_DT_FACTOR: f64 = 1.0;
 /// damps a wave of length `λ` on the surface by about `1/(1 + dt·(2π/λ)²)` (mean curvature flow),
 /// so this one all but removes noise at the scale of an edge and visibly smooths features a few
 /// edges wide, in a few steps, at any size of the mesh.
-pub fn implicit_time_step(mesh: &TriMesh, topology: &Topology, flow: Flow) -> f64 {
-    let l = mean_edge_length(mesh, topology);
-    if flow.is_fourth_order() {
+///
+/// # Errors
+/// [`Topology::check_belongs_to`]'s, for a topology of another mesh.
+pub fn implicit_time_step(mesh: &TriMesh, topology: &Topology, flow: Flow) -> Result<f64> {
+    let l = mean_edge_length(mesh, topology)?;
+    Ok(if flow.is_fourth_order() {
         IMPLICIT_DT_FACTOR * l * l * l * l
     } else {
         IMPLICIT_DT_FACTOR * l * l
-    }
+    })
 }
 
 /// [`evolve`] with vertices where `H` is prescribed as 0 (`h_zero`, fourth-order flows): the G⁰

@@ -38,7 +38,7 @@ impl State {
         let pos = mesh.positions();
         let dx = op.apply_vec3(pos)?;
         let normals = measure::unit_normals(mesh);
-        let mut h = measure::mean_curvature(&dx, &normals, &op);
+        let mut h = measure::normal_mean_curvature(&dx, &normals, &op);
         if let Some(z) = h_zero {
             for (hi, &zi) in h.iter_mut().zip(z) {
                 if zi {
@@ -48,7 +48,7 @@ impl State {
         }
         let areas = vertex_areas(pos, mesh.faces());
         let gauss = if options.flow == Flow::Willmore {
-            let (k, valid) = crate::curvature::gaussian_curvature(mesh, topology);
+            let (k, valid) = crate::curvature::gaussian_curvature(mesh, topology)?;
             k.into_iter()
                 .zip(valid)
                 .map(|(k, v)| if v { k } else { 0.0 })

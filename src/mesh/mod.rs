@@ -4,6 +4,7 @@
 //! Storage follows the crate-wide rule: indices are `u32` (memory bandwidth is the limit), positions
 //! `f64`, and `usize` at the API's edges.
 
+pub mod measure;
 pub mod repair;
 mod topology;
 mod validate;
@@ -22,6 +23,8 @@ use crate::error::{Error, Result};
 pub struct TriMesh {
     positions: Vec<[f64; 3]>,
     faces: Vec<[u32; 3]>,
+    /// [`connectivity_fingerprint`] of the faces, which never change after construction.
+    connectivity: u64,
 }
 
 impl TriMesh {
@@ -78,7 +81,12 @@ impl TriMesh {
             }
         }
         check_finite(&positions)?;
-        Ok(Self { positions, faces })
+        let connectivity = connectivity_fingerprint(positions.len(), &faces);
+        Ok(Self {
+            positions,
+            faces,
+            connectivity,
+        })
     }
 
     /// Builds a mesh from flat arrays: `3·N` coordinates and `3·F` indices (the C ABI's layout).
@@ -148,6 +156,12 @@ impl TriMesh {
         Ok(())
     }
 
+    /// A fingerprint of the vertex count and the faces (equal meshes have equal ones). A
+    /// [`Topology`] records its mesh's, so that it is refused with another mesh's positions.
+    pub fn connectivity_fingerprint(&self) -> u64 {
+        self.connectivity
+    }
+
     /// Consumes the mesh, giving back its arrays.
     pub fn into_parts(self) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         (self.positions, self.faces)
@@ -197,6 +211,26 @@ impl TriMesh {
         }
         (lo, hi)
     }
+}
+
+/// A 64-bit hash of the vertex count and every face in order. It tells a topology's mesh from
+/// another by mistake (not from an adversary). Chunks hash in parallel, then fold in order, so it
+/// costs a small fraction of building the topology.
+fn connectivity_fingerprint(vertex_count: usize, faces: &[[u32; 3]]) -> u64 {
+    use rayon::prelude::*;
+    const MIX: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mix = |h: u64, x: u64| (h ^ x).wrapping_mul(MIX).rotate_left(29);
+    let chunks: Vec<u64> = faces
+        .par_chunks(1 << 16)
+        .map(|chunk| {
+            chunk.iter().fold(0, |h, t| {
+                let h = mix(h, u64::from(t[0]) | (u64::from(t[1]) << 32));
+                mix(h, u64::from(t[2]))
+            })
+        })
+        .collect();
+    let seed = mix(vertex_count as u64, faces.len() as u64);
+    chunks.into_iter().fold(seed, mix)
 }
 
 fn check_finite(positions: &[[f64; 3]]) -> Result<()> {

@@ -167,8 +167,10 @@ pub struct SplitReport {
 /// order, so every manifold vertex keeps its one-ring exactly.
 ///
 /// # Errors
-/// None in practice; the new mesh goes through [`TriMesh::new`]'s checks.
+/// [`Topology::check_belongs_to`]'s, for a topology of another mesh; the new mesh goes through
+/// [`TriMesh::new`]'s checks.
 pub fn split_non_manifold(mesh: &TriMesh, topology: &Topology) -> Result<(TriMesh, SplitReport)> {
+    topology.check_belongs_to(mesh)?;
     let mut positions = mesh.positions().to_vec();
     let mut faces = mesh.faces().to_vec();
     let mut report = SplitReport {

@@ -43,6 +43,8 @@ pub struct Topology {
     /// Tells this topology (and its clones, which have the same connectivity) from every other
     /// one built in the process, so that a symbolic pattern built from it can check it is used on it.
     serial: u64,
+    /// [`TriMesh::connectivity_fingerprint`] of the mesh this was built from.
+    mesh_fingerprint: u64,
     fan_faces: Vec<u32>,
     boundary: Vec<bool>,
     boundary_loops: Vec<Vec<u32>>,
@@ -304,6 +306,7 @@ impl Topology {
             ring,
             opposite: OnceLock::new(),
             serial: NEXT_SERIAL.fetch_add(1, Ordering::Relaxed),
+            mesh_fingerprint: mesh.connectivity_fingerprint(),
             fan_faces,
             boundary,
             boundary_loops: Vec::new(),
@@ -420,6 +423,40 @@ impl Topology {
     }
 
     /// Tells this topology and its clones from every other one built in the process.
+    /// Whether this topology was built from `mesh`'s connectivity (its vertex count and faces; the
+    /// positions may have changed since).
+    pub fn belongs_to(&self, mesh: &TriMesh) -> bool {
+        self.vertex_count() == mesh.vertex_count()
+            && self.mesh_fingerprint == mesh.connectivity_fingerprint()
+    }
+
+    /// [`Topology::belongs_to`] as a typed error naming the mismatch.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] for another vertex count, [`Error::InvalidOption`] (`topology`) for
+    /// the same count with other faces.
+    pub fn check_belongs_to(&self, mesh: &TriMesh) -> Result<()> {
+        if mesh.vertex_count() != self.vertex_count() {
+            return Err(Error::LengthMismatch {
+                what: "topology vertex count",
+                expected: mesh.vertex_count(),
+                found: self.vertex_count(),
+            });
+        }
+        if !self.belongs_to(mesh) {
+            return Err(Error::InvalidOption {
+                name: "topology",
+                message: format!(
+                    "it was built from another mesh: {} vertices as this one, but other faces \
+                     ({} here)",
+                    mesh.vertex_count(),
+                    mesh.face_count()
+                ),
+            });
+        }
+        Ok(())
+    }
+
     pub(crate) fn serial(&self) -> u64 {
         self.serial
     }

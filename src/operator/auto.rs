@@ -65,7 +65,7 @@ enum Choice {
 /// The `auto` scheme (see the module docs for the rules).
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn auto(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();

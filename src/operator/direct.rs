@@ -33,7 +33,7 @@ use crate::sparse::assemble_bounded;
 /// Δᴰ.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     use rayon::prelude::*;
     crate::operator::check_topology(mesh, topology)?;

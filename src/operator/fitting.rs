@@ -440,7 +440,7 @@ fn row_from_fit(
 /// Δᶠ on the one-ring (3.11).
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 ///
 /// # Examples
 /// ```
@@ -463,7 +463,7 @@ pub fn fitting(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
 /// Δᶠ fitted on the two-ring (see the module docs for the parameterisation).
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn fitting_two_ring(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
@@ -499,7 +499,7 @@ pub struct PrincipalCurvatures {
 /// is used when the two-ring is complete, else the reduced one-ring fit (`ReducedBasis`).
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn principal_curvatures(
     mesh: &TriMesh,
     topology: &Topology,

@@ -46,7 +46,7 @@ use crate::sparse::{carve, compact_rows, row_blocks};
 /// ∇ᴬ, the area-averaged face gradient (4.1)–(4.2), as a `3N × N` operator.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 ///
 /// # Examples
 /// ```
@@ -278,7 +278,7 @@ where
 /// ∇ᴸ, the Loop limit gradient (Section 4.2), as a `3N × N` operator.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     gradient_operator(mesh, topology, Scheme::LoopGradient, false, |i, w| {
         loop_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
@@ -434,7 +434,7 @@ pub fn loop_tangents(
     topology: &Topology,
     i: usize,
 ) -> Option<([f64; 3], [f64; 3])> {
-    if i >= mesh.vertex_count() || mesh.vertex_count() != topology.vertex_count() {
+    if i >= mesh.vertex_count() || !topology.belongs_to(mesh) {
         return None;
     }
     loop_frame(mesh, topology, i).ok()

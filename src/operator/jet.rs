@@ -355,7 +355,7 @@ fn status_of(fit: &VertexFit) -> VertexStatus {
 /// [`JetOptions::default`].
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 ///
 /// # Examples
 /// ```
@@ -377,7 +377,7 @@ pub fn principal_curvatures(
 /// [`principal_curvatures`] with chosen fitting options.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn principal_curvatures_with(
     mesh: &TriMesh,
     topology: &Topology,
@@ -471,7 +471,7 @@ pub(crate) fn jet_row(
 /// The jet's Laplace–Beltrami operator (`Scheme::Jet`), with [`JetOptions::default`].
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 ///
 /// # Examples
 /// ```
@@ -491,7 +491,7 @@ pub fn jet(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
 /// [`jet`] with chosen fitting options.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn jet_with(mesh: &TriMesh, topology: &Topology, options: &JetOptions) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();

@@ -17,7 +17,7 @@ use crate::operator::{Operator, Scheme, VertexStatus};
 /// Assembles Δ².
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn mayer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let pos = mesh.positions();

@@ -530,15 +530,9 @@ pub fn assemble_with_pair(
     Ok(assemble(mesh, topology, scheme)?.with_pair(c, m))
 }
 
+/// Refuses a topology built from another mesh ([`Topology::check_belongs_to`]).
 pub(crate) fn check_topology(mesh: &TriMesh, topology: &Topology) -> Result<()> {
-    if mesh.vertex_count() != topology.vertex_count() {
-        return Err(Error::LengthMismatch {
-            what: "topology vertex count",
-            expected: mesh.vertex_count(),
-            found: topology.vertex_count(),
-        });
-    }
-    Ok(())
+    topology.check_belongs_to(mesh)
 }
 
 /// Assembles an `N × N` operator whose row `i` has the one-ring pattern: vertex `i` and its

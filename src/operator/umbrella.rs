@@ -30,7 +30,7 @@ pub const STACK_VALENCE: usize = 16;
 /// Assembles the Δ¹ operator for one of the umbrella schemes (any other scheme gives uniform weights).
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn umbrella(mesh: &TriMesh, topology: &Topology, scheme: Scheme) -> Result<Operator> {
     crate::operator::check_topology(mesh, topology)?;
     let pos = mesh.positions();

@@ -736,7 +736,9 @@ pub unsafe extern "C" fn beltrami_curvature(
         };
         let k = gaussian
             .as_ref()
-            .map(|_| curvature::gaussian_curvature(&mesh.mesh, &mesh.topology).0);
+            .map(|_| curvature::gaussian_curvature(&mesh.mesh, &mesh.topology))
+            .transpose()?
+            .map(|(k, _)| k);
         if let (Some(o), Some(h)) = (mean, h) {
             o.copy_from_slice(&h);
         }

@@ -557,7 +557,10 @@ fn operators_and_curvature_equal_the_rust_api() {
                 .unwrap()
                 .as_flattened()
         );
-        assert_eq!(k, curvature::gaussian_curvature(&mesh, &topology).0);
+        assert_eq!(
+            k,
+            curvature::gaussian_curvature(&mesh, &topology).unwrap().0
+        );
         let want: Vec<u8> = rust.status().iter().map(|s| *s as u8).collect();
         assert_eq!(st, want);
         let mut vs = vec![0u8; n];

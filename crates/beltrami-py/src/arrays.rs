@@ -28,6 +28,38 @@ pub(crate) fn rows3<T: numpy::Element + Copy>(
     Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
+/// The triangles of an `(m, 3)` C-ordered `uint32` or `int64` array, as `u32`. The Python layer has
+/// checked the range; an index that still does not fit is an error naming `F`, not a wrap.
+pub(crate) fn triangles(faces: &Bound<'_, PyAny>) -> PyResult<Vec<[u32; 3]>> {
+    if let Ok(narrow) = faces.extract::<PyReadonlyArray2<'_, u32>>() {
+        return rows3(&narrow, "F");
+    }
+    let wide = faces
+        .extract::<PyReadonlyArray2<'_, i64>>()
+        .map_err(|_| PyValueError::new_err("F must be a uint32 or int64 array"))?;
+    let shape = wide.shape();
+    if shape[1] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "F must have shape (m, 3), got ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    let flat = wide
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("F must be a C-contiguous array"))?;
+    let narrow = |c: &[i64]| -> Option<[u32; 3]> {
+        Some([
+            u32::try_from(c[0]).ok()?,
+            u32::try_from(c[1]).ok()?,
+            u32::try_from(c[2]).ok()?,
+        ])
+    };
+    flat.par_chunks_exact(3)
+        .map(narrow)
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(|| PyValueError::new_err("F holds an index outside 0..2³²"))
+}
+
 /// A per-vertex mask of `n` booleans.
 pub(crate) fn mask(
     array: &PyReadonlyArray1<'_, bool>,

@@ -105,7 +105,7 @@ fn flow_options(
     };
     o.dt = match (dt, implicit) {
         (Some(dt), _) => dt,
-        (None, true) => flow::implicit_time_step(&m.mesh, &m.topology, o.flow),
+        (None, true) => flow::implicit_time_step(&m.mesh, &m.topology, o.flow).py_err(py, None)?,
         (None, false) => {
             o.step_control = StepControl::StabilityFraction(0.5);
             f64::MAX

@@ -12,7 +12,7 @@ use beltrami::{assemble, curvature, Scheme, Topology, TriMesh};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::arrays::{csr, faces_array, rows3, vec3_array, CsrParts};
+use crate::arrays::{csr, faces_array, rows3, triangles, vec3_array, CsrParts};
 use crate::errors::IntoPy;
 
 /// A triangle mesh, checked once, with its connectivity built once (`beltrami.Mesh` wraps it).
@@ -28,10 +28,10 @@ impl NativeMesh {
     fn new(
         py: Python<'_>,
         vertices: PyReadonlyArray2<'_, f64>,
-        faces: PyReadonlyArray2<'_, u32>,
+        faces: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
         let positions = rows3(&vertices, "V")?;
-        let triangles = rows3(&faces, "F")?;
+        let triangles = triangles(faces)?;
         py.detach(|| {
             let mesh = TriMesh::new(positions, triangles)?;
             let topology = Topology::new(&mesh)?;
@@ -223,7 +223,7 @@ fn curvatures<'py>(
             let op = assemble(&m.mesh, &m.topology, scheme)?;
             let normal = curvature::mean_curvature_normal(&m.mesh, &op)?;
             let h = curvature::signed_mean_curvature(&m.mesh, &op, &normal)?;
-            let (k, k_valid) = curvature::gaussian_curvature(&m.mesh, &m.topology);
+            let (k, k_valid) = curvature::gaussian_curvature(&m.mesh, &m.topology)?;
             let valid: Vec<bool> = op
                 .status()
                 .iter()

@@ -50,7 +50,7 @@ use crate::operator::{assemble_rows, one_ring_status, Operator, RowBuilder, Sche
 /// Δᴬ: (3.3) on the averaged gradient ∇ᴬ.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     fused_laplacian(mesh, topology, Scheme::AveragedGradient, None)
 }
@@ -58,7 +58,7 @@ pub fn averaged_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Resul
 /// Δᴸ: (3.3) on the Loop limit gradient ∇ᴸ.
 ///
 /// # Errors
-/// [`crate::Error::LengthMismatch`] when `topology` belongs to another mesh.
+/// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn loop_gradient_laplacian(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     fused_laplacian(mesh, topology, Scheme::LoopGradient, None)
 }

@@ -85,7 +85,7 @@ pub fn run(args: Args) -> Result<()> {
     let hn = curvature::mean_curvature_normal(&mesh, &op)?;
     let t_apply = t3.elapsed().as_secs_f64();
     let h = curvature::signed_mean_curvature(&mesh, &op, &hn)?;
-    let (k, k_valid) = curvature::gaussian_curvature(&mesh, &topology);
+    let (k, k_valid) = curvature::gaussian_curvature(&mesh, &topology)?;
     let valid: Vec<bool> = op.status().iter().map(|s| s.is_valid()).collect();
 
     if args.timings {

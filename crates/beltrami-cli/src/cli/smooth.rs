@@ -132,7 +132,7 @@ pub fn run(args: Args) -> Result<()> {
     options.dt = match args.dt {
         Some(dt) => dt,
         None if args.implicit => {
-            let dt = flow::implicit_time_step(&mesh, &topology, options.flow);
+            let dt = flow::implicit_time_step(&mesh, &topology, options.flow)?;
             eprintln!(
                 "time step {dt:.3e} ({} x the mean edge length{})",
                 flow::IMPLICIT_DT_FACTOR,

@@ -92,14 +92,19 @@ def _faces(F, n: int) -> np.ndarray:
             face = int(np.argwhere(bad)[0][0])
             raise _bad("F", "face %d holds %r, not a vertex index" % (face, a[bad][0]),
                        "bad_dtype", face=face)
-    outside = (a < 0) | (a >= n)
-    if outside.any():
+    # Two reductions find whether any index is out of range; only then is the first one located.
+    if a.min() < 0 or a.max() >= n:
+        outside = (a < 0) | (a >= n)
         face, corner = (int(x) for x in np.argwhere(outside)[0])
         vertex = int(a[face, corner])
         raise _bad("F", "face %d refers to vertex %d, but the mesh has %d vertices"
                    % (face, vertex, n), "index_out_of_bounds", face=face, vertex=vertex,
                    vertex_count=n)
-    return np.ascontiguousarray(a, dtype=np.uint32)
+    # uint32 and int64 (numpy's default, libigl's) go to the library as they are, narrowed there in
+    # one pass; any other integer type is converted once.
+    if a.dtype == np.uint32 or a.dtype == np.int64:
+        return np.ascontiguousarray(a)
+    return np.ascontiguousarray(a, dtype=np.int64)
 
 
 def _mask(value, n: int, argument: str) -> np.ndarray:
