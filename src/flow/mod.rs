@@ -72,7 +72,9 @@ mod ordering;
 mod solver;
 mod step;
 
-pub use measure::{area, mean_edge_length, vertex_areas, volume, willmore_energy};
+pub use measure::{
+    area, mean_edge_length, normal_mean_curvature, vertex_areas, volume, willmore_energy,
+};
 pub use solver::{Factorization, SparseSolver};
 pub use step::LOCAL_JUMP;
 
