@@ -1,7 +1,9 @@
 """Flows, fairing and hole filling against the same computations written with libigl's matrices
 and scipy's solvers, and the progress and cancellation contract."""
 
+import os
 import signal
+import threading
 
 import igl
 import numpy as np
@@ -155,6 +157,28 @@ def test_ctrl_c_cancels_a_flow_and_leaves_the_input():
     with pytest.raises(KeyboardInterrupt):
         beltrami.smooth(V, F, steps=50, dt=1e-9, progress=progress)
     assert steps_seen[-1] == 3, "the flow stops at the step the interrupt came in"
+    assert np.array_equal(V, before)
+
+
+def test_ctrl_c_from_outside_stops_a_flow_without_a_callback():
+    # The interrupt comes from another thread while the flow runs with the GIL released and no
+    # progress callback: the per-step signal check must still see it. On this octahedron the
+    # 10⁶ steps take tens of seconds, so an interrupt that is not honoured fails the test (the flow
+    # finishes) instead of hanging it; the signal is sent 0.2 s in.
+    V = np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0], [0, 0, -1]], float)
+    F = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1], [5, 2, 1], [5, 3, 2], [5, 4, 3],
+                  [5, 1, 4]])
+    before = V.copy()
+    timer = threading.Timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    result = None
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            result = beltrami.smooth(V, F, steps=10**6, dt=1e-9)
+    finally:
+        timer.cancel()
+    # Raised from inside the call (a signal seen only after it returned would have set `result`).
+    assert result is None
     assert np.array_equal(V, before)
 
 
