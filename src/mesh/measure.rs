@@ -5,7 +5,7 @@
 //! flow step's candidate positions.
 
 use crate::error::Result;
-use crate::geometry::{add, cross, dot, norm, scale, sub};
+use crate::geometry::{add, cross, dot, norm, scale, sub, triangle_area};
 use crate::mesh::{Topology, TriMesh};
 
 /// Area-weighted unit vertex normals (zero at isolated vertices and where the faces cancel).
@@ -84,15 +84,18 @@ pub fn volume(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> f64 {
         .sum()
 }
 
-/// Total area.
+/// Total area. Each face's area is [`triangle_area`]'s, which rescales faces whose edges would
+/// under- or overflow when squared, so the total is `s²` times the unscaled one for any scale `s`
+/// the doubles hold.
 pub fn area(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> f64 {
     faces
         .iter()
         .map(|&[a, b, c]| {
-            0.5 * norm(cross(
-                sub(positions[b as usize], positions[a as usize]),
-                sub(positions[c as usize], positions[a as usize]),
-            ))
+            triangle_area(
+                positions[a as usize],
+                positions[b as usize],
+                positions[c as usize],
+            )
         })
         .sum()
 }
