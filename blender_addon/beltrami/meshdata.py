@@ -74,27 +74,36 @@ def selected_vertices(mesh):
     return sel
 
 
-def set_point_float(mesh, name, values):
-    """A float POINT attribute named ``name``; an existing one is reused, never duplicated."""
+def _point_attribute(mesh, name, data_type):
+    """The POINT attribute ``name`` of ``data_type``: an existing one is reused, never duplicated;
+    one of another type or domain is replaced (``attributes.new`` would add ``name.001``)."""
     attr = mesh.attributes.get(name)
-    if attr is not None and (attr.data_type != "FLOAT" or attr.domain != "POINT"):
+    if attr is not None and (attr.data_type != data_type or attr.domain != "POINT"):
         mesh.attributes.remove(attr)
         attr = None
     if attr is None:
-        attr = mesh.attributes.new(name, "FLOAT", "POINT")
+        attr = mesh.attributes.new(name, data_type, "POINT")
+    return attr
+
+
+def set_point_float(mesh, name, values):
+    """A float POINT attribute named ``name`` (reused when it exists)."""
+    attr = _point_attribute(mesh, name, "FLOAT")
     attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=np.float32))
     return attr
 
 
 def set_point_bool(mesh, name, values):
     """A boolean POINT attribute (reused when it exists)."""
-    attr = mesh.attributes.get(name)
-    if attr is not None and (attr.data_type != "BOOLEAN" or attr.domain != "POINT"):
-        mesh.attributes.remove(attr)
-        attr = None
-    if attr is None:
-        attr = mesh.attributes.new(name, "BOOLEAN", "POINT")
+    attr = _point_attribute(mesh, name, "BOOLEAN")
     attr.data.foreach_set("value", np.ascontiguousarray(values, dtype=bool))
+    return attr
+
+
+def set_point_vector(mesh, name, vectors):
+    """A 3D vector POINT attribute from ``(N, 3)`` values (reused when it exists)."""
+    attr = _point_attribute(mesh, name, "FLOAT_VECTOR")
+    attr.data.foreach_set("vector", np.ascontiguousarray(vectors, dtype=np.float32).ravel())
     return attr
 
 

@@ -17,8 +17,14 @@ MEAN = "mean_curvature"
 GAUSSIAN = "gaussian_curvature"
 VALID = "curvature_valid"
 COLOR = "mean_curvature_color"
+KAPPA_MAX = "principal_curvature_max"
+KAPPA_MIN = "principal_curvature_min"
+DIRECTION_MAX = "principal_direction_max"
+DIRECTION_MIN = "principal_direction_min"
+PRINCIPAL_VALID = "principal_valid"
 
 _SCHEME_ITEMS = [
+    ("jet", "Jet", "Cazals–Pouget weighted quartic osculating jet on the two-ring; converges on any connectivity"),
     ("meyer", "Meyer (Δ⁴)", "Mixed Voronoi cotangent operator; converges at valence 6 under Theorem 2.1"),
     ("fitting", "Quadratic fitting (Δᶠ)", "Xu's fitting operator on the one-ring; convergent"),
     ("fitting-2ring", "Fitting, 2-ring", "Δᶠ on the two-ring; convergent at valence 3 and 4 too"),
@@ -100,15 +106,42 @@ def _show_colors(context):
             area.tag_redraw()
 
 
+def _principal(package, mesh):
+    """``(k_max, k_min, d_max, d_min, valid)`` of the osculating jet; zeros where it is undefined."""
+    d_max, d_min, k_max, k_min = package.principal_curvatures(mesh)
+    # The package's directions are unit where the jet is defined and zero elsewhere, so they tell
+    # the valid vertices without a second fit for ``vertex_status(scheme="jet")``.
+    valid = np.linalg.norm(d_max, axis=1) > 0.5
+    column = valid[:, None]
+    return (np.where(valid, k_max, 0.0), np.where(valid, k_min, 0.0),
+            np.where(column, d_max, 0.0), np.where(column, d_min, 0.0), valid)
+
+
+def _write_principal(mesh, principal):
+    k_max, k_min, d_max, d_min, valid = principal
+    meshdata.set_point_float(mesh, KAPPA_MAX, k_max)
+    meshdata.set_point_float(mesh, KAPPA_MIN, k_min)
+    meshdata.set_point_vector(mesh, DIRECTION_MAX, d_max)
+    meshdata.set_point_vector(mesh, DIRECTION_MIN, d_min)
+    meshdata.set_point_bool(mesh, PRINCIPAL_VALID, valid)
+
+
 class MESH_OT_beltrami_curvature(bpy.types.Operator):
-    """Mean and Gaussian curvature as vertex attributes, and a diverging colour map of H"""
+    """Mean and Gaussian curvature as vertex attributes, a diverging colour map of H, and the
+    principal curvatures and directions of the osculating jet"""
 
     bl_idname = "mesh.beltrami_curvature"
     bl_label = "Curvature"
     bl_options = {"REGISTER", "UNDO"}
 
-    scheme: _scheme_prop()
+    scheme: _scheme_prop("jet")
     alpha: _alpha_prop()
+    principal: BoolProperty(
+        name="Principal curvatures",
+        default=True,
+        description="Also write κ_max ≥ κ_min and their unit directions from the osculating jet "
+        "(principal_curvature_max/min, principal_direction_max/min, principal_valid), whatever the scheme",
+    )
     percentile: FloatProperty(
         name="Clip percentile",
         default=95.0,
@@ -129,6 +162,7 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
                 package = core.load()
                 m = package.Mesh(meshdata.positions(mesh), meshdata.triangles(mesh))
                 c = package.curvature(m, scheme=self.scheme, alpha=self.alpha)
+                principal = _principal(package, m) if self.principal else None
             except core.expected_errors() as e:
                 self.report({"ERROR"}, _error_text(e))
                 return {"CANCELLED"}
@@ -137,11 +171,15 @@ class MESH_OT_beltrami_curvature(bpy.types.Operator):
             meshdata.set_point_bool(mesh, VALID, c.valid)
             limit = colormap.robust_limit(c.mean, c.valid, self.percentile)
             meshdata.set_point_color(mesh, COLOR, colormap.diverging(c.mean, c.valid, limit))
+            if principal is not None:
+                _write_principal(mesh, principal)
         _show_colors(context)
         invalid = int((~c.valid).sum())
         message = "beltrami: H in [%.4g, %.4g], colours clipped at ±%.4g; %d invalid vertices" % (
             c.mean[c.valid].min() if c.valid.any() else 0.0,
             c.mean[c.valid].max() if c.valid.any() else 0.0, limit, invalid)
+        if principal is not None:
+            message += "; %d without principal curvatures" % int((~principal[4]).sum())
         findings = core.summarize_defects(m.defects)
         if findings:
             # Defects are handled per vertex, not refused: say what was found.

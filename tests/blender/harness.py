@@ -161,6 +161,14 @@ def point_attribute(obj, name):
     return out
 
 
+def point_vectors(obj, name):
+    """A FLOAT_VECTOR POINT attribute as (N, 3) float32."""
+    attr = obj.data.attributes[name]
+    out = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
+    attr.data.foreach_get("vector", out)
+    return out.reshape(-1, 3)
+
+
 def volume(p, t):
     a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
