@@ -132,11 +132,13 @@ def edit_mode_curvature_and_back():
     bpy.ops.object.mode_set(mode="OBJECT")
     h = point_attribute(obj, "mean_curvature")
     check(np.abs(h - 1.0).max() < 0.02, "H on the unit sphere off by %.3f" % np.abs(h - 1.0).max())
-    # The default writes the principal curvatures too, and they survive the return to Edit mode.
-    for name in ("principal_curvature_max", "principal_curvature_min"):
-        k = point_attribute(obj, name)
-        check(np.abs(k - 1.0).max() < 0.02, "%s on the unit sphere off by %.3f" % (name, np.abs(k - 1.0).max()))
-    check(point_attribute(obj, "principal_valid").all(), "principal curvatures invalid on a closed sphere")
+    # The default writes the principal curvatures too, and they survive the return to Edit mode: the
+    # package's values on the same mesh (this coarse sphere's κ is 5% off 1/r, so not the closed form).
+    k_max, k_min, _, _, valid = principal_attributes(obj)
+    _, _, ref_max, ref_min = package().principal_curvatures(positions(obj), triangles(obj))
+    diff = max(np.abs(k_max - ref_max).max(), np.abs(k_min - ref_min).max())
+    check(diff < 1e-6, "principal curvatures differ from the package's by %.3g" % diff)
+    check(valid.all(), "principal curvatures invalid on a closed sphere")
 
 
 # --- principal curvatures ------------------------------------------------------------------------
@@ -146,9 +148,11 @@ PRINCIPAL = ("principal_curvature_max", "principal_curvature_min", "principal_di
 # Closed-form tolerances for the osculating jet (degree 4, error O(h³)), with the measured worst
 # cases in the test reports: relative error of κ on spheres, |κ - κ_exact| r on the torus, and the
 # directions' departure from unit length, tangency (to the exact normal) and orthogonality.
-SPHERE_KAPPA = 1e-2
+SPHERE_KAPPA = 5e-3
 TORUS_KAPPA = 1e-2
-DIRECTION = 1e-2
+DIRECTION = 2e-3
+# The torus's direction of least curvature against the parallels' tangent: 1 - |cos|.
+PARALLEL = 1e-5
 
 
 def principal_attributes(obj):
@@ -228,7 +232,7 @@ def torus_principal_curvatures_match_closed_form():
     # The direction of least curvature is the parallel's tangent (up to sign).
     parallel = np.stack([-np.sin(u), np.cos(u), np.zeros_like(u)], axis=1)
     off = (1.0 - np.abs(np.einsum("ij,ij->i", d_min, parallel))).max()
-    check(off < DIRECTION, "d_min leaves the parallels by 1 - |cos| = %.2e" % off)
+    check(off < PARALLEL, "d_min leaves the parallels by 1 - |cos| = %.2e" % off)
     return "max |Δκ| r: κ_max %.1e, κ_min %.1e; %s; d_min off the parallels %.1e" % (err_max, err_min, report, off)
 
 
@@ -317,7 +321,7 @@ def existing_attributes_are_reused_or_replaced():
     check(attrs["principal_valid"].data_type == "BOOLEAN" and attrs["principal_valid"].domain == "POINT",
           "principal_valid not replaced")
     check(point_attribute(obj, "principal_valid").all(), "invalid vertices on a closed sphere")
-    return ", ".join(names)
+    return "%d attributes, none duplicated" % len(names)
 
 
 @test
