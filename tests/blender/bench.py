@@ -66,7 +66,9 @@ def curvature_big(subdivisions=9):
     bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=subdivisions, radius=1.0)
     obj = activate(bpy.context.active_object)
     nf = len(obj.data.polygons)
-    times = [timed(lambda: bpy.ops.mesh.beltrami_curvature(scheme="meyer")) for _ in range(REPEATS)]
+    # H and K alone (the goal's measure); the jet's principal curvatures, on by default, once apart.
+    times = [timed(lambda: bpy.ops.mesh.beltrami_curvature(scheme="meyer", principal=False)) for _ in range(REPEATS)]
+    with_principal = timed(lambda: bpy.ops.mesh.beltrami_curvature(scheme="meyer", principal=True))
     from importlib import import_module
     meshdata = import_module(addon().__name__ + ".meshdata")
     t0 = time.perf_counter()
@@ -77,6 +79,7 @@ def curvature_big(subdivisions=9):
     t2 = time.perf_counter()
     print("curvature %d triangles, %d vertices: operator %.3f s (read %.3f s, core %.3f s); goal < 2 s"
           % (nf, len(p), min(times), t1 - t0, t2 - t1), flush=True)
+    print("curvature %d triangles with principal curvatures: operator %.3f s (once)" % (nf, with_principal), flush=True)
     return nf, min(times)
 
 
