@@ -6,6 +6,7 @@ use beltrami::flow::{
     evolve, stable_time_step, Constraint, Factorization, Flow, FlowOptions, StepControl, Stepping,
 };
 use beltrami::geometry::{norm, sub};
+use beltrami::operator::assemble_with_pair;
 use beltrami::{shapes, Error, Scheme, Topology, TriMesh};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -133,6 +134,80 @@ fn semi_implicit_solver_choice_and_reuse() {
     let r = evolve(&mut mesh, &topology, &o, None, &mut |_, _| true).unwrap();
     assert_eq!(r.factorization, Some(Factorization::Lu));
     assert_eq!(r.symbolic_factorizations, 1);
+}
+
+/// `max_i |((M − dt·C) x⁺ − M x)_i| / max_i |(M x)_i|` over the rows of the vertices that moved,
+/// with `C` and `M` from `assemble_with_pair` on the previous positions.
+fn pair_residual(before: &TriMesh, after: &TriMesh, scheme: Scheme, dt: f64) -> (f64, usize) {
+    let topology = Topology::new(before).unwrap();
+    let op = assemble_with_pair(before, &topology, scheme, None).unwrap();
+    let (c, m) = (
+        op.stiffness().unwrap(),
+        op.mass().unwrap().diagonal().unwrap(),
+    );
+    let (x, y) = (before.positions(), after.positions());
+    let (mut worst, mut top, mut moving) = (0.0f64, 0.0f64, 0);
+    for i in (0..x.len()).filter(|&i| op.is_valid(i)) {
+        moving += 1;
+        let (cols, vals) = c.row(i);
+        for k in 0..3 {
+            let cy: f64 = cols
+                .iter()
+                .zip(vals)
+                .map(|(&j, &v)| v * y[j as usize][k])
+                .sum();
+            let r = m[i] * y[i][k] - dt * cy - m[i] * x[i][k];
+            worst = worst.max(r.abs());
+            top = top.max((m[i] * x[i][k]).abs());
+        }
+    }
+    (worst / top, moving)
+}
+
+/// One semi-implicit mean-curvature step solves `(M − dt·C) x⁺ = M x` on the moving rows, by
+/// Cholesky, for Δ⁴ (`C`, `M` libigl's cotmatrix and mixed mass) and for the umbrellas (their
+/// weights and weight sums), on a closed sphere and on a bump with a held boundary.
+#[test]
+fn semi_implicit_step_solves_the_stiffness_mass_system() {
+    let grid = shapes::jittered_grid(12, 12, 0.2, 4);
+    let bump: Vec<[f64; 3]> = grid
+        .positions()
+        .iter()
+        .map(|p| {
+            let d2 = (p[0] - 6.0).powi(2) + (p[1] - 6.0).powi(2);
+            [p[0], p[1], 2.0 * (-d2 / 8.0).exp()]
+        })
+        .collect();
+    let bump = TriMesh::new(bump, grid.faces().to_vec()).unwrap();
+    let sphere = shapes::scaled(&shapes::icosphere(1.0, 3), [1.3, 1.0, 0.8]);
+    for (name, mesh, dt_meyer) in [("ellipsoid", sphere, 1e-2), ("bump", bump, 0.5)] {
+        for (scheme, dt) in [
+            (Scheme::Meyer, dt_meyer),
+            (Scheme::UmbrellaUniform, 0.3),
+            (Scheme::UmbrellaArea, 0.3),
+            (Scheme::UmbrellaEdge { alpha: -1.0 }, 0.3),
+        ] {
+            let topology = Topology::new(&mesh).unwrap();
+            let mut after = mesh.clone();
+            let o = options(Flow::MeanCurvature, scheme, Stepping::SemiImplicit, dt, 1);
+            let r = evolve(&mut after, &topology, &o, None, &mut |_, _| true).unwrap();
+            assert_eq!(
+                r.factorization,
+                Some(Factorization::Cholesky),
+                "{name} {scheme}"
+            );
+            let (residual, moving) = pair_residual(&mesh, &after, scheme, dt);
+            assert!(moving > 0 && moving <= mesh.vertex_count());
+            assert!(residual <= 1e-10, "{name} {scheme}: residual {residual:e}");
+            let moved = mesh
+                .positions()
+                .iter()
+                .zip(after.positions())
+                .map(|(p, q)| norm(sub(*p, *q)))
+                .fold(0.0, f64::max);
+            assert!(moved > 1e-3, "{name} {scheme}: moved only {moved:e}");
+        }
+    }
 }
 
 fn ellipsoid() -> TriMesh {

@@ -144,6 +144,128 @@ fn the_pair_reproduces_each_cotangent_scheme_at_valid_rows() {
     }
 }
 
+/// Meshes for the one-ring pair: the pair meshes, the non-manifold soups, and a fan around a raised
+/// centre with a needle (an angle of 1e-7 at the centre).
+fn one_ring_meshes() -> Vec<(&'static str, TriMesh)> {
+    let mut meshes = pair_meshes();
+    meshes.extend(synthetic_soups());
+    let mut p = vec![[0.0, 0.0, 0.3]];
+    for a in [0.0, 1e-7, 120.0, 180.0, 240.0, 300.0] {
+        let a = f64::to_radians(a);
+        p.push([a.cos(), a.sin(), 0.0]);
+    }
+    let f = (1..=6u32).map(|k| [0, k, k % 6 + 1]).collect();
+    meshes.push(("needle fan", TriMesh::new(p, f).unwrap()));
+    meshes
+}
+
+/// `(C, M)` over the one-rings (what `assemble_with_pair` uses on a topology) equals the face-list
+/// `C` and mass to 1e-12 of the largest entry, `C` is exactly symmetric (no edge there has three
+/// faces but one), and `Δ = M⁻¹C` has Δ⁴'s (Δ³'s) statuses and rows to 1e-12 of each row's largest
+/// entry.
+#[test]
+fn the_one_ring_pair_equals_the_face_list_pair_and_gives_the_schemes_rows() {
+    for (name, mesh) in one_ring_meshes() {
+        let topology = Topology::new(&mesh).unwrap();
+        for (scheme, kind) in [
+            (Scheme::Meyer, MassKind::Mixed),
+            (Scheme::Desbrun, MassKind::Barycentric),
+        ] {
+            let op = assemble_with_pair(&mesh, &topology, scheme, None).unwrap();
+            let c = op.stiffness().unwrap();
+            let d = op.mass().unwrap().diagonal().unwrap();
+            let rel = relative_difference(c, &cotan_stiffness(&mesh));
+            assert!(rel <= 1e-12, "{name} {scheme}: C differs by {rel:e}");
+            let want = mass_matrix(&mesh, kind);
+            let want = want.diagonal().unwrap();
+            let top = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (i, (a, b)) in d.iter().zip(want).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-12 * top,
+                    "{name} {scheme}: M[{i}] {a} vs {b}"
+                );
+            }
+            if !name.starts_with("three faces") && !name.starts_with("repeated") {
+                for r in 0..c.nrows() {
+                    for (&k, &v) in c.row(r).0.iter().zip(c.row(r).1) {
+                        assert_eq!(v, c.get(k as usize, r), "{name}: C[{r},{k}] not symmetric");
+                    }
+                }
+            }
+            check_stiffness(name, c);
+            let reference = assemble(&mesh, &topology, scheme).unwrap();
+            assert_eq!(op.status(), reference.status(), "{name} {scheme}: statuses");
+            // Δ⁴ takes a needle's area from a cross product, libigl from the edge lengths: the two
+            // roundings differ by up to the needle's condition, 1/sin(1e-7°) ≈ 6e8 ulps.
+            let tolerance = if name == "needle fan" { 1e-8 } else { 1e-12 };
+            for i in 0..mesh.vertex_count() {
+                let (rc, rv) = reference.matrix().row(i);
+                let (oc, ov) = op.matrix().row(i);
+                assert_eq!(rc, oc, "{name} {scheme}: row {i}'s columns");
+                let scale = rv.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for (k, (a, b)) in ov.iter().zip(rv).enumerate() {
+                    assert!(
+                        (a - b).abs() <= tolerance * scale,
+                        "{name} {scheme}: row {i} entry {k}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The umbrellas' pairs: `C` their unnormalised weights, exactly symmetric and negative
+/// semi-definite, `M` the weight sums, and `M⁻¹C` is Δ¹ at its valid rows.
+#[test]
+fn umbrella_pairs_are_symmetric_and_give_the_umbrella_rows() {
+    for (name, mesh) in one_ring_meshes() {
+        let topology = Topology::new(&mesh).unwrap();
+        for scheme in [
+            Scheme::UmbrellaUniform,
+            Scheme::UmbrellaArea,
+            Scheme::UmbrellaEdge { alpha: -1.0 },
+            Scheme::UmbrellaEdge { alpha: 0.5 },
+        ] {
+            let op = assemble_with_pair(&mesh, &topology, scheme, None).unwrap();
+            let c = op.stiffness().unwrap();
+            let d = op.mass().unwrap().diagonal().unwrap();
+            if !name.starts_with("three faces") && !name.starts_with("repeated") {
+                for r in 0..c.nrows() {
+                    for (&k, &v) in c.row(r).0.iter().zip(c.row(r).1) {
+                        assert_eq!(v, c.get(k as usize, r), "{name} {scheme}: C[{r},{k}]");
+                    }
+                }
+            }
+            check_stiffness(name, c);
+            let mut valid = 0;
+            for i in (0..mesh.vertex_count()).filter(|&i| op.is_valid(i)) {
+                valid += 1;
+                let (cols, vals) = op.matrix().row(i);
+                assert_eq!(cols, c.row(i).0, "{name} {scheme}: row {i}'s columns");
+                for (&k, &v) in cols.iter().zip(vals) {
+                    let ours = c.get(i, k as usize) / d[i];
+                    assert!(
+                        (ours - v).abs() <= 1e-14,
+                        "{name} {scheme}: row {i} col {k}: {ours} vs {v}"
+                    );
+                }
+            }
+            // The soups may have every vertex on the boundary (the strips); the meshes do not.
+            assert!(
+                valid > 0 || !["icosphere", "jittered torus", "jittered grid"].contains(&name),
+                "{name} {scheme}: no valid row"
+            );
+        }
+        assert!(assemble_with_pair(
+            &mesh,
+            &topology,
+            Scheme::UmbrellaUniform,
+            Some(MassKind::Mixed)
+        )
+        .is_err());
+    }
+}
+
 /// `∫ f g = fᵀ M g` exactly for f, g in the P1 space (here the coordinate functions), on the
 /// rectangle [0, w] × [0, h]: ∫x² = h w³/3, ∫xy = w²h²/4, ∫x = w²h/2, ∫1 = wh.
 #[test]

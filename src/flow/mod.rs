@@ -28,11 +28,16 @@
 //!   The bound is conservative by up to about 2 (4 for fourth order) on regular meshes.
 //! - [`Stepping::SemiImplicit`]: the operator (and the normals) are assembled on the current surface,
 //!   the new positions solved implicitly, as in Desbrun et al.'s implicit fairing. Second order:
-//!   `(I − dt·A·L) x⁺ = x`. When `L = D⁻¹C` with `C` symmetric (Δ³, Δ⁴, the umbrellas: found by
-//!   propagating `dᵢ/dⱼ = Lⱼᵢ/Lᵢⱼ` over the mesh and checking every edge) the rows are multiplied
-//!   by `dᵢ/aᵢ`, giving the symmetric positive definite `(D A⁻¹ − dt C) x⁺ = D A⁻¹ x`, solved by
-//!   sparse Cholesky (ordered by nested dissection above 20 000 unknowns, by minimum degree
-//!   below; supernodal on large systems); otherwise (Δ², Xu's operators) by sparse LU. Fourth order: the splitting
+//!   `(I − dt·A·L) x⁺ = x`. When the scheme has a stiffness/mass pair `L = M⁻¹C` with a lumped
+//!   `M` (the cotangent family `umbrella-cot`, `polthier`, `desbrun`, `meyer`; the other umbrellas,
+//!   `C` their unnormalised weights and `M` the weight sums; `robust`, `intrinsic-delaunay`), the
+//!   step takes `C` and `M` from the operator ([`Operator::stiffness`], [`Operator::mass`]) and
+//!   solves the symmetric positive definite `(M A⁻¹ − dt C) x⁺ = M A⁻¹ x` over the moving
+//!   vertices (the fixed ones' terms on the right), exactly symmetric by construction, by sparse
+//!   Cholesky (ordered by nested dissection above 20 000 unknowns, by minimum degree below;
+//!   supernodal on large systems). Only this step assembles the pair; explicit steps and the
+//!   fourth-order splitting use `L` alone. Other schemes (Δ², Xu's Δᴬ Δᴸ Δᴰ Δᶠ, `fitting-2ring`,
+//!   `auto`, `jet`) are not symmetric: sparse LU of `(I − dt·A·L)`. Fourth order: the splitting
 //!   into two second-order systems `H⁺ = −½ n·L x⁺`, `Y⁺ = L H⁺`, `x⁺ = x + dt·a·(Y⁺ + g) n`
 //!   (normals frozen; `g = 2H(H²−K)` for Willmore, explicit; 0 for surface diffusion), with `x⁺`
 //!   eliminated: one sparse LU of size `|H unknowns| + |free vertices|`.
@@ -78,7 +83,10 @@ pub use step::LOCAL_JUMP;
 
 use crate::error::{Error, Result};
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::{assemble, assemble_with_pattern, Operator, Scheme, TwoRingPattern};
+use crate::operator::cotan_pair::has_pair;
+use crate::operator::{
+    assemble, assemble_with_pair, assemble_with_pattern, Operator, Scheme, TwoRingPattern,
+};
 
 /// A geometric flow.
 #[non_exhaustive]
@@ -283,7 +291,7 @@ pub fn evolve(
 /// The operator's errors; [`Error::LengthMismatch`].
 pub fn stable_time_step(mesh: &TriMesh, topology: &Topology, options: &FlowOptions) -> Result<f64> {
     let held = constraint_mask(topology, options.constraint, None);
-    let state = step::State::new(mesh, topology, options, None, None)?;
+    let state = step::State::new(mesh, topology, options, None, None, false)?;
     Ok(step::explicit_bound(&state, options, &held, None))
 }
 
@@ -333,7 +341,7 @@ pub(crate) fn evolve_with(
     let pattern = (options.scheme.has_two_ring_pattern() && options.steps > 0 && assemblies > 1)
         .then(|| TwoRingPattern::new(topology));
     let pattern = pattern.as_ref();
-    let mut state = step::State::new(mesh, topology, options, h_zero, pattern)?;
+    let mut state = step::State::new(mesh, topology, options, h_zero, pattern, true)?;
     let mut report = FlowReport {
         steps_taken: 0,
         energy: vec![state.energy],
@@ -398,7 +406,7 @@ pub(crate) fn evolve_with(
             let a = area(mesh.positions(), mesh.faces());
             (None, a, a)
         } else {
-            match step::State::new(mesh, topology, options, h_zero, pattern) {
+            match step::State::new(mesh, topology, options, h_zero, pattern, true) {
                 Ok(s) => {
                     let e = s.energy;
                     (Some(s), e, area(mesh.positions(), mesh.faces()))
@@ -537,14 +545,17 @@ fn constraint_mask(
 }
 
 /// Assembles the operator, on the flow's two-ring pattern when it holds one, and fails early with
-/// the scheme's own error.
+/// the scheme's own error. With `with_pair`, a scheme that has a stiffness/mass pair
+/// ([`has_pair`]) comes with it.
 pub(crate) fn operator_for(
     mesh: &TriMesh,
     topology: &Topology,
     scheme: Scheme,
     pattern: Option<&TwoRingPattern>,
+    with_pair: bool,
 ) -> Result<Operator> {
     match pattern {
+        _ if with_pair && has_pair(scheme) => assemble_with_pair(mesh, topology, scheme, None),
         Some(p) => assemble_with_pattern(mesh, topology, scheme, p),
         None => assemble(mesh, topology, scheme),
     }

@@ -27,14 +27,21 @@ pub(crate) struct State {
 }
 
 impl State {
+    /// The state on `mesh`; `stepping` when it is for a step (with the stiffness/mass pair the
+    /// step solves with), not only for a bound.
     pub fn new(
         mesh: &TriMesh,
         topology: &Topology,
         options: &FlowOptions,
         h_zero: Option<&[bool]>,
         pattern: Option<&TwoRingPattern>,
+        stepping: bool,
     ) -> Result<Self> {
-        let op = super::operator_for(mesh, topology, options.scheme, pattern)?;
+        // Only the semi-implicit second-order step solves with (C, M).
+        let with_pair = stepping
+            && options.stepping == Stepping::SemiImplicit
+            && !options.flow.is_fourth_order();
+        let op = super::operator_for(mesh, topology, options.scheme, pattern, with_pair)?;
         let pos = mesh.positions();
         let dx = op.apply_vec3(pos)?;
         let normals = measure::unit_normals(mesh);
@@ -134,6 +141,15 @@ pub(crate) fn explicit_bound(
     }
 }
 
+/// How the rows of the second-order system are scaled (see [`Engine::second_order`]).
+#[derive(Clone, Copy)]
+enum RowScale<'a> {
+    /// By the lumped mass over the speed: the rows of `C`.
+    Pair(&'a [f64]),
+    /// Not at all: the rows of `L`.
+    Operator,
+}
+
 /// Reusable solver and buffers across steps.
 #[derive(Default)]
 pub(crate) struct Engine {
@@ -180,7 +196,9 @@ impl Engine {
         Ok((next, moving))
     }
 
-    /// `(I − dt·A·L) x⁺ = x` over the moving vertices, symmetrised by `D A⁻¹` when `L = D⁻¹C`.
+    /// `(I − dt·A·L) x⁺ = x` over the moving vertices: with the operator's lumped pair
+    /// `L = M⁻¹C`, the symmetric positive definite `(M A⁻¹ − dt C) x⁺ = M A⁻¹ x` by Cholesky,
+    /// else by LU. The fixed vertices' terms go to the right-hand side.
     fn second_order(
         &mut self,
         state: &State,
@@ -194,8 +212,14 @@ impl Engine {
         if nf == 0 {
             return Ok(next);
         }
-        let m = state.op.matrix();
-        let sym = symmetrizer(&state.op, moving);
+        let op = &state.op;
+        let pair = op.stiffness().zip(op.mass().and_then(|m| m.diagonal()));
+        // Row i is d_i·x⁺_i − dt·k_i·Σ_j V_ij x⁺_j = d_i·x_i: (V, d, k) = (C, M_ii/a_i, 1) with the
+        // pair, (L, 1, a_i) without.
+        let (matrix, row_scale) = match pair {
+            Some((c, m)) => (c, RowScale::Pair(m)),
+            None => (op.matrix(), RowScale::Operator),
+        };
         let dt = options.dt;
         self.row_offsets.clear();
         self.cols.clear();
@@ -205,35 +229,38 @@ impl Engine {
         self.row_offsets.push(0);
         for i in (0..n).filter(|&i| moving[i]) {
             let a = state.speed[i];
-            let s = sym.as_ref().map_or(1.0, |d| d[i] / a);
+            let (d, k) = match row_scale {
+                RowScale::Pair(m) => (m[i] / a, 1.0),
+                RowScale::Operator => (1.0, a),
+            };
             let li = local[i] as usize;
-            let (cols, vals) = m.row(i);
+            let (cols, vals) = matrix.row(i);
             let mut diagonal_done = false;
-            let mut b = pos[i];
-            for (&j, &l) in cols.iter().zip(vals) {
+            let mut b = scale(pos[i], d);
+            for (&j, &v) in cols.iter().zip(vals) {
                 let j = j as usize;
                 if !diagonal_done && j >= i {
                     if j != i {
                         self.cols.push(li);
-                        self.values.push(s);
+                        self.values.push(d);
                     }
                     diagonal_done = true;
                 }
                 if moving[j] {
-                    let delta = if j == i { 1.0 } else { 0.0 };
+                    let delta = if j == i { d } else { 0.0 };
                     self.cols.push(local[j] as usize);
-                    self.values.push(s * (delta - dt * a * l));
+                    self.values.push(delta - dt * k * v);
                 } else {
-                    b = add(b, scale(pos[j], dt * a * l));
+                    b = add(b, scale(pos[j], dt * k * v));
                 }
             }
             if !diagonal_done {
                 self.cols.push(li);
-                self.values.push(s);
+                self.values.push(d);
             }
             self.row_offsets.push(self.cols.len());
             for (c, bc) in b.iter().enumerate() {
-                self.rhs[c * nf + li] = s * bc;
+                self.rhs[c * nf + li] = *bc;
             }
         }
         self.solver.factorize(
@@ -241,7 +268,7 @@ impl Engine {
             &self.row_offsets,
             &self.cols,
             &self.values,
-            sym.is_some(),
+            pair.is_some(),
         )?;
         self.solver.solve_in_place(&mut self.rhs, 3)?;
         for i in (0..n).filter(|&i| moving[i]) {
@@ -377,52 +404,6 @@ fn local_indices(mask: &[bool]) -> (Vec<u32>, usize) {
         })
         .collect();
     (local, count)
-}
-
-/// `d` with `D·L` symmetric on the moving vertices (`L = D⁻¹C`), found by propagating
-/// `d_j = d_i L_ij / L_ji` over the moving graph and checking every edge; `None` when no positive
-/// `d` exists (the scheme is not of that form).
-fn symmetrizer(op: &Operator, moving: &[bool]) -> Option<Vec<f64>> {
-    let m = op.matrix();
-    let n = moving.len();
-    let mut d = vec![0.0f64; n];
-    let mut queue = Vec::new();
-    for start in 0..n {
-        if !moving[start] || d[start] > 0.0 {
-            continue;
-        }
-        d[start] = 1.0;
-        queue.push(start);
-        while let Some(u) = queue.pop() {
-            let (cols, vals) = m.row(u);
-            for (&j, &l_uj) in cols.iter().zip(vals) {
-                let j = j as usize;
-                if j == u || !moving[j] {
-                    continue;
-                }
-                let l_ju = m.get(j, u);
-                if l_uj == 0.0 && l_ju == 0.0 {
-                    continue;
-                }
-                if l_uj == 0.0 || l_ju == 0.0 {
-                    return None;
-                }
-                let dj = d[u] * l_uj / l_ju;
-                if !(dj > 0.0 && dj.is_finite()) {
-                    return None;
-                }
-                if d[j] > 0.0 {
-                    if (d[j] - dj).abs() > 1e-8 * d[j].max(dj) {
-                        return None;
-                    }
-                } else {
-                    d[j] = dj;
-                    queue.push(j);
-                }
-            }
-        }
-    }
-    Some(d)
 }
 
 /// A uniform normal offset of the moving vertices bringing the volume to `target` (Newton on the

@@ -512,8 +512,10 @@ pub fn assemble_pair(mesh: &TriMesh, scheme: Scheme, kind: MassKind) -> Result<O
 
 /// [`assemble`], with the stiffness/mass pair kept: for the cotangent family (`umbrella-cot`,
 /// `polthier`, `desbrun`, `meyer`) the scheme's own mass matrix, or the one of `kind` when given
-/// ([`cotan_pair::cotan_pair`]); for the intrinsic schemes [`assemble_pair`] (barycentric unless
-/// `kind` says otherwise).
+/// ([`cotan_pair::cotan_pair_on`]; Δ⁴ and Δ³ with their own mass come out of the pair's one
+/// assembly); for the other umbrellas their unnormalised weights and weight sums
+/// ([`umbrella::umbrella_pair`], no `kind`); for the intrinsic schemes [`assemble_pair`]
+/// (barycentric unless `kind` says otherwise).
 ///
 /// # Errors
 /// Those of [`assemble`]; [`Error::Unsupported`] for a scheme without a pair.
@@ -526,7 +528,25 @@ pub fn assemble_with_pair(
     if Scheme::INTRINSIC.contains(&scheme) {
         return assemble_pair(mesh, scheme, kind.unwrap_or(MassKind::Barycentric));
     }
-    let (c, m) = cotan_pair::cotan_pair(mesh, scheme, kind)?;
+    check_topology(mesh, topology)?;
+    let (c, m) = match scheme {
+        // One one-ring pass gives C, M and Δ = M⁻¹C.
+        Scheme::Meyer | Scheme::Desbrun
+            if kind.is_none() && topology.dropped_faces().is_empty() =>
+        {
+            return cotan_pair::own_pair_operator(mesh, topology, scheme)
+        }
+        Scheme::UmbrellaUniform | Scheme::UmbrellaArea | Scheme::UmbrellaEdge { .. } => {
+            if kind.is_some() {
+                return Err(Error::InvalidOption {
+                    name: "mass-kind",
+                    message: format!("{scheme}'s mass is its weight sums"),
+                });
+            }
+            umbrella::umbrella_pair(mesh, topology, scheme)?
+        }
+        _ => cotan_pair::cotan_pair_on(mesh, topology, scheme, kind)?,
+    };
     Ok(assemble(mesh, topology, scheme)?.with_pair(c, m))
 }
 

@@ -401,3 +401,113 @@ fn umbrella_row(fan: &[FanFace], scheme: Scheme, w: &mut [f64]) -> VertexStatus 
     w[n] = diagonal;
     VertexStatus::Valid
 }
+
+/// Calls `visit(slot_a, a, slot_b, b, face)` for every face `(i, a, b)` at vertex `i` (in the
+/// topology's fan orientation), with `slot_a`, `slot_b` the places of `a` and `b` in
+/// [`Topology::one_ring`]: the one fan of an interior or boundary vertex, every fan of a
+/// non-manifold one. Faces the topology dropped (exact duplicates) are not visited.
+#[inline]
+pub(crate) fn for_each_face_at(
+    topology: &Topology,
+    i: usize,
+    mut visit: impl FnMut(usize, u32, usize, u32, u32),
+) {
+    let ring = topology.one_ring(i);
+    let n = ring.len();
+    match topology.fans(i) {
+        None => {
+            for (k, &f) in topology.fan_faces(i).iter().enumerate() {
+                if f != crate::mesh::NO_VERTEX {
+                    let next = if k + 1 == n { 0 } else { k + 1 };
+                    visit(k, ring[k], next, ring[next], f);
+                }
+            }
+        }
+        Some(fans) => {
+            let slot = |j: u32| ring.iter().position(|&x| x == j).unwrap_or(0);
+            for fan in fans {
+                let m = fan.ring.len();
+                for (t, &f) in fan.faces.iter().enumerate() {
+                    let (a, b) = (fan.ring[t], fan.ring[(t + 1) % m]);
+                    visit(slot(a), a, slot(b), b, f);
+                }
+            }
+        }
+    }
+}
+
+/// The stiffness/mass pair of `umbrella-uniform`, `umbrella-area` and `umbrella-edge`: `C_ij` the
+/// scheme's unnormalised weight `w_ij` (1; the area of the faces at edge `ij`; `‖p_i − p_j‖^α`),
+/// `C_ii = −Σ_j w_ij`, and `M = diag(Σ_j w_ij)`, so that `M⁻¹C` is Δ¹ at its valid rows. Every
+/// vertex on a face has its row (boundary and non-manifold ones too); an isolated vertex has an
+/// empty row and mass 1. Each weight is computed alike at both ends of its edge (the doubled face
+/// area at the face's lowest corner, see [`fan_face`]), so `C` is symmetric to the last bit except
+/// at an edge of three or more faces, whose area sums may differ by rounding.
+///
+/// # Errors
+/// [`crate::Error::Unsupported`] for another scheme; [`crate::Error::LengthMismatch`] when
+/// `topology` belongs to another mesh.
+pub fn umbrella_pair(
+    mesh: &TriMesh,
+    topology: &Topology,
+    scheme: Scheme,
+) -> Result<(crate::sparse::SparseMatrix, crate::operator::MassMatrix)> {
+    crate::operator::check_topology(mesh, topology)?;
+    if !matches!(
+        scheme,
+        Scheme::UmbrellaUniform | Scheme::UmbrellaArea | Scheme::UmbrellaEdge { .. }
+    ) {
+        return Err(crate::Error::Unsupported(format!(
+            "{scheme} has no umbrella weight pair"
+        )));
+    }
+    let pos = mesh.positions();
+    let (c, status) = assemble_one_ring(topology, |i, w| {
+        let ring = topology.one_ring(i);
+        if ring.is_empty() {
+            return VertexStatus::Isolated;
+        }
+        let n = ring.len();
+        let p = pos[i];
+        match scheme {
+            Scheme::UmbrellaArea => for_each_face_at(topology, i, |sa, a, sb, b, _| {
+                let face = fan_face(p, pos[a as usize], pos[b as usize], [i as u32, a, b]);
+                let half_area = face.map_or(0.0, |f| 0.5 * f.twice_area);
+                w[sa] += half_area;
+                w[sb] += half_area;
+            }),
+            Scheme::UmbrellaEdge { alpha } => {
+                for (slot, &j) in w[..n].iter_mut().zip(ring) {
+                    let d = sub(pos[j as usize], p);
+                    let l2 = dot(d, d);
+                    *slot = if alpha == -1.0 {
+                        1.0 / l2.sqrt()
+                    } else if alpha == 2.0 {
+                        l2
+                    } else {
+                        l2.powf(0.5 * alpha)
+                    };
+                }
+            }
+            _ => w[..n].fill(1.0),
+        }
+        w[n] = -w[..n].iter().sum::<f64>();
+        VertexStatus::Valid
+    })?;
+    let mass = (0..c.nrows())
+        .map(|i| {
+            let d = if status[i].is_valid() {
+                -c.get(i, i)
+            } else {
+                0.0
+            };
+            // No weights (isolated, or a fan of zero area): its row is zero anyway.
+            if d > 0.0 {
+                d
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    Ok((c, crate::operator::MassMatrix::Lumped(mass)))
+}

@@ -103,7 +103,7 @@ fn build(
     let clock = Instant::now();
     let op = match scheme {
         Scheme::UmbrellaCot | Scheme::Polthier | Scheme::Desbrun | Scheme::Meyer => {
-            let (c, m) = cotan_pair::cotan_pair(mesh, scheme, kind)?;
+            let (c, m) = cotan_pair::cotan_pair_on(mesh, &topology, scheme, kind)?;
             op.with_pair(c, m)
         }
         _ if kind.is_some() => {
