@@ -1,5 +1,6 @@
 //! The Meyer pair `(C, M)` against the Δ⁴ assembly on a jittered torus of about 1M faces, in
-//! alternating runs (Δ⁴, the pair over the one-rings, the pair from the face list), printing each
+//! alternating runs (Δ⁴; the operator with its pair over the one-rings; `(C, M)` alone over the
+//! one-rings; the pair from the face list), printing each
 //! one's median and the ratios:
 //!
 //! ```text
@@ -8,7 +9,7 @@
 
 use std::time::Instant;
 
-use beltrami::operator::cotan_pair::{cotan_stiffness, mass_matrix};
+use beltrami::operator::cotan_pair::{cotan_pair_on, cotan_stiffness, mass_matrix};
 use beltrami::operator::{assemble_with_pair, MassKind};
 use beltrami::{assemble, shapes, Scheme, Topology};
 
@@ -36,12 +37,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let nv = ((faces as f64 / 4.0).sqrt().round() as usize).max(3);
     let mesh = shapes::jittered_torus(1.0, 0.4, 2 * nv, nv, 0.3, 7);
     let (mut topo, mut delta, mut pair, mut from_faces) = (vec![], vec![], vec![], vec![]);
+    let mut c_and_m = vec![];
     for _ in 0..rounds.max(1) {
         topo.push(time(|| Topology::new(&mesh).unwrap()));
         let topology = Topology::new(&mesh)?;
         delta.push(time(|| assemble(&mesh, &topology, Scheme::Meyer).unwrap()));
         pair.push(time(|| {
             assemble_with_pair(&mesh, &topology, Scheme::Meyer, None).unwrap()
+        }));
+        c_and_m.push(time(|| {
+            cotan_pair_on(&mesh, &topology, Scheme::Meyer, None).unwrap()
         }));
         from_faces.push(time(|| {
             (cotan_stiffness(&mesh), mass_matrix(&mesh, MassKind::Mixed))
@@ -53,6 +58,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         median(pair),
         median(from_faces),
     );
+    let cm = median(c_and_m);
+    println!("(C, M) alone over one-rings {cm:.4} s: / Δ⁴ {:.2}", cm / d);
     println!(
         "faces {} vertices {}",
         mesh.face_count(),

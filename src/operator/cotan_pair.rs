@@ -395,12 +395,17 @@ pub(crate) fn inverse_mass_times_at_valid(
     use rayon::prelude::*;
     let n = c.nrows();
     let (c_offsets, c_cols, c_vals) = (c.row_offsets(), c.col_indices(), c.values());
-    for (r, s) in status.iter_mut().enumerate() {
-        let range = c_offsets[r] as usize..c_offsets[r + 1] as usize;
-        if s.is_valid() && !c_vals[range].iter().all(|v| (v / mass[r]).is_finite()) {
-            *s = VertexStatus::Degenerate;
-        }
-    }
+    status
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(4096)
+        .for_each(|(r, s)| {
+            let range = c_offsets[r] as usize..c_offsets[r + 1] as usize;
+            let inv = 1.0 / mass[r];
+            if s.is_valid() && !c_vals[range].iter().all(|v| (v * inv).is_finite()) {
+                *s = VertexStatus::Degenerate;
+            }
+        });
     let mut offsets = Vec::with_capacity(n + 1);
     offsets.push(0u32);
     let mut total = 0u32;
