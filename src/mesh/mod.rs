@@ -208,3 +208,31 @@ fn check_finite(positions: &[[f64; 3]]) -> Result<()> {
         None => Ok(()),
     }
 }
+
+/// The key of the unordered vertex pair `{a, b}`: both directions of an edge give the same key, so
+/// sorting half-edges by it groups each edge's half-edges.
+#[inline]
+pub(crate) fn edge_key(a: u32, b: u32) -> u64 {
+    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
+}
+
+/// The runs of consecutive items of `sorted` with the same `key`, as index ranges, in order.
+pub(crate) fn equal_runs<'a, T, K: PartialEq>(
+    sorted: &'a [T],
+    key: impl Fn(&T) -> K + 'a,
+) -> impl Iterator<Item = std::ops::Range<usize>> + 'a {
+    let mut start = 0;
+    std::iter::from_fn(move || {
+        if start >= sorted.len() {
+            return None;
+        }
+        let run_key = key(&sorted[start]);
+        let end = sorted[start + 1..]
+            .iter()
+            .position(|item| key(item) != run_key)
+            .map_or(sorted.len(), |len| start + 1 + len);
+        let run = start..end;
+        start = end;
+        Some(run)
+    })
+}

@@ -10,7 +10,7 @@
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::mesh::{Topology, TriMesh};
+use crate::mesh::{edge_key, equal_runs, Topology, TriMesh};
 
 /// What [`orient`] did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -40,105 +40,43 @@ pub struct OrientReport {
 pub fn orient(mesh: &TriMesh) -> (TriMesh, OrientReport) {
     let faces = mesh.faces();
     let f_count = faces.len();
-    // Every edge with its face and direction: key (lo, hi), `forward` when the face goes lo → hi.
-    let mut edges: Vec<(u64, u32, bool)> = faces
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(f, t)| {
-            (0..3).map(move |l| {
-                let (a, b) = (t[l], t[(l + 1) % 3]);
-                let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
-                (key, f as u32, a < b)
-            })
-        })
-        .collect();
-    edges.par_sort_unstable_by_key(|e| (e.0, e.1));
-    // Across each manifold edge: (face, other face, whether they traverse it the same way).
-    let mut adjacency: Vec<Vec<(u32, bool)>> = vec![Vec::new(); f_count];
-    let mut on_boundary = vec![false; f_count];
-    let mut k = 0;
-    while k < edges.len() {
-        let mut e = k + 1;
-        while e < edges.len() && edges[e].0 == edges[k].0 {
-            e += 1;
-        }
-        match e - k {
-            1 => on_boundary[edges[k].1 as usize] = true,
-            2 => {
-                let ((_, f, df), (_, g, dg)) = (edges[k], edges[k + 1]);
-                if f != g {
-                    adjacency[f as usize].push((g, df == dg));
-                    adjacency[g as usize].push((f, df == dg));
-                }
-            }
-            _ => {}
-        }
-        k = e;
-    }
+    let (adjacency, on_boundary) = manifold_adjacency(faces);
+    let mut walk = OrientationWalk {
+        adjacency,
+        on_boundary,
+        flip: vec![false; f_count],
+        component: vec![u32::MAX; f_count],
+        queue: std::collections::VecDeque::new(),
+        members: Vec::new(),
+    };
     let mut report = OrientReport::default();
-    let mut flip = vec![false; f_count];
-    let mut component = vec![u32::MAX; f_count];
-    let mut queue = std::collections::VecDeque::new();
-    let mut members = Vec::new();
     for start in 0..f_count {
-        if component[start] != u32::MAX {
+        if walk.component[start] != u32::MAX {
             continue;
         }
         let id = report.components as u32;
         report.components += 1;
-        component[start] = id;
-        queue.push_back(start);
-        members.clear();
-        let (mut orientable, mut closed) = (true, true);
-        while let Some(f) = queue.pop_front() {
-            members.push(f);
-            // Closed: every edge has exactly two faces (none on the boundary, none non-manifold).
-            closed &= !on_boundary[f] && adjacency[f].len() == 3;
-            for &(g, same) in &adjacency[f] {
-                let g = g as usize;
-                // Traversing the edge the same way means one of the two must turn.
-                let want = flip[f] ^ same;
-                if component[g] == u32::MAX {
-                    component[g] = id;
-                    flip[g] = want;
-                    queue.push_back(g);
-                } else if flip[g] != want {
-                    orientable = false;
-                }
-            }
-        }
+        let (orientable, closed) = walk.visit_component(start, id);
         if !orientable {
             report.non_orientable.push(start);
-            for &f in &members {
-                flip[f] = false;
+            for &f in &walk.members {
+                walk.flip[f] = false;
             }
             continue;
         }
         let turn_all = if closed {
             report.closed_components += 1;
-            let pos = mesh.positions();
-            let volume: f64 = members
-                .iter()
-                .map(|&f| {
-                    let [a, b, c] = faces[f].map(|v| pos[v as usize]);
-                    let v = crate::geometry::dot(a, crate::geometry::cross(b, c));
-                    if flip[f] {
-                        -v
-                    } else {
-                        v
-                    }
-                })
-                .sum();
-            volume < 0.0
+            signed_volume(mesh, &walk.members, &walk.flip) < 0.0
         } else {
-            2 * members.iter().filter(|&&f| flip[f]).count() > members.len()
+            2 * walk.members.iter().filter(|&&f| walk.flip[f]).count() > walk.members.len()
         };
         if turn_all {
-            for &f in &members {
-                flip[f] = !flip[f];
+            for &f in &walk.members {
+                walk.flip[f] = !walk.flip[f];
             }
         }
     }
+    let flip = walk.flip;
     let new_faces: Vec<[u32; 3]> = faces
         .iter()
         .zip(&flip)
@@ -148,6 +86,96 @@ pub fn orient(mesh: &TriMesh) -> (TriMesh, OrientReport) {
     let oriented = TriMesh::new(mesh.positions().to_vec(), new_faces)
         .expect("reordering a face's corners keeps a valid mesh");
     (oriented, report)
+}
+
+/// Across each manifold edge, for each face: (other face, whether the two traverse it the same
+/// way); and which faces have a boundary edge.
+fn manifold_adjacency(faces: &[[u32; 3]]) -> (Vec<Vec<(u32, bool)>>, Vec<bool>) {
+    let f_count = faces.len();
+    // Every edge with its face and direction: key (lo, hi), `forward` when the face goes lo → hi.
+    let mut edges: Vec<(u64, u32, bool)> = faces
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(f, t)| {
+            (0..3).map(move |l| {
+                let (a, b) = (t[l], t[(l + 1) % 3]);
+                (edge_key(a, b), f as u32, a < b)
+            })
+        })
+        .collect();
+    edges.par_sort_unstable_by_key(|e| (e.0, e.1));
+    let mut adjacency: Vec<Vec<(u32, bool)>> = vec![Vec::new(); f_count];
+    let mut on_boundary = vec![false; f_count];
+    for run in equal_runs(&edges, |e| e.0) {
+        match edges[run] {
+            [(_, f, _)] => on_boundary[f as usize] = true,
+            [(_, f, df), (_, g, dg)] => {
+                if f != g {
+                    adjacency[f as usize].push((g, df == dg));
+                    adjacency[g as usize].push((f, df == dg));
+                }
+            }
+            _ => {}
+        }
+    }
+    (adjacency, on_boundary)
+}
+
+/// The breadth-first walk of [`orient`]: per face, its component and whether it turns.
+struct OrientationWalk {
+    adjacency: Vec<Vec<(u32, bool)>>,
+    on_boundary: Vec<bool>,
+    flip: Vec<bool>,
+    component: Vec<u32>,
+    queue: std::collections::VecDeque<usize>,
+    /// The faces of the component last visited.
+    members: Vec<usize>,
+}
+
+impl OrientationWalk {
+    /// Walks the component of `start`, labelling it `id` and choosing each face's turn relative to
+    /// `start`; returns (orientable, closed).
+    fn visit_component(&mut self, start: usize, id: u32) -> (bool, bool) {
+        self.component[start] = id;
+        self.queue.push_back(start);
+        self.members.clear();
+        let (mut orientable, mut closed) = (true, true);
+        while let Some(f) = self.queue.pop_front() {
+            self.members.push(f);
+            // Closed: every edge has exactly two faces (none on the boundary, none non-manifold).
+            closed &= !self.on_boundary[f] && self.adjacency[f].len() == 3;
+            for &(g, same) in &self.adjacency[f] {
+                let g = g as usize;
+                // Traversing the edge the same way means one of the two must turn.
+                let want = self.flip[f] ^ same;
+                if self.component[g] == u32::MAX {
+                    self.component[g] = id;
+                    self.flip[g] = want;
+                    self.queue.push_back(g);
+                } else if self.flip[g] != want {
+                    orientable = false;
+                }
+            }
+        }
+        (orientable, closed)
+    }
+}
+
+/// Six times the volume enclosed by `members`, each face turned where `flip` says.
+fn signed_volume(mesh: &TriMesh, members: &[usize], flip: &[bool]) -> f64 {
+    let (faces, pos) = (mesh.faces(), mesh.positions());
+    members
+        .iter()
+        .map(|&f| {
+            let [a, b, c] = faces[f].map(|v| pos[v as usize]);
+            let v = crate::geometry::dot(a, crate::geometry::cross(b, c));
+            if flip[f] {
+                -v
+            } else {
+                v
+            }
+        })
+        .sum()
 }
 
 /// What [`split_non_manifold`] did.
