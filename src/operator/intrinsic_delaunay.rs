@@ -16,9 +16,11 @@
 
 use std::collections::VecDeque;
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 use crate::geometry::{norm, sub};
-use crate::mesh::TriMesh;
+use crate::mesh::{edge_key, equal_runs, TriMesh};
 use crate::operator::mass::{MassKind, MassMatrix};
 use crate::operator::VertexStatus;
 use crate::sparse::SparseMatrix;
@@ -399,64 +401,14 @@ pub fn intrinsic_delaunay(
     let mut length = face_lengths(mesh);
     mollify(&mut length, faces, mollify_factor);
     let tail: Vec<u32> = faces.iter().flat_map(|f| *f).collect();
-    let mut twin = vec![NO_TWIN; tail.len()];
-    let mut keys: Vec<(u64, u32)> = (0..tail.len())
-        .map(|h| {
-            let (a, b) = (tail[h], tail[next(h)]);
-            ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), h as u32)
-        })
-        .collect();
-    keys.sort_unstable();
-    let mut i = 0;
-    while i < keys.len() {
-        let mut j = i + 1;
-        while j < keys.len() && keys[j].0 == keys[i].0 {
-            j += 1;
-        }
-        let (a, b) = (
-            (keys[i].0 >> 32) as usize,
-            (keys[i].0 & 0xFFFF_FFFF) as usize,
-        );
-        match j - i {
-            1 => {}
-            2 => {
-                let (h, g) = (keys[i].1 as usize, keys[i + 1].1 as usize);
-                if tail[h] == tail[g] {
-                    return Err(Error::InconsistentOrientation {
-                        a,
-                        b,
-                        face: h / 3,
-                        other: g / 3,
-                    });
-                }
-                twin[h] = g as u32;
-                twin[g] = h as u32;
-            }
-            _ => return Err(Error::NonManifoldEdge { a, b }),
-        }
-        i = j;
-    }
+    let (keys, groups) = edge_groups(faces);
+    let twin = manifold_twins(&tail, &keys)?;
     // Edges numbered by first appearance, each represented by its first half-edge.
     let mut edge = vec![0u32; tail.len()];
-    let mut first: Vec<(u32, u32)> = Vec::new();
-    let mut i = 0;
-    while i < keys.len() {
-        let mut j = i + 1;
-        while j < keys.len() && keys[j].0 == keys[i].0 {
-            j += 1;
-        }
-        first.push((keys[i].1, i as u32));
-        i = j;
-    }
-    first.sort_unstable();
-    let mut canonical = Vec::with_capacity(first.len());
-    for (id, &(h, start)) in first.iter().enumerate() {
+    let mut canonical = Vec::with_capacity(groups.len());
+    for (id, &(h, start, end)) in groups.iter().enumerate() {
         canonical.push(h);
-        let key = keys[start as usize].0;
-        for &(k, g) in &keys[start as usize..] {
-            if k != key {
-                break;
-            }
+        for &(_, g) in &keys[start as usize..end as usize] {
             edge[g as usize] = id as u32;
         }
     }
@@ -471,4 +423,58 @@ pub fn intrinsic_delaunay(
     tri.flip_to_delaunay();
     let (c, status) = tri.stiffness(1.0);
     Ok((c, tri.mass(mass_kind, 1.0), status))
+}
+
+/// The twin of each half-edge ([`NO_TWIN`] on the boundary), from the half-edges sorted by vertex
+/// pair; the first pair in that order with three or more half-edges, or two running the same way,
+/// is the error.
+fn manifold_twins(tail: &[u32], keys: &[PairKey]) -> Result<Vec<u32>> {
+    let mut twin = vec![NO_TWIN; tail.len()];
+    for run in equal_runs(keys, |k| k.0) {
+        let key = keys[run.start].0;
+        let (a, b) = ((key >> 32) as usize, (key & 0xFFFF_FFFF) as usize);
+        match keys[run] {
+            [_] => {}
+            [(_, h), (_, g)] => {
+                let (h, g) = (h as usize, g as usize);
+                if tail[h] == tail[g] {
+                    return Err(Error::InconsistentOrientation {
+                        a,
+                        b,
+                        face: h / 3,
+                        other: g / 3,
+                    });
+                }
+                twin[h] = g as u32;
+                twin[g] = h as u32;
+            }
+            _ => return Err(Error::NonManifoldEdge { a, b }),
+        }
+    }
+    Ok(twin)
+}
+
+/// An original half-edge keyed by its unordered vertex pair: `(pair, half-edge)`.
+pub(crate) type PairKey = (u64, u32);
+
+/// A group of half-edges on one vertex pair: `(first half-edge, start, end)` in the sorted keys.
+pub(crate) type EdgeGroup = (u32, u32, u32);
+
+/// The half-edges (`3f + k`, from corner `k` to `k + 1`) grouped by unordered vertex pair: the keys
+/// sorted (within a group, the half-edges in order of appearance), and the groups numbered as
+/// geometry-central numbers edges, by first appearance.
+pub(crate) fn edge_groups(faces: &[[u32; 3]]) -> (Vec<PairKey>, Vec<EdgeGroup>) {
+    let mut keys: Vec<PairKey> = (0..3 * faces.len())
+        .into_par_iter()
+        .map(|h| {
+            let t = faces[h / 3];
+            (edge_key(t[h % 3], t[(h % 3 + 1) % 3]), h as u32)
+        })
+        .collect();
+    keys.par_sort_unstable();
+    let mut groups: Vec<EdgeGroup> = equal_runs(&keys, |k| k.0)
+        .map(|run| (keys[run.start].1, run.start as u32, run.end as u32))
+        .collect();
+    groups.par_sort_unstable();
+    (keys, groups)
 }

@@ -21,12 +21,12 @@
 //! The cover is built from the raw faces (no [`crate::Topology`]): one sort of the `3F` half-edges
 //! by vertex pair, and an angular sort only at edges with three or more faces.
 
-use rayon::prelude::*;
-
 use crate::error::Result;
 use crate::geometry::{cross, dot, norm, scale, sub};
 use crate::mesh::TriMesh;
-use crate::operator::intrinsic_delaunay::{face_lengths, mollify, IntrinsicTriangulation};
+use crate::operator::intrinsic_delaunay::{
+    edge_groups, face_lengths, mollify, IntrinsicTriangulation, PairKey,
+};
 use crate::operator::mass::{MassKind, MassMatrix};
 use crate::operator::VertexStatus;
 use crate::sparse::SparseMatrix;
@@ -62,46 +62,38 @@ fn tangent_basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (x, y)
 }
 
-/// An original half-edge keyed by its unordered vertex pair: `(pair, half-edge)`.
-type PairKey = (u64, u32);
-
-/// A group of half-edges on one vertex pair: `(first half-edge, start, end)` in the sorted keys.
-type EdgeGroup = (u32, u32, u32);
-
-/// The original half-edges grouped by unordered vertex pair: the keys sorted, and the groups.
-fn edge_groups(faces: &[[u32; 3]]) -> (Vec<PairKey>, Vec<EdgeGroup>) {
-    // Group the original half-edges by unordered vertex pair; within a group they are in order of
-    // appearance.
-    let mut keys: Vec<PairKey> = (0..3 * faces.len())
-        .into_par_iter()
-        .map(|h| {
-            let t = faces[h / 3];
-            let (a, b) = (t[h % 3], t[(h % 3 + 1) % 3]);
-            ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), h as u32)
-        })
-        .collect();
-    keys.par_sort_unstable();
-    // Groups numbered as geometry-central numbers edges: by first appearance.
-    let mut groups: Vec<EdgeGroup> = Vec::new();
-    let mut i = 0;
-    while i < keys.len() {
-        let mut j = i + 1;
-        while j < keys.len() && keys[j].0 == keys[i].0 {
-            j += 1;
-        }
-        groups.push((keys[i].1, i as u32, j as u32));
-        i = j;
-    }
-    groups.par_sort_unstable();
-    (keys, groups)
-}
-
 /// The intrinsic tufted cover of `mesh`, with mollified lengths.
 pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTriangulation {
     let faces = mesh.faces();
-    let pos = mesh.positions();
     let mut face_len = face_lengths(mesh);
     mollify(&mut face_len, faces, mollify_factor);
+    let (tail, length) = doubled_faces(faces, &face_len);
+    let (keys, groups) = edge_groups(faces);
+    let nf = faces.len();
+    let mut gluing = Gluing {
+        faces,
+        pos: mesh.positions(),
+        twin: vec![0u32; 6 * nf],
+        edge: vec![0u32; 6 * nf],
+        canonical: vec![0u32; groups.len()],
+        order: Vec::new(),
+        cycle: Vec::new(),
+    };
+    for (id, &(h1, start, end)) in groups.iter().enumerate() {
+        gluing.glue_edge(id, h1 as usize, &keys[start as usize..end as usize]);
+    }
+    IntrinsicTriangulation {
+        tail,
+        twin: gluing.twin,
+        length,
+        edge: gluing.edge,
+        canonical: gluing.canonical,
+        vertex_count: mesh.vertex_count(),
+    }
+}
+
+/// The front and back copy of every face: each cover half-edge's tail and length.
+fn doubled_faces(faces: &[[u32; 3]], face_len: &[f64]) -> (Vec<u32>, Vec<f64>) {
     let nf = faces.len();
     let mut tail = vec![0u32; 6 * nf];
     let mut length = vec![0.0; 6 * nf];
@@ -115,44 +107,45 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
             length[back] = l;
         }
     }
-    let (keys, groups) = edge_groups(faces);
-    let front = |h: usize| cover_halfedge(h / 3, h % 3, false);
-    let back = |h: usize| cover_halfedge(h / 3, h % 3, true);
-    let mut twin = vec![0u32; 6 * nf];
-    let mut edge = vec![0u32; 6 * nf];
-    let mut canonical = vec![0u32; groups.len()];
-    let mut order: Vec<(f64, usize)> = Vec::new();
-    let mut cycle: Vec<usize> = Vec::new();
-    for (id, &(h1, start, end)) in groups.iter().enumerate() {
-        let members = &keys[start as usize..end as usize];
-        let h1 = h1 as usize;
+    (tail, length)
+}
+
+/// The front cover half-edge of original half-edge `h`.
+#[inline]
+fn front(h: usize) -> usize {
+    cover_halfedge(h / 3, h % 3, false)
+}
+
+/// The back cover half-edge of original half-edge `h`.
+#[inline]
+fn back(h: usize) -> usize {
+    cover_halfedge(h / 3, h % 3, true)
+}
+
+/// The cover's twins and edges, built one original edge at a time.
+struct Gluing<'a> {
+    faces: &'a [[u32; 3]],
+    pos: &'a [[f64; 3]],
+    twin: Vec<u32>,
+    edge: Vec<u32>,
+    canonical: Vec<u32>,
+    /// The original half-edges about the edge being glued, with their angle.
+    order: Vec<(f64, usize)>,
+    /// geometry-central's sibling cycle of the edge being glued.
+    cycle: Vec<usize>,
+}
+
+impl Gluing<'_> {
+    /// Glues the cover half-edges of edge `id`, whose original half-edges are `members` (the first
+    /// to appear being `h1`): the back of each face to the front of the next about the edge.
+    fn glue_edge(&mut self, id: usize, h1: usize, members: &[PairKey]) {
+        let faces = self.faces;
         let m = members.len();
-        // geometry-central's sibling cycle from the first half-edge: the others in reverse order of
-        // appearance, each followed by its back copy.
-        cycle.clear();
-        cycle.push(front(h1));
-        cycle.push(back(h1));
-        for &(_, h) in members[1..].iter().rev() {
-            cycle.push(front(h as usize));
-            cycle.push(back(h as usize));
-        }
-        order.clear();
-        order.extend(cycle.iter().step_by(2).map(|&c| (0.0, c / 6 * 3 + c % 3)));
-        // Sort by the angle of the opposite corner about the edge, in the first half-edge's
-        // direction, decreasing.
+        self.start_cycle(h1, members);
         let t1 = faces[h1 / 3];
         let (tail_v, tip_v) = (t1[h1 % 3], t1[(h1 % 3 + 1) % 3]);
         if m > 1 {
-            let (pu, pv) = (pos[tail_v as usize], pos[tip_v as usize]);
-            let (bx, by) = tangent_basis(sub(pv, pu));
-            for g in order.iter_mut() {
-                let t = faces[g.1 / 3];
-                let opposite = pos[t[(g.1 % 3 + 2) % 3] as usize];
-                let out = sub(opposite, pu);
-                let out = scale(out, 1.0 / norm(out));
-                g.0 = dot(by, out).atan2(dot(bx, out));
-            }
-            order.sort_by(|a, b| b.0.total_cmp(&a.0));
+            self.sort_about_edge(tail_v, tip_v);
         }
         // The cover half-edges of original half-edge h running along the first one and against it.
         let sides = |h: usize| -> (usize, usize) {
@@ -163,41 +156,75 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
             }
         };
         let mut represent = front(h1);
-        let mut current = sides(order[0].1).0;
+        let mut current = sides(self.order[0].1).0;
         for g in 0..m {
-            let following = sides(order[(g + 1) % m].1);
+            let following = sides(self.order[(g + 1) % m].1);
             let (a, b) = (current, following.1);
-            twin[a] = b as u32;
-            twin[b] = a as u32;
-            if cycle.len() <= 2 {
-                edge[a] = id as u32;
-                edge[b] = id as u32;
-                canonical[id] = represent as u32;
+            self.twin[a] = b as u32;
+            self.twin[b] = a as u32;
+            if self.cycle.len() <= 2 {
+                self.edge[a] = id as u32;
+                self.edge[b] = id as u32;
+                self.canonical[id] = represent as u32;
             } else {
-                // separateToNewEdge: a new edge represented by `a`; the old one by the first other
-                // half-edge of its cycle from its present representative.
-                let new_id = canonical.len();
-                canonical.push(a as u32);
-                edge[a] = new_id as u32;
-                edge[b] = new_id as u32;
-                let at = cycle.iter().position(|&c| c == represent).unwrap_or(0);
-                let n = cycle.len();
-                represent = (0..n)
-                    .map(|k| cycle[(at + k) % n])
-                    .find(|&c| c != a && c != b)
-                    .unwrap_or(represent);
-                cycle.retain(|&c| c != a && c != b);
+                represent = self.separate_to_new_edge(a, b, represent);
             }
             current = following.0;
         }
     }
-    IntrinsicTriangulation {
-        tail,
-        twin,
-        length,
-        edge,
-        canonical,
-        vertex_count: mesh.vertex_count(),
+
+    /// geometry-central's sibling cycle from the first half-edge `h1`: the others in reverse order
+    /// of appearance, each followed by its back copy; and the original half-edges in that order.
+    fn start_cycle(&mut self, h1: usize, members: &[PairKey]) {
+        self.cycle.clear();
+        self.cycle.push(front(h1));
+        self.cycle.push(back(h1));
+        for &(_, h) in members[1..].iter().rev() {
+            self.cycle.push(front(h as usize));
+            self.cycle.push(back(h as usize));
+        }
+        self.order.clear();
+        self.order.extend(
+            self.cycle
+                .iter()
+                .step_by(2)
+                .map(|&c| (0.0, c / 6 * 3 + c % 3)),
+        );
+    }
+
+    /// Sorts the half-edges by the angle of their opposite corner about the edge `tail_v → tip_v`,
+    /// decreasing.
+    fn sort_about_edge(&mut self, tail_v: u32, tip_v: u32) {
+        let (faces, pos) = (self.faces, self.pos);
+        let (pu, pv) = (pos[tail_v as usize], pos[tip_v as usize]);
+        let (bx, by) = tangent_basis(sub(pv, pu));
+        for g in self.order.iter_mut() {
+            let t = faces[g.1 / 3];
+            let opposite = pos[t[(g.1 % 3 + 2) % 3] as usize];
+            let out = sub(opposite, pu);
+            let out = scale(out, 1.0 / norm(out));
+            g.0 = dot(by, out).atan2(dot(bx, out));
+        }
+        self.order.sort_by(|a, b| b.0.total_cmp(&a.0));
+    }
+
+    /// geometry-central's `separateToNewEdge`: the glued pair `a`, `b` becomes a new edge
+    /// represented by `a`; the old one is represented by the first other half-edge of its cycle
+    /// from its present representative, which is returned.
+    fn separate_to_new_edge(&mut self, a: usize, b: usize, represent: usize) -> usize {
+        let new_id = self.canonical.len();
+        self.canonical.push(a as u32);
+        self.edge[a] = new_id as u32;
+        self.edge[b] = new_id as u32;
+        let cycle = &mut self.cycle;
+        let at = cycle.iter().position(|&c| c == represent).unwrap_or(0);
+        let n = cycle.len();
+        let represent = (0..n)
+            .map(|k| cycle[(at + k) % n])
+            .find(|&c| c != a && c != b)
+            .unwrap_or(represent);
+        cycle.retain(|&c| c != a && c != b);
+        represent
     }
 }
 
