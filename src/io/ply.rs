@@ -170,60 +170,14 @@ fn parse_header(bytes: &[u8]) -> Result<Header> {
             continue;
         }
         match keyword {
-            Some("format") => {
-                layout = Some(match (words.next(), words.next()) {
-                    (Some("ascii"), Some(_)) => Layout::Ascii,
-                    (Some("binary_little_endian"), Some(_)) => Layout::Little,
-                    (Some("binary_big_endian"), Some(_)) => Layout::Big,
-                    _ => return Err(at_line(FORMAT, n, format!("unknown format {line:?}"))),
-                });
-            }
+            Some("format") => layout = Some(parse_format(words, n, line)?),
             Some("comment" | "obj_info") | None => {}
-            Some("element") => {
-                let (Some(name), Some(count), None) = (words.next(), words.next(), words.next())
-                else {
-                    return Err(at_line(FORMAT, n, "expected \"element <name> <count>\""));
-                };
-                let count = count
-                    .parse()
-                    .map_err(|_| at_line(FORMAT, n, format!("bad element count {count:?}")))?;
-                elements.push(Element {
-                    name: name.to_string(),
-                    count,
-                    properties: Vec::new(),
-                    line: n,
-                });
-            }
+            Some("element") => elements.push(parse_element(words, n)?),
             Some("property") => {
                 let element = elements
                     .last_mut()
                     .ok_or_else(|| at_line(FORMAT, n, "property before any element"))?;
-                let words: Vec<&str> = words.collect();
-                let ty = |name: &str| {
-                    Scalar::from_name(name)
-                        .ok_or_else(|| at_line(FORMAT, n, format!("unknown type {name:?}")))
-                };
-                let (kind, name) = match words[..] {
-                    ["list", count, item, name] => {
-                        let count = ty(count)?;
-                        if !count.is_integer() {
-                            return Err(at_line(FORMAT, n, "a list count must be an integer"));
-                        }
-                        (
-                            Kind::List {
-                                count,
-                                item: ty(item)?,
-                            },
-                            name,
-                        )
-                    }
-                    [scalar, name] if scalar != "list" => (Kind::Scalar(ty(scalar)?), name),
-                    _ => return Err(at_line(FORMAT, n, format!("bad property {line:?}"))),
-                };
-                element.properties.push(Property {
-                    name: name.to_string(),
-                    kind,
-                });
+                element.properties.push(parse_property(words, n, line)?);
             }
             Some("end_header") => {
                 let layout =
@@ -248,6 +202,61 @@ fn parse_header(bytes: &[u8]) -> Result<Header> {
         return Err(at_line(FORMAT, 1, "the file is empty"));
     }
     Err(at_line(FORMAT, line_no, "the header has no end_header"))
+}
+
+/// The rest of a `format` line `n`.
+fn parse_format(mut words: std::str::SplitAsciiWhitespace, n: usize, line: &str) -> Result<Layout> {
+    Ok(match (words.next(), words.next()) {
+        (Some("ascii"), Some(_)) => Layout::Ascii,
+        (Some("binary_little_endian"), Some(_)) => Layout::Little,
+        (Some("binary_big_endian"), Some(_)) => Layout::Big,
+        _ => return Err(at_line(FORMAT, n, format!("unknown format {line:?}"))),
+    })
+}
+
+/// The rest of an `element` line `n`: the element, with no properties yet.
+fn parse_element(mut words: std::str::SplitAsciiWhitespace, n: usize) -> Result<Element> {
+    let (Some(name), Some(count), None) = (words.next(), words.next(), words.next()) else {
+        return Err(at_line(FORMAT, n, "expected \"element <name> <count>\""));
+    };
+    let count = count
+        .parse()
+        .map_err(|_| at_line(FORMAT, n, format!("bad element count {count:?}")))?;
+    Ok(Element {
+        name: name.to_string(),
+        count,
+        properties: Vec::new(),
+        line: n,
+    })
+}
+
+/// The rest of a `property` line `n`: a scalar, or a list with an integer count.
+fn parse_property(words: std::str::SplitAsciiWhitespace, n: usize, line: &str) -> Result<Property> {
+    let words: Vec<&str> = words.collect();
+    let ty = |name: &str| {
+        Scalar::from_name(name).ok_or_else(|| at_line(FORMAT, n, format!("unknown type {name:?}")))
+    };
+    let (kind, name) = match words[..] {
+        ["list", count, item, name] => {
+            let count = ty(count)?;
+            if !count.is_integer() {
+                return Err(at_line(FORMAT, n, "a list count must be an integer"));
+            }
+            (
+                Kind::List {
+                    count,
+                    item: ty(item)?,
+                },
+                name,
+            )
+        }
+        [scalar, name] if scalar != "list" => (Kind::Scalar(ty(scalar)?), name),
+        _ => return Err(at_line(FORMAT, n, format!("bad property {line:?}"))),
+    };
+    Ok(Property {
+        name: name.to_string(),
+        kind,
+    })
 }
 
 /// The body's values, one at a time, whatever the encoding.
@@ -559,7 +568,35 @@ pub fn write_ply(
     colors: Option<&[[u8; 3]]>,
     encoding: Encoding,
 ) -> Result<()> {
-    let n = mesh.vertex_count();
+    check_vertex_data(mesh.vertex_count(), scalars, colors)?;
+    buffered(writer, |w| {
+        write_header(w, mesh, scalars, colors.is_some(), encoding)?;
+        for (v, p) in mesh.positions().iter().enumerate() {
+            write_vertex(w, v, p, scalars, colors, encoding)?;
+        }
+        for f in mesh.faces() {
+            match encoding {
+                Encoding::Ascii => writeln!(w, "3 {} {} {}", f[0], f[1], f[2])?,
+                Encoding::BinaryLittleEndian => {
+                    w.write_all(&[3])?;
+                    for &i in f {
+                        // The same bytes as `int` for indices up to i32::MAX.
+                        w.write_all(&i.to_le_bytes())?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The checks of [`write_ply`] on the per-vertex data: one entry per vertex, and property names
+/// that are nonempty, without whitespace and unique.
+fn check_vertex_data(
+    n: usize,
+    scalars: &[(&str, &[f64])],
+    colors: Option<&[[u8; 3]]>,
+) -> Result<()> {
     let mut names = vec!["x", "y", "z"];
     if colors.is_some() {
         names.extend(["red", "green", "blue"]);
@@ -589,75 +626,81 @@ pub fn write_ply(
             });
         }
     }
-    buffered(writer, |w| {
-        let format = match encoding {
-            Encoding::Ascii => "ascii",
-            Encoding::BinaryLittleEndian => "binary_little_endian",
-        };
+    Ok(())
+}
+
+fn write_header(
+    w: &mut impl Write,
+    mesh: &TriMesh,
+    scalars: &[(&str, &[f64])],
+    has_colors: bool,
+    encoding: Encoding,
+) -> std::io::Result<()> {
+    let n = mesh.vertex_count();
+    let format = match encoding {
+        Encoding::Ascii => "ascii",
+        Encoding::BinaryLittleEndian => "binary_little_endian",
+    };
+    write!(
+        w,
+        "ply\nformat {format} 1.0\ncomment written by beltrami\nelement vertex {n}\n\
+         property double x\nproperty double y\nproperty double z\n"
+    )?;
+    for (name, _) in scalars {
+        writeln!(w, "property double {name}")?;
+    }
+    if has_colors {
         write!(
             w,
-            "ply\nformat {format} 1.0\ncomment written by beltrami\nelement vertex {n}\n\
-             property double x\nproperty double y\nproperty double z\n"
+            "property uchar red\nproperty uchar green\nproperty uchar blue\n"
         )?;
-        for (name, _) in scalars {
-            writeln!(w, "property double {name}")?;
-        }
-        if colors.is_some() {
-            write!(
-                w,
-                "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-            )?;
-        }
-        // `int` is what most readers expect; indices past its range need `uint`.
-        let index_type = if n <= i32::MAX as usize {
-            "int"
-        } else {
-            "uint"
-        };
-        write!(
-            w,
-            "element face {}\nproperty list uchar {index_type} vertex_indices\nend_header\n",
-            mesh.face_count()
-        )?;
-        for (v, p) in mesh.positions().iter().enumerate() {
-            match encoding {
-                Encoding::Ascii => {
-                    write!(w, "{:?} {:?} {:?}", p[0], p[1], p[2])?;
-                    for (_, values) in scalars {
-                        write!(w, " {:?}", values[v])?;
-                    }
-                    if let Some(c) = colors {
-                        write!(w, " {} {} {}", c[v][0], c[v][1], c[v][2])?;
-                    }
-                    writeln!(w)?;
-                }
-                Encoding::BinaryLittleEndian => {
-                    for x in p {
-                        w.write_all(&x.to_le_bytes())?;
-                    }
-                    for (_, values) in scalars {
-                        w.write_all(&values[v].to_le_bytes())?;
-                    }
-                    if let Some(c) = colors {
-                        w.write_all(&c[v])?;
-                    }
-                }
+    }
+    // `int` is what most readers expect; indices past its range need `uint`.
+    let index_type = if n <= i32::MAX as usize {
+        "int"
+    } else {
+        "uint"
+    };
+    write!(
+        w,
+        "element face {}\nproperty list uchar {index_type} vertex_indices\nend_header\n",
+        mesh.face_count()
+    )
+}
+
+/// One vertex record: position `p` of vertex `v`, its scalars, its colour.
+fn write_vertex(
+    w: &mut impl Write,
+    v: usize,
+    p: &[f64; 3],
+    scalars: &[(&str, &[f64])],
+    colors: Option<&[[u8; 3]]>,
+    encoding: Encoding,
+) -> std::io::Result<()> {
+    match encoding {
+        Encoding::Ascii => {
+            write!(w, "{:?} {:?} {:?}", p[0], p[1], p[2])?;
+            for (_, values) in scalars {
+                write!(w, " {:?}", values[v])?;
             }
-        }
-        for f in mesh.faces() {
-            match encoding {
-                Encoding::Ascii => writeln!(w, "3 {} {} {}", f[0], f[1], f[2])?,
-                Encoding::BinaryLittleEndian => {
-                    w.write_all(&[3])?;
-                    for &i in f {
-                        // The same bytes as `int` for indices up to i32::MAX.
-                        w.write_all(&i.to_le_bytes())?;
-                    }
-                }
+            if let Some(c) = colors {
+                write!(w, " {} {} {}", c[v][0], c[v][1], c[v][2])?;
             }
+            writeln!(w)
         }
-        Ok(())
-    })
+        Encoding::BinaryLittleEndian => {
+            for x in p {
+                w.write_all(&x.to_le_bytes())?;
+            }
+            for (_, values) in scalars {
+                w.write_all(&values[v].to_le_bytes())?;
+            }
+            if let Some(c) = colors {
+                w.write_all(&c[v])?;
+            }
+            Ok(())
+        }
+    }
 }
 
 /// [`write_ply`] to a file.
