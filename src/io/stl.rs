@@ -118,15 +118,6 @@ fn parse_ascii(bytes: &[u8]) -> Result<TriMesh> {
     let mut polygon = Vec::new();
     let mut in_solid = false;
     let mut solids = 0;
-
-    let unexpected = |line: usize, found: Option<&[u8]>, expected: &str| match found {
-        Some(token) => at_line(
-            FORMAT,
-            line,
-            format!("expected {expected}, found {:?}", text::show(token)),
-        ),
-        None => at_line(FORMAT, line, format!("the file ends before {expected}")),
-    };
     loop {
         let Some((token, line)) = tokens.next_token() else {
             if in_solid || solids == 0 {
@@ -146,54 +137,7 @@ fn parse_ascii(bytes: &[u8]) -> Result<TriMesh> {
                 in_solid = false;
             }
             (b"facet", true) => {
-                let expect = |tokens: &mut text::Tokens, word: &[u8], what: &str| match tokens
-                    .next_token()
-                {
-                    Some((t, _)) if t == word => Ok(()),
-                    Some((t, l)) => Err(unexpected(l, Some(t), what)),
-                    None => Err(unexpected(tokens.line(), None, what)),
-                };
-                expect(&mut tokens, b"normal", "\"normal\"")?;
-                for _ in 0..3 {
-                    number(&mut tokens, "a normal component")?;
-                }
-                expect(&mut tokens, b"outer", "\"outer loop\"")?;
-                expect(&mut tokens, b"loop", "\"outer loop\"")?;
-                polygon.clear();
-                loop {
-                    match tokens.next_token() {
-                        Some((b"vertex", _)) => {
-                            let mut p = [0.0; 3];
-                            for x in &mut p {
-                                *x = number(&mut tokens, "a vertex coordinate")?;
-                            }
-                            polygon.push(welder.vertex(p));
-                        }
-                        Some((b"endloop", l)) => {
-                            if polygon.len() < 3 {
-                                return Err(at_line(
-                                    FORMAT,
-                                    l,
-                                    format!(
-                                        "facet {} has {} corners, at least 3 are needed",
-                                        faces.len(),
-                                        polygon.len()
-                                    ),
-                                ));
-                            }
-                            break;
-                        }
-                        Some((t, l)) => {
-                            return Err(unexpected(l, Some(t), "\"vertex\" or \"endloop\""))
-                        }
-                        None => return Err(unexpected(tokens.line(), None, "\"endloop\"")),
-                    }
-                }
-                match tokens.next_token() {
-                    Some((b"endfacet", _)) => {}
-                    Some((t, l)) => return Err(unexpected(l, Some(t), "\"endfacet\"")),
-                    None => return Err(unexpected(tokens.line(), None, "\"endfacet\"")),
-                }
+                parse_facet(&mut tokens, &mut welder, &mut polygon, faces.len())?;
                 fan(&polygon, &mut faces);
             }
             (t, true) => return Err(unexpected(line, Some(t), "\"facet\" or \"endsolid\"")),
@@ -201,6 +145,66 @@ fn parse_ascii(bytes: &[u8]) -> Result<TriMesh> {
         }
     }
     TriMesh::new(welder.positions, faces)
+}
+
+/// The error for `found` (or the end of the file) on `line` where `expected` should be.
+fn unexpected(line: usize, found: Option<&[u8]>, expected: &str) -> Error {
+    match found {
+        Some(token) => at_line(
+            FORMAT,
+            line,
+            format!("expected {expected}, found {:?}", text::show(token)),
+        ),
+        None => at_line(FORMAT, line, format!("the file ends before {expected}")),
+    }
+}
+
+/// The next token, which must be `word` (`what` in the error otherwise).
+fn expect(tokens: &mut text::Tokens, word: &[u8], what: &str) -> Result<()> {
+    match tokens.next_token() {
+        Some((t, _)) if t == word => Ok(()),
+        Some((t, l)) => Err(unexpected(l, Some(t), what)),
+        None => Err(unexpected(tokens.line(), None, what)),
+    }
+}
+
+/// The rest of facet number `facet` after its `facet` keyword: its corners, welded, into
+/// `polygon`.
+fn parse_facet(
+    tokens: &mut text::Tokens,
+    welder: &mut Welder,
+    polygon: &mut Vec<u32>,
+    facet: usize,
+) -> Result<()> {
+    expect(tokens, b"normal", "\"normal\"")?;
+    for _ in 0..3 {
+        number(tokens, "a normal component")?;
+    }
+    expect(tokens, b"outer", "\"outer loop\"")?;
+    expect(tokens, b"loop", "\"outer loop\"")?;
+    polygon.clear();
+    loop {
+        match tokens.next_token() {
+            Some((b"vertex", _)) => {
+                let mut p = [0.0; 3];
+                for x in &mut p {
+                    *x = number(tokens, "a vertex coordinate")?;
+                }
+                polygon.push(welder.vertex(p));
+            }
+            Some((b"endloop", _)) if polygon.len() >= 3 => break,
+            Some((b"endloop", l)) => {
+                let message = format!(
+                    "facet {facet} has {} corners, at least 3 are needed",
+                    polygon.len()
+                );
+                return Err(at_line(FORMAT, l, message));
+            }
+            Some((t, l)) => return Err(unexpected(l, Some(t), "\"vertex\" or \"endloop\"")),
+            None => return Err(unexpected(tokens.line(), None, "\"endloop\"")),
+        }
+    }
+    expect(tokens, b"endfacet", "\"endfacet\"")
 }
 
 fn number(tokens: &mut text::Tokens, what: &str) -> Result<f64> {
