@@ -233,18 +233,7 @@ fn build_block(
     if column_slot.len() < n {
         column_slot.resize(n, u32::MAX);
     }
-    // One position per neighbour's neighbour, and one per neighbour.
-    let entries: usize = (lo..hi)
-        .map(|i| {
-            let ring = topology.one_ring(i);
-            ring.len()
-                + ring
-                    .iter()
-                    .map(|&j| topology.valence(j as usize))
-                    .sum::<usize>()
-        })
-        .sum();
-    let mut scatter: Vec<Position> = Vec::with_capacity(entries);
+    let mut scatter: Vec<Position> = Vec::with_capacity(block_entries(topology, lo, hi));
     let mut scatter_offsets = Vec::with_capacity(hi - lo + 1);
     let mut rows = BlockRows {
         // About 19 columns a row at valence 6.
@@ -255,61 +244,15 @@ fn build_block(
     rows.offsets.push(0);
     let mut longest = 0;
     let (offsets, ring) = topology.ring_arrays();
-    let one_ring = |j: usize| &ring[offsets[j] as usize..offsets[j + 1] as usize];
-    let mut ranker = Ranker::default();
-    // Per row: its distinct columns in order of first appearance, each entry's index among them,
-    // and their ranks.
-    let (mut distinct, mut entry_slot, mut ranks) = (Vec::new(), Vec::new(), Vec::new());
+    let mut scratch = RowScratch::default();
     for i in lo..hi {
         if has_pattern(topology, i) {
-            let neighbours = one_ring(i);
-            let most = neighbours.len()
-                + neighbours
-                    .iter()
-                    .map(|&j| one_ring(j as usize).len())
-                    .sum::<usize>();
-            if distinct.len() < most {
-                distinct.resize(most, 0);
-                entry_slot.resize(most, 0);
-            }
-            let mut row = Row {
-                column_slot: &mut column_slot[..n],
-                distinct: &mut distinct[..most],
-                entry_slot: &mut entry_slot[..most],
-                len: 0,
-                entries: 0,
-            };
-            for &j in neighbours {
-                for &c in one_ring(j as usize) {
-                    row.put(c);
-                }
-                row.put(j);
-            }
-            let (len, entries) = (row.len, row.entries);
-            let distinct = &distinct[..len];
-            for &c in distinct {
-                column_slot[c as usize] = u32::MAX;
-            }
+            let (len, entries) = scratch.gather(offsets, ring, &mut column_slot[..n], i);
             if len > limit {
                 return None;
             }
-            ranks.clear();
-            ranker.ranks(distinct, &mut ranks);
-            debug_assert!(entry_slot[..entries].iter().all(|&s| (s as usize) < len));
-            // A rank is below `len ≤ limit`, which a `Position` holds. SAFETY: an entry's slot is
-            // below `len`, the number of ranks.
-            scatter.extend(
-                entry_slot[..entries]
-                    .iter()
-                    .map(|&s| unsafe { *ranks.get_unchecked(s as usize) } as Position),
-            );
+            scratch.append_sorted(len, entries, &mut scatter, &mut rows);
             longest = longest.max(len);
-            let at = rows.cols.len();
-            rows.cols.resize(at + len, 0);
-            let sorted = &mut rows.cols[at..];
-            for (&c, &r) in distinct.iter().zip(&ranks) {
-                sorted[r as usize] = c;
-            }
         }
         scatter_offsets.push(scatter.len());
         rows.offsets.push(rows.cols.len());
@@ -324,6 +267,103 @@ fn build_block(
         scatter_offsets,
     };
     Some((block, rows))
+}
+
+/// The entries of the rows `lo..hi`: one per neighbour's neighbour, and one per neighbour.
+fn block_entries(topology: &Topology, lo: usize, hi: usize) -> usize {
+    (lo..hi)
+        .map(|i| {
+            let ring = topology.one_ring(i);
+            ring.len()
+                + ring
+                    .iter()
+                    .map(|&j| topology.valence(j as usize))
+                    .sum::<usize>()
+        })
+        .sum()
+}
+
+/// Per row: its distinct columns in order of first appearance, each entry's index among them, and
+/// their ranks.
+#[derive(Default)]
+struct RowScratch {
+    ranker: Ranker,
+    distinct: Vec<u32>,
+    entry_slot: Vec<u32>,
+    ranks: Vec<i32>,
+}
+
+impl RowScratch {
+    /// Row `i`'s entries (each neighbour's one-ring, then the neighbour) from the ring arrays
+    /// `offsets`, `ring`; returns (distinct columns, entries). `column_slot` is left all
+    /// `u32::MAX`.
+    fn gather(
+        &mut self,
+        offsets: &[u32],
+        ring: &[u32],
+        column_slot: &mut [u32],
+        i: usize,
+    ) -> (usize, usize) {
+        let one_ring = |j: usize| &ring[offsets[j] as usize..offsets[j + 1] as usize];
+        let neighbours = one_ring(i);
+        let most = neighbours.len()
+            + neighbours
+                .iter()
+                .map(|&j| one_ring(j as usize).len())
+                .sum::<usize>();
+        if self.distinct.len() < most {
+            self.distinct.resize(most, 0);
+            self.entry_slot.resize(most, 0);
+        }
+        let mut row = Row {
+            column_slot: &mut *column_slot,
+            distinct: &mut self.distinct[..most],
+            entry_slot: &mut self.entry_slot[..most],
+            len: 0,
+            entries: 0,
+        };
+        for &j in neighbours {
+            for &c in one_ring(j as usize) {
+                row.put(c);
+            }
+            row.put(j);
+        }
+        let (len, entries) = (row.len, row.entries);
+        for &c in &self.distinct[..len] {
+            column_slot[c as usize] = u32::MAX;
+        }
+        (len, entries)
+    }
+
+    /// Ranks the row last gathered (`len` columns, `entries` entries), appends each entry's
+    /// position to `scatter` and the sorted columns to `rows`.
+    fn append_sorted(
+        &mut self,
+        len: usize,
+        entries: usize,
+        scatter: &mut Vec<Position>,
+        rows: &mut BlockRows,
+    ) {
+        let distinct = &self.distinct[..len];
+        let ranks = &mut self.ranks;
+        ranks.clear();
+        self.ranker.ranks(distinct, ranks);
+        let entry_slot = &self.entry_slot[..entries];
+        debug_assert!(entry_slot.iter().all(|&s| (s as usize) < len));
+        // A rank is below `len ≤ limit`, which a `Position` holds. SAFETY: an entry's slot is
+        // below `len`, the number of ranks.
+        scatter.extend(
+            entry_slot
+                .iter()
+                .map(|&s| unsafe { *ranks.get_unchecked(s as usize) } as Position),
+        );
+        let at = rows.cols.len();
+        rows.cols.resize(at + len, 0);
+        let sorted = &mut rows.cols[at..];
+        for (&c, &r) in distinct.iter().zip(ranks.iter()) {
+            sorted[r as usize] = c;
+        }
+    }
 }
 
 #[cfg(test)]
