@@ -139,6 +139,8 @@ fn dihedral(positions: &[[f64; 3]], a: u32, b: u32, c: u32, d: u32) -> f64 {
     dot(n1, n2).clamp(-1.0, 1.0).acos()
 }
 
+/// Liepa's search on `p`, appending its triangles to `faces`; false when every triangulation needs
+/// a chord the mesh or `used` already has.
 fn minimum_weight(
     positions: &[[f64; 3]],
     p: &Polygon,
@@ -179,34 +181,9 @@ fn minimum_weight(
                 if v[i] == v[m] || v[m] == v[k] || v[i] == v[k] {
                     continue;
                 }
-                let (a, b, c) = (v[i], v[m], v[k]);
-                // The neighbours across (v_i, v_m) and (v_m, v_k): the polygon's known face, or the
-                // triangle the search chose there.
-                let opposite = |x: usize, y: usize| -> Option<u32> {
-                    if y == x + 1 {
-                        p.across[x]
-                    } else {
-                        Some(v[lambda[x * n + y]])
-                    }
-                };
-                let mut angle: f64 = 0.0;
-                if let Some(d) = opposite(i, m) {
-                    angle = angle.max(dihedral(positions, a, b, c, d));
-                }
-                if let Some(d) = opposite(m, k) {
-                    angle = angle.max(dihedral(positions, b, c, a, d));
-                }
-                if i == 0 && k == n - 1 {
-                    if let Some(d) = p.across[n - 1] {
-                        angle = angle.max(dihedral(positions, c, a, b, d));
-                    }
-                }
-                let area = triangle_area(
-                    positions[a as usize],
-                    positions[b as usize],
-                    positions[c as usize],
-                );
-                let w = left.join(right).join(Weight { angle, area });
+                let w = left
+                    .join(right)
+                    .join(triangle_weight(positions, p, &lambda, i, m, k));
                 if w.less(best) {
                     best = w;
                     best_m = m;
@@ -219,6 +196,61 @@ fn minimum_weight(
     if lambda[n - 1] == usize::MAX {
         return false;
     }
+    emit_triangles(v, &lambda, used, faces);
+    true
+}
+
+/// The weight of the triangle `(v_i, v_m, v_k)` the search tries on the chord `(i, k)`: its largest
+/// dihedral angle with its neighbours across `(v_i, v_m)` and `(v_m, v_k)` (the polygon's known
+/// face, or the triangle the search chose there) and, closing the loop, across `(v_k, v_i)`; and its
+/// area.
+fn triangle_weight(
+    positions: &[[f64; 3]],
+    p: &Polygon,
+    lambda: &[usize],
+    i: usize,
+    m: usize,
+    k: usize,
+) -> Weight {
+    let v = &p.vertices;
+    let n = v.len();
+    let (a, b, c) = (v[i], v[m], v[k]);
+    let opposite = |x: usize, y: usize| -> Option<u32> {
+        if y == x + 1 {
+            p.across[x]
+        } else {
+            Some(v[lambda[x * n + y]])
+        }
+    };
+    let mut angle: f64 = 0.0;
+    if let Some(d) = opposite(i, m) {
+        angle = angle.max(dihedral(positions, a, b, c, d));
+    }
+    if let Some(d) = opposite(m, k) {
+        angle = angle.max(dihedral(positions, b, c, a, d));
+    }
+    if i == 0 && k == n - 1 {
+        if let Some(d) = p.across[n - 1] {
+            angle = angle.max(dihedral(positions, c, a, b, d));
+        }
+    }
+    let area = triangle_area(
+        positions[a as usize],
+        positions[b as usize],
+        positions[c as usize],
+    );
+    Weight { angle, area }
+}
+
+/// Appends the triangles the search chose (`lambda`, per chord, its apex) from the whole polygon
+/// down, and records their chords in `used`.
+fn emit_triangles(
+    v: &[u32],
+    lambda: &[usize],
+    used: &mut HashSet<(u32, u32)>,
+    faces: &mut Vec<[u32; 3]>,
+) {
+    let n = v.len();
     let mut stack = vec![(0usize, n - 1)];
     while let Some((i, k)) = stack.pop() {
         if k < i + 2 {
@@ -235,5 +267,4 @@ fn minimum_weight(
         stack.push((i, m));
         stack.push((m, k));
     }
-    true
 }
