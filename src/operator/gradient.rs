@@ -190,12 +190,13 @@ where
     use rayon::prelude::*;
     const BLOCK: usize = 2048;
     let n = topology.vertex_count();
-    let (ro, ring) = topology.ring_arrays();
-    let c = usize::from(centre);
-    // Start of vertex i's 3 rows, each `len(i)` long.
-    let start = |i: usize| 3 * (ro[i] as usize + c * i);
-    let len = |i: usize| (ro[i + 1] - ro[i]) as usize + c;
-    let total = start(n);
+    let (ring_offsets, ring) = topology.ring_arrays();
+    let layout = GradientLayout {
+        ring_offsets,
+        ring,
+        centre,
+    };
+    let total = layout.start(n);
     crate::sparse::check_size(3 * n, n, total)?;
     let mut cols = vec![0u32; total];
     crate::memory::advise_huge_pages(&cols);
@@ -203,7 +204,11 @@ where
     crate::memory::advise_huge_pages(&vals);
     let mut status = vec![VertexStatus::Valid; n];
     let blocks: Vec<_> = row_blocks(n, BLOCK).collect();
-    let sizes = || blocks.iter().map(|&(lo, hi)| start(hi) - start(lo));
+    let sizes = || {
+        blocks
+            .iter()
+            .map(|&(lo, hi)| layout.start(hi) - layout.start(lo))
+    };
     let pieces = carve(&mut cols, sizes())
         .into_iter()
         .zip(carve(&mut vals, sizes()))
@@ -211,68 +216,114 @@ where
     let all_valid = blocks
         .into_par_iter()
         .zip(pieces.collect::<Vec<_>>())
-        .map(|((lo, hi), ((cb, vb), sb))| {
-            let mut w: Vec<[f64; 3]> = Vec::new();
-            let mut order: Vec<(u32, u32)> = Vec::new();
-            let mut all_valid = true;
-            let base = start(lo);
-            for i in lo..hi {
-                let nbrs = &ring[ro[i] as usize..ro[i + 1] as usize];
-                let l = len(i);
-                w.clear();
-                w.resize(l, [0.0; 3]);
-                let mut st = row(i, &mut w);
-                if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
-                    st = VertexStatus::Degenerate;
-                }
-                if !st.is_valid() {
-                    all_valid = false;
-                }
-                sb[i - lo] = st;
-                // The pattern sorted by column, with each entry's slot in `w`.
-                order.clear();
-                order.extend(nbrs.iter().enumerate().map(|(k, &j)| (j, k as u32)));
-                if centre {
-                    order.push((i as u32, nbrs.len() as u32));
-                }
-                order.sort_unstable();
-                let at = start(i) - base;
-                for r in 0..3 {
-                    for (t, &(col, k)) in order.iter().enumerate() {
-                        cb[at + r * l + t] = col;
-                        vb[at + r * l + t] = w[k as usize][r];
-                    }
-                }
-            }
-            all_valid
-        })
+        .map(|((lo, hi), ((cb, vb), sb))| layout.fill_block(lo, hi, &row, cb, vb, sb))
         .reduce(|| true, |a, b| a && b);
     let offsets = if all_valid {
-        let mut offsets = Vec::with_capacity(3 * n + 1);
-        offsets.push(0u32);
-        for i in 0..n {
-            for r in 1..=3 {
-                offsets.push((start(i) + r * len(i)) as u32);
-            }
-        }
-        offsets
+        layout.row_offsets(n)
     } else {
-        // Drop the invalid vertices' entries.
-        let starts: Vec<u32> = (0..n)
-            .flat_map(|i| (0..3).map(move |r| (start(i) + r * len(i)) as u32))
-            .collect();
-        let lens: Vec<u32> = (0..n)
-            .flat_map(|i| {
-                let l = if status[i].is_valid() { len(i) } else { 0 };
-                [l as u32; 3]
-            })
-            .collect();
-        compact_rows(&starts, &lens, &mut cols, &mut vals)
+        layout.compact_invalid(&status, &mut cols, &mut vals)
     };
     Ok((
         crate::SparseMatrix::from_parts_unchecked(3 * n, n, offsets, cols, vals),
         status,
     ))
+}
+
+/// Where [`assemble_gradient`] puts each vertex's rows: the three rows of vertex `i` start at
+/// `start(i)` and are `len(i)` long (its one-ring, and itself when `centre`).
+struct GradientLayout<'a> {
+    ring_offsets: &'a [u32],
+    ring: &'a [u32],
+    centre: bool,
+}
+
+impl GradientLayout<'_> {
+    fn start(&self, i: usize) -> usize {
+        3 * (self.ring_offsets[i] as usize + usize::from(self.centre) * i)
+    }
+
+    fn len(&self, i: usize) -> usize {
+        (self.ring_offsets[i + 1] - self.ring_offsets[i]) as usize + usize::from(self.centre)
+    }
+
+    /// Writes the rows of vertices `lo..hi` into their block's columns `cb`, values `vb` and
+    /// statuses `sb`; returns whether all are valid.
+    fn fill_block(
+        &self,
+        lo: usize,
+        hi: usize,
+        row: &impl Fn(usize, &mut [[f64; 3]]) -> VertexStatus,
+        cb: &mut [u32],
+        vb: &mut [f64],
+        sb: &mut [VertexStatus],
+    ) -> bool {
+        let ro = self.ring_offsets;
+        let mut w: Vec<[f64; 3]> = Vec::new();
+        let mut order: Vec<(u32, u32)> = Vec::new();
+        let mut all_valid = true;
+        let base = self.start(lo);
+        for i in lo..hi {
+            let nbrs = &self.ring[ro[i] as usize..ro[i + 1] as usize];
+            let l = self.len(i);
+            w.clear();
+            w.resize(l, [0.0; 3]);
+            let mut st = row(i, &mut w);
+            if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
+                st = VertexStatus::Degenerate;
+            }
+            if !st.is_valid() {
+                all_valid = false;
+            }
+            sb[i - lo] = st;
+            // The pattern sorted by column, with each entry's slot in `w`.
+            order.clear();
+            order.extend(nbrs.iter().enumerate().map(|(k, &j)| (j, k as u32)));
+            if self.centre {
+                order.push((i as u32, nbrs.len() as u32));
+            }
+            order.sort_unstable();
+            let at = self.start(i) - base;
+            for r in 0..3 {
+                for (t, &(col, k)) in order.iter().enumerate() {
+                    cb[at + r * l + t] = col;
+                    vb[at + r * l + t] = w[k as usize][r];
+                }
+            }
+        }
+        all_valid
+    }
+
+    /// The row offsets of the `3n` rows when every vertex is valid.
+    fn row_offsets(&self, n: usize) -> Vec<u32> {
+        let mut offsets = Vec::with_capacity(3 * n + 1);
+        offsets.push(0u32);
+        for i in 0..n {
+            for r in 1..=3 {
+                offsets.push((self.start(i) + r * self.len(i)) as u32);
+            }
+        }
+        offsets
+    }
+
+    /// Drops the invalid vertices' entries from `cols` and `vals`; returns the row offsets.
+    fn compact_invalid(
+        &self,
+        status: &[VertexStatus],
+        cols: &mut Vec<u32>,
+        vals: &mut Vec<f64>,
+    ) -> Vec<u32> {
+        let n = status.len();
+        let starts: Vec<u32> = (0..n)
+            .flat_map(|i| (0..3).map(move |r| (self.start(i) + r * self.len(i)) as u32))
+            .collect();
+        let lens: Vec<u32> = (0..n)
+            .flat_map(|i| {
+                let l = if status[i].is_valid() { self.len(i) } else { 0 };
+                [l as u32; 3]
+            })
+            .collect();
+        compact_rows(&starts, &lens, cols, vals)
+    }
 }
 
 /// ∇ᴸ, the Loop limit gradient (Section 4.2), as a `3N × N` operator.
