@@ -12,174 +12,176 @@
 /// Parts at or below this size are not dissected further: their vertices keep breadth-first order.
 const LEAF: usize = 64;
 
+/// `part[v]` once `v` has its position.
+const SEPARATED: u32 = u32::MAX;
+
+/// A part waiting to be ordered: (part id, vertices, first position of the range it fills).
+type Part = (u32, Vec<usize>, usize);
+
 /// The nested dissection ordering of the `n × n` pattern given in CSR form (both triangles, any
 /// diagonal): `order[k]` is the original index eliminated `k`-th.
 pub(crate) fn nested_dissection(n: usize, row_offsets: &[usize], cols: &[usize]) -> Vec<usize> {
-    // part[v]: the part v belongs to (parts get fresh ids); SEPARATED once v has a position.
-    const SEPARATED: u32 = u32::MAX;
-    let mut part = vec![0u32; n];
-    let mut next_id = 1u32;
-    let mut level = vec![u32::MAX; n];
-    let mut order = vec![0usize; n];
-    let mut bfs = Vec::new();
-    // (part id, vertices, first position of the range the part fills)
-    let mut stack: Vec<(u32, Vec<usize>, usize)> = Vec::new();
-    // Connected components of the whole graph first.
-    let all: Vec<usize> = (0..n).collect();
-    split_components(
-        &all,
-        0,
+    let mut d = Dissection {
         row_offsets,
         cols,
-        &mut part,
-        &mut next_id,
-        &mut stack,
-        0,
-    );
-    while let Some((id, verts, start)) = stack.pop() {
-        let (far, _) = levels(verts[0], id, row_offsets, cols, &part, &mut level, &mut bfs);
-        reset(&bfs, &mut level);
-        if bfs.len() < verts.len() {
+        part: vec![0u32; n],
+        next_id: 1,
+        level: vec![u32::MAX; n],
+        order: vec![0usize; n],
+        bfs: Vec::new(),
+        stack: Vec::new(),
+    };
+    // Connected components of the whole graph first.
+    let all: Vec<usize> = (0..n).collect();
+    d.split_components(&all, 0, 0);
+    while let Some((id, verts, start)) = d.stack.pop() {
+        let (far, _) = d.levels(verts[0], id);
+        d.reset_levels();
+        if d.bfs.len() < verts.len() {
             // A side of a separator may be disconnected: its components become parts.
-            split_components(
-                &verts,
-                id,
-                row_offsets,
-                cols,
-                &mut part,
-                &mut next_id,
-                &mut stack,
-                start,
-            );
+            d.split_components(&verts, id, start);
             continue;
         }
-        // Levels rooted at a pseudo-peripheral vertex: the last one reached from any start (one
-        // sweep; more sweeps lengthen the structure little on meshes and cost a search each).
-        // `level` keeps the distances until the part is split.
-        let separator = (verts.len() > LEAF)
-            .then(|| {
-                let (_, depth) = levels(far, id, row_offsets, cols, &part, &mut level, &mut bfs);
-                if depth < 2 {
-                    reset(&bfs, &mut level);
-                    return None;
-                }
-                // The level holding the median vertex in breadth-first order.
-                Some(level[bfs[bfs.len() / 2]].clamp(1, depth - 1))
-            })
-            .flatten();
+        let separator = if verts.len() > LEAF {
+            d.separator_level(far, id)
+        } else {
+            None
+        };
         match separator {
-            None => {
-                // A leaf (connected): breadth-first order, a banded profile, fills its range.
-                for (k, &v) in bfs.iter().enumerate() {
-                    order[start + k] = v;
-                    part[v] = SEPARATED;
-                }
-            }
-            Some(mid) => {
-                // Separator last; the nearer side, then the farther one.
-                let (mut near, mut far) = (Vec::new(), Vec::new());
-                let mut end = start + verts.len();
-                for &v in &verts {
-                    let l = level[v];
-                    if l == mid {
-                        end -= 1;
-                        order[end] = v;
-                        part[v] = SEPARATED;
-                    } else if l < mid {
-                        near.push(v);
-                    } else {
-                        far.push(v);
-                    }
-                }
-                reset(&bfs, &mut level);
-                let near_len = near.len();
-                for (side, first) in [(near, start), (far, start + near_len)] {
-                    if side.is_empty() {
-                        continue;
-                    }
-                    for &v in &side {
-                        part[v] = next_id;
-                    }
-                    stack.push((next_id, side, first));
-                    next_id += 1;
-                }
-            }
+            None => d.place_leaf(start),
+            Some(mid) => d.dissect(&verts, start, mid),
         }
     }
-    order
+    d.order
 }
 
-/// Breadth-first levels from `root` within part `id`: fills `bfs` with the visit order and `level`
-/// with the distances; returns the last vertex visited and the depth.
-fn levels(
-    root: usize,
-    id: u32,
-    row_offsets: &[usize],
-    cols: &[usize],
-    part: &[u32],
-    level: &mut [u32],
-    bfs: &mut Vec<usize>,
-) -> (usize, u32) {
-    bfs.clear();
-    bfs.push(root);
-    level[root] = 0;
-    let mut head = 0;
-    while head < bfs.len() {
-        let u = bfs[head];
-        head += 1;
-        let next = level[u] + 1;
-        for &j in &cols[row_offsets[u]..row_offsets[u + 1]] {
-            if part[j] == id && level[j] == u32::MAX {
-                level[j] = next;
-                bfs.push(j);
-            }
-        }
-    }
-    let last = *bfs.last().expect("root visited");
-    (last, level[last])
+/// The state of [`nested_dissection`] on one graph.
+struct Dissection<'a> {
+    row_offsets: &'a [usize],
+    cols: &'a [usize],
+    /// The part each vertex belongs to (parts get fresh ids), or [`SEPARATED`].
+    part: Vec<u32>,
+    next_id: u32,
+    /// Breadth-first distances, `u32::MAX` where none.
+    level: Vec<u32>,
+    order: Vec<usize>,
+    /// The last breadth-first visit order.
+    bfs: Vec<usize>,
+    stack: Vec<Part>,
 }
 
-fn reset(bfs: &[usize], level: &mut [u32]) {
-    for &v in bfs {
-        level[v] = u32::MAX;
-    }
-}
-
-/// Pushes the connected components of the vertices of `verts` still in part `id` as new parts,
-/// filling consecutive ranges from `start`.
-#[allow(clippy::too_many_arguments)]
-fn split_components(
-    verts: &[usize],
-    id: u32,
-    row_offsets: &[usize],
-    cols: &[usize],
-    part: &mut [u32],
-    next_id: &mut u32,
-    stack: &mut Vec<(u32, Vec<usize>, usize)>,
-    mut start: usize,
-) {
-    for &s in verts {
-        if part[s] != id {
-            continue;
-        }
-        let new = *next_id;
-        *next_id += 1;
-        let mut comp = vec![s];
-        part[s] = new;
+impl Dissection<'_> {
+    /// Breadth-first levels from `root` within part `id`: fills `bfs` with the visit order and
+    /// `level` with the distances; returns the last vertex visited and the depth.
+    fn levels(&mut self, root: usize, id: u32) -> (usize, u32) {
+        let (cols, row_offsets) = (self.cols, self.row_offsets);
+        let (bfs, level, part) = (&mut self.bfs, &mut self.level, &self.part);
+        bfs.clear();
+        bfs.push(root);
+        level[root] = 0;
         let mut head = 0;
-        while head < comp.len() {
-            let u = comp[head];
+        while head < bfs.len() {
+            let u = bfs[head];
             head += 1;
+            let next = level[u] + 1;
             for &j in &cols[row_offsets[u]..row_offsets[u + 1]] {
-                if part[j] == id {
-                    part[j] = new;
-                    comp.push(j);
+                if part[j] == id && level[j] == u32::MAX {
+                    level[j] = next;
+                    bfs.push(j);
                 }
             }
         }
-        let len = comp.len();
-        stack.push((new, comp, start));
-        start += len;
+        let last = *bfs.last().expect("root visited");
+        (last, level[last])
+    }
+
+    /// Clears the levels of the last search.
+    fn reset_levels(&mut self) {
+        for &v in &self.bfs {
+            self.level[v] = u32::MAX;
+        }
+    }
+
+    /// The separator of part `id`: a middle level of the structure rooted at a pseudo-peripheral
+    /// vertex, the last one `far` reached from any start (one sweep; more sweeps lengthen the
+    /// structure little on meshes and cost a search each). `None` when the structure is too
+    /// shallow to split; otherwise `level` keeps the distances until the part is split.
+    fn separator_level(&mut self, far: usize, id: u32) -> Option<u32> {
+        let (_, depth) = self.levels(far, id);
+        if depth < 2 {
+            self.reset_levels();
+            return None;
+        }
+        // The level holding the median vertex in breadth-first order.
+        Some(self.level[self.bfs[self.bfs.len() / 2]].clamp(1, depth - 1))
+    }
+
+    /// A leaf (connected): breadth-first order, a banded profile, fills its range from `start`.
+    fn place_leaf(&mut self, start: usize) {
+        for (k, &v) in self.bfs.iter().enumerate() {
+            self.order[start + k] = v;
+            self.part[v] = SEPARATED;
+        }
+    }
+
+    /// Splits the part `verts` filling the range from `start` at level `mid`: separator last; the
+    /// nearer side, then the farther one, become parts.
+    fn dissect(&mut self, verts: &[usize], start: usize, mid: u32) {
+        let (mut near, mut far) = (Vec::new(), Vec::new());
+        let mut end = start + verts.len();
+        for &v in verts {
+            let l = self.level[v];
+            if l == mid {
+                end -= 1;
+                self.order[end] = v;
+                self.part[v] = SEPARATED;
+            } else if l < mid {
+                near.push(v);
+            } else {
+                far.push(v);
+            }
+        }
+        self.reset_levels();
+        let near_len = near.len();
+        for (side, first) in [(near, start), (far, start + near_len)] {
+            if side.is_empty() {
+                continue;
+            }
+            for &v in &side {
+                self.part[v] = self.next_id;
+            }
+            self.stack.push((self.next_id, side, first));
+            self.next_id += 1;
+        }
+    }
+
+    /// Pushes the connected components of the vertices of `verts` still in part `id` as new
+    /// parts, filling consecutive ranges from `start`.
+    fn split_components(&mut self, verts: &[usize], id: u32, mut start: usize) {
+        let (cols, row_offsets) = (self.cols, self.row_offsets);
+        for &s in verts {
+            if self.part[s] != id {
+                continue;
+            }
+            let new = self.next_id;
+            self.next_id += 1;
+            let mut comp = vec![s];
+            self.part[s] = new;
+            let mut head = 0;
+            while head < comp.len() {
+                let u = comp[head];
+                head += 1;
+                for &j in &cols[row_offsets[u]..row_offsets[u + 1]] {
+                    if self.part[j] == id {
+                        self.part[j] = new;
+                        comp.push(j);
+                    }
+                }
+            }
+            let len = comp.len();
+            self.stack.push((new, comp, start));
+            start += len;
+        }
     }
 }
 
