@@ -385,25 +385,10 @@ impl<'a> Context<'a> {
     ) -> HoleOutcome {
         let polygon = self.polygon(hole);
         let rim: Vec<u32> = polygon.vertices.clone();
-        if rim.len() == 3 {
-            let t = [rim[0], rim[1], rim[2]];
-            let same = |f: &[u32; 3]| {
-                let mut a = *f;
-                let mut b = t;
-                a.sort_unstable();
-                b.sort_unstable();
-                a == b
-            };
-            let fan = self.topology.fan_faces(rim[0] as usize);
-            let faces = self.mesh.faces();
-            if let Some(&f) = fan
-                .iter()
-                .find(|&&f| (f as usize) < faces.len() && same(&faces[f as usize]))
-            {
-                return HoleOutcome::Skipped(format!(
-                    "its 3 vertices are those of face {f}: closing it would put a second face on them"
-                ));
-            }
+        if let Some(f) = self.face_on_triangle(&rim) {
+            return HoleOutcome::Skipped(format!(
+                "its 3 vertices are those of face {f}: closing it would put a second face on them"
+            ));
         }
         let first_new = positions.len();
         let mut patch_faces = Vec::new();
@@ -423,15 +408,54 @@ impl<'a> Context<'a> {
         }
         let new: Vec<u32> = (first_new as u32..positions.len() as u32).collect();
         relax::relax(positions, &patch.faces, &new, 10);
-        if !fair {
-            let new_faces = patch.faces.len();
-            faces.extend(&patch.faces);
-            return HoleOutcome::Filled {
-                new_vertices: new.len(),
-                new_faces,
-                continuity: Continuity::G0,
-            };
+        let continuity = if fair {
+            match self.fair_patch(positions, &patch, first_new, options) {
+                Ok(c) => c,
+                Err(reason) => return HoleOutcome::Failed(reason),
+            }
+        } else {
+            Continuity::G0
+        };
+        let new_faces = patch.faces.len();
+        faces.extend(&patch.faces);
+        HoleOutcome::Filled {
+            new_vertices: new.len(),
+            new_faces,
+            continuity,
         }
+    }
+
+    /// The face of the mesh on the three vertices of `rim`, if it has three.
+    fn face_on_triangle(&self, rim: &[u32]) -> Option<u32> {
+        let &[a, b, c] = rim else {
+            return None;
+        };
+        let mut t = [a, b, c];
+        t.sort_unstable();
+        let same = |f: &[u32; 3]| {
+            let mut f = *f;
+            f.sort_unstable();
+            f == t
+        };
+        let faces = self.mesh.faces();
+        self.topology
+            .fan_faces(a as usize)
+            .iter()
+            .copied()
+            .find(|&f| (f as usize) < faces.len() && same(&faces[f as usize]))
+    }
+
+    /// Fairs the patch's new vertices (from `first_new`) at the asked continuity, or a lower one
+    /// when that fails [`check`]; returns the continuity reached, or why the last one failed
+    /// (the new vertices then back at their relaxed positions).
+    fn fair_patch(
+        &self,
+        positions: &mut [[f64; 3]],
+        patch: &refine::Patch,
+        first_new: usize,
+        options: &FairOptions,
+    ) -> std::result::Result<Continuity, String> {
+        let new: Vec<u32> = (first_new as u32..positions.len() as u32).collect();
         let relaxed = positions[first_new..].to_vec();
         let mut continuity = Some(options.continuity);
         let mut last_reason = String::new();
@@ -440,17 +464,8 @@ impl<'a> Context<'a> {
                 None => self.fair_steady(positions, &patch.faces, &new, c),
                 Some(flow) => self.fair_flow(positions, &patch.faces, &new, c, flow, options),
             };
-            let verdict = faired.and_then(|()| check(positions, &patch.faces, &patch.sigma));
-            match verdict {
-                Ok(()) => {
-                    let new_faces = patch.faces.len();
-                    faces.extend(&patch.faces);
-                    return HoleOutcome::Filled {
-                        new_vertices: new.len(),
-                        new_faces,
-                        continuity: c,
-                    };
-                }
+            match faired.and_then(|()| check(positions, &patch.faces, &patch.sigma)) {
+                Ok(()) => return Ok(c),
                 Err(e) => {
                     last_reason = format!("at {c:?}: {e}");
                     positions[first_new..].copy_from_slice(&relaxed);
@@ -458,7 +473,7 @@ impl<'a> Context<'a> {
                 }
             }
         }
-        HoleOutcome::Failed(last_reason)
+        Err(last_reason)
     }
 
     /// The patch faces and the original faces within `rings − 1` rings of the rim, re-indexed
@@ -569,7 +584,7 @@ impl<'a> Context<'a> {
         o.dt = if options.dt > 0.0 {
             options.dt
         } else {
-            hole_dt(&local, &topology, &region, flow)
+            hole_dt(&local, &region, &region_rim(&topology, &region), flow)
         };
         let free: Vec<u32> = (0..region.len() as u32)
             .filter(|&i| region[i as usize])
@@ -630,19 +645,13 @@ fn check(positions: &[[f64; 3]], patch: &[[u32; 3]], sigma: &HashMap<u32, f64>) 
     Ok(())
 }
 
-/// `D²/10` or `D⁴/100`, D the diagonal of the bounding box of the region and its rim.
-fn hole_dt(mesh: &TriMesh, topology: &Topology, region: &[bool], flow: Flow) -> f64 {
+/// `D²/10` or `D⁴/100`, D the diagonal of the bounding box of the region and its `rim`.
+fn hole_dt(mesh: &TriMesh, region: &[bool], rim: &[bool], flow: Flow) -> f64 {
     let pos = mesh.positions();
     let n = mesh.vertex_count();
-    let mut near = region.to_vec();
-    for i in (0..n).filter(|&i| region[i]) {
-        for &j in topology.one_ring(i) {
-            near[j as usize] = true;
-        }
-    }
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    for i in (0..n).filter(|&i| near[i]) {
+    for i in (0..n).filter(|&i| region[i] || rim[i]) {
         for c in 0..3 {
             lo[c] = lo[c].min(pos[i][c]);
             hi[c] = hi[c].max(pos[i][c]);
@@ -654,6 +663,20 @@ fn hole_dt(mesh: &TriMesh, topology: &Topology, region: &[bool], flow: Flow) -> 
     } else {
         d * d / 10.0
     }
+}
+
+/// The held vertices next to `region`: its boundary.
+fn region_rim(topology: &Topology, region: &[bool]) -> Vec<bool> {
+    let n = region.len();
+    let mut rim = vec![false; n];
+    for i in (0..n).filter(|&i| region[i]) {
+        for &j in topology.one_ring(i) {
+            if !region[j as usize] {
+                rim[j as usize] = true;
+            }
+        }
+    }
+    rim
 }
 
 /// Fairs the vertices flagged in `region`; every other vertex stays where it is, exactly. With
@@ -714,22 +737,13 @@ fn flow_region(
     options: &FairOptions,
     progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<()> {
-    let n = mesh.vertex_count();
     let flow = options.flow.unwrap_or(Flow::SurfaceDiffusion);
     let fixed: Vec<bool> = region.iter().map(|&r| !r).collect();
-    // Held vertices next to the region: its boundary.
-    let mut rim = vec![false; n];
-    for i in (0..n).filter(|&i| region[i]) {
-        for &j in topology.one_ring(i) {
-            if !region[j as usize] {
-                rim[j as usize] = true;
-            }
-        }
-    }
+    let rim = region_rim(topology, region);
     let dt = if options.dt > 0.0 {
         options.dt
     } else {
-        hole_dt(mesh, topology, region, flow)
+        hole_dt(mesh, region, &rim, flow)
     };
     let flow_options = FlowOptions {
         flow,
