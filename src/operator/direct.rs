@@ -44,78 +44,93 @@ pub fn direct(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
         .into_par_iter()
         .map(|t| mesh.is_degenerate(t))
         .collect();
-    // Row i: the one-ring in slots 0..m, then one slot per run of equal vertices across (cyclically:
-    // the two edges at a valence-4 neighbour share theirs), the centre last. Rows that cannot be
-    // valid get no room.
-    let bound = |i: usize| {
-        let m = topology.valence(i);
-        if m == 0 || topology.is_boundary(i) {
-            return 0;
-        }
-        let opp = topology.opposite(i);
-        if opp.contains(&NO_VERTEX) {
-            return 0;
-        }
-        let (changes, wrap) = across_runs(opp);
-        1 + m + changes + 1 - usize::from(wrap)
-    };
+    let bound = |i: usize| row_bound(topology, i);
     let (matrix, status) = assemble_bounded(n, n, bound, |i, cols, vals| {
         if let Some(s) = ring_status_with(topology, i, |f| degenerate[f]) {
             return s;
         }
-        let ring = topology.one_ring(i);
         let opp = topology.opposite(i);
         if opp.contains(&NO_VERTEX) {
             return VertexStatus::NearBoundary;
         }
-        let m = ring.len();
-        let pi = pos[i];
-        vals.fill(0.0);
-        // The weights gather without the 1/𝒜 factor, known only once the whole fan is seen.
-        let (around, rest) = vals.split_at_mut(m);
-        let (across, centre) = rest.split_at_mut(rest.len() - 1);
-        let (ring_cols, rest) = cols.split_at_mut(m);
-        let (across_cols, centre_col) = rest.split_at_mut(rest.len() - 1);
-        ring_cols.copy_from_slice(ring);
-        centre_col[0] = i as u32;
-        let (changes, wrap) = across_runs(opp);
-        let mut run = 0;
-        let mut twice_area = 0.0;
-        // Edges two at a time, one per SIMD lane (an odd last edge pairs with itself).
-        let at = |v: u32| pos[v as usize];
-        let next = |k: usize| if k + 1 == m { 0 } else { k + 1 };
-        let mut k = 0;
-        while k < m {
-            let second = if k + 1 < m { k + 1 } else { k };
-            let Some(flux) = edge_flux_pair(
-                pi,
-                [at(ring[k]), at(ring[second])],
-                [at(ring[next(k)]), at(ring[next(second)])],
-                [at(opp[k]), at(opp[second])],
-            ) else {
-                return VertexStatus::Degenerate;
-            };
-            for (lane, k) in [k, second].into_iter().enumerate().take(1 + second - k) {
-                around[next(k)] += flux.to_next[lane];
-                around[k] += flux.to_this[lane];
-                if k > 0 && opp[k] != opp[k - 1] {
-                    run += 1;
-                }
-                let slot = if wrap && run == changes { 0 } else { run };
-                across[slot] += flux.to_across[lane];
-                across_cols[slot] = opp[k];
-                centre[0] += flux.to_centre[lane];
-                twice_area += flux.twice_area[lane];
-            }
-            k += 2;
-        }
-        let scale = 2.0 / twice_area;
-        for v in vals.iter_mut() {
-            *v *= scale;
-        }
-        VertexStatus::Valid
+        direct_row(pos, topology.one_ring(i), opp, i, cols, vals)
     })?;
     Ok(Operator::new(Scheme::Direct, matrix, status).with_non_manifold(topology, true))
+}
+
+/// Row `i`'s room: the one-ring in slots 0..m, then one slot per run of equal vertices across
+/// (cyclically: the two edges at a valence-4 neighbour share theirs), the centre last. Rows that
+/// cannot be valid get none.
+fn row_bound(topology: &Topology, i: usize) -> usize {
+    let m = topology.valence(i);
+    if m == 0 || topology.is_boundary(i) {
+        return 0;
+    }
+    let opp = topology.opposite(i);
+    if opp.contains(&NO_VERTEX) {
+        return 0;
+    }
+    let (changes, wrap) = across_runs(opp);
+    1 + m + changes + 1 - usize::from(wrap)
+}
+
+/// Row `i` of Δᴰ, with one-ring `ring` and the vertices `opp` across its edges (none missing), into
+/// the room [`row_bound`] gave: `Valid`, or `Degenerate` when a face across is.
+#[inline(always)]
+fn direct_row(
+    pos: &[[f64; 3]],
+    ring: &[u32],
+    opp: &[u32],
+    i: usize,
+    cols: &mut [u32],
+    vals: &mut [f64],
+) -> VertexStatus {
+    let m = ring.len();
+    let pi = pos[i];
+    vals.fill(0.0);
+    // The weights gather without the 1/𝒜 factor, known only once the whole fan is seen.
+    let (around, rest) = vals.split_at_mut(m);
+    let (across, centre) = rest.split_at_mut(rest.len() - 1);
+    let (ring_cols, rest) = cols.split_at_mut(m);
+    let (across_cols, centre_col) = rest.split_at_mut(rest.len() - 1);
+    ring_cols.copy_from_slice(ring);
+    centre_col[0] = i as u32;
+    let (changes, wrap) = across_runs(opp);
+    let mut run = 0;
+    let mut twice_area = 0.0;
+    // Edges two at a time, one per SIMD lane (an odd last edge pairs with itself).
+    let at = |v: u32| pos[v as usize];
+    let next = |k: usize| if k + 1 == m { 0 } else { k + 1 };
+    let mut k = 0;
+    while k < m {
+        let second = if k + 1 < m { k + 1 } else { k };
+        let Some(flux) = edge_flux_pair(
+            pi,
+            [at(ring[k]), at(ring[second])],
+            [at(ring[next(k)]), at(ring[next(second)])],
+            [at(opp[k]), at(opp[second])],
+        ) else {
+            return VertexStatus::Degenerate;
+        };
+        for (lane, k) in [k, second].into_iter().enumerate().take(1 + second - k) {
+            around[next(k)] += flux.to_next[lane];
+            around[k] += flux.to_this[lane];
+            if k > 0 && opp[k] != opp[k - 1] {
+                run += 1;
+            }
+            let slot = if wrap && run == changes { 0 } else { run };
+            across[slot] += flux.to_across[lane];
+            across_cols[slot] = opp[k];
+            centre[0] += flux.to_centre[lane];
+            twice_area += flux.twice_area[lane];
+        }
+        k += 2;
+    }
+    let scale = 2.0 / twice_area;
+    for v in vals.iter_mut() {
+        *v *= scale;
+    }
+    VertexStatus::Valid
 }
 
 /// The runs of equal vertices in the cyclic sequence `opp`: run `r` of `k` counts the changes of
