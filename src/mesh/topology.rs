@@ -242,29 +242,7 @@ impl Topology {
     fn build(mesh: &TriMesh, strict: bool) -> Result<Self> {
         let n = mesh.vertex_count();
         let faces = mesh.faces();
-        // Corners are named by id `3f + l` (corner `l` of face `f`), so a vertex's corners cost
-        // four bytes each and their two other vertices are read from the face itself.
-        //
-        // Counting sort of corners by vertex. Each of a few parts takes a run of faces, counts its
-        // corners per vertex, and later scatters them to its own slots of each vertex (after the
-        // earlier parts'), so every face is read once per pass and face order within a vertex is
-        // kept. The counting pass also sums `next − prev` over each vertex's corners: in a manifold
-        // fan the neighbours are distinct, so the sum is zero exactly when the fan closes (open: it is
-        // j_1 − j_n ≠ 0, also modulo 2³²), which gives the ring length (one more than the corners
-        // when open) before any fan is ordered. A non-manifold vertex may be misjudged here; the
-        // ordering pass rejects it.
-        let parts = rayon::current_num_threads().clamp(1, 8);
-        let run = faces.len().div_ceil(parts).max(1);
-        let mut counts = count_corners(faces, n, run);
-        let (mut offsets, mut boundary) = ring_offsets(&mut counts, n);
-        let total = offsets[n] as usize;
-        let mut ring = vec![0u32; total];
-        crate::memory::advise_huge_pages(&ring);
-        let mut fan_faces: Vec<u32> = vec![0u32; total];
-        crate::memory::advise_huge_pages(&fan_faces);
-        scatter_corners(faces, run, &mut counts, &mut fan_faces);
-        drop(counts);
-
+        let (mut offsets, mut boundary, mut ring, mut fan_faces) = corners_by_vertex(faces, n);
         let outcomes = order_fans(
             faces,
             &offsets,
@@ -767,8 +745,37 @@ fn order_fans(
         .collect()
 }
 
+/// Each vertex's corners (ids `3f + l`) in face order in `fan_faces`, unordered around the
+/// vertex yet, with the ring offsets, the boundary flags (from the counts) and room for the
+/// ring.
+fn corners_by_vertex(faces: &[[u32; 3]], n: usize) -> (Vec<u32>, Vec<bool>, Vec<u32>, Vec<u32>) {
+    // Corners are named by id `3f + l` (corner `l` of face `f`), so a vertex's corners cost
+    // four bytes each and their two other vertices are read from the face itself.
+    //
+    // Counting sort of corners by vertex. Each of a few parts takes a run of faces, counts its
+    // corners per vertex, and later scatters them to its own slots of each vertex (after the
+    // earlier parts'), so every face is read once per pass and face order within a vertex is
+    // kept. The counting pass also sums `next − prev` over each vertex's corners: in a manifold
+    // fan the neighbours are distinct, so the sum is zero exactly when the fan closes (open: it is
+    // j_1 − j_n ≠ 0, also modulo 2³²), which gives the ring length (one more than the corners
+    // when open) before any fan is ordered. A non-manifold vertex may be misjudged here; the
+    // ordering pass rejects it.
+    let parts = rayon::current_num_threads().clamp(1, 8);
+    let run = faces.len().div_ceil(parts).max(1);
+    let mut counts = count_corners(faces, n, run);
+    let (offsets, boundary) = ring_offsets(&mut counts, n);
+    let total = offsets[n] as usize;
+    let ring = vec![0u32; total];
+    crate::memory::advise_huge_pages(&ring);
+    let mut fan_faces: Vec<u32> = vec![0u32; total];
+    crate::memory::advise_huge_pages(&fan_faces);
+    scatter_corners(faces, run, &mut counts, &mut fan_faces);
+    drop(counts);
+    (offsets, boundary, ring, fan_faces)
+}
+
 /// Per part of `run` faces and per vertex: `[count, turn]`, the vertex's corners in the part and
-/// their `next − prev` summed (see [`Topology::build`]).
+/// their `next − prev` summed (see [`corners_by_vertex`]).
 fn count_corners(faces: &[[u32; 3]], n: usize, run: usize) -> Vec<Vec<[u32; 2]>> {
     // Per part and vertex: `[count, turn]`, side by side so one cache line serves both.
     faces
