@@ -21,6 +21,16 @@ use crate::operator::support::support_too_large;
 use crate::operator::{Operator, Scheme, VertexStatus};
 use crate::sparse::{all_finite, BoundedRows, Ranker, RowSlots};
 
+/// What every step of [`compose_fused`] reads: the mesh, its topology, which gradient (∇ᴬ when
+/// `averaged`, else ∇ᴸ) and each face's degeneracy.
+#[derive(Clone, Copy)]
+struct Input<'a> {
+    mesh: &'a TriMesh,
+    topology: &'a Topology,
+    averaged: bool,
+    degenerate: &'a [bool],
+}
+
 /// Per-thread state of [`compose_fused`]: the block's gradients and the row being merged.
 #[derive(Default)]
 struct Fused {
@@ -53,6 +63,16 @@ struct Block {
     halo: Vec<u32>,
     halo_at: Vec<u32>,
     halo_status: Vec<VertexStatus>,
+}
+
+impl Block {
+    /// The edge normals of block vertex `i`'s fan (its `m` neighbours, from `ring_start` in the
+    /// ring array) and the reciprocal of its doubled area.
+    #[inline(always)]
+    fn fan_normals(&self, ring_start: usize, m: usize, i: usize) -> (&[[f64; 3]], f64) {
+        let r0 = ring_start - self.base;
+        (&self.normals[r0..r0 + m], 1.0 / self.area2[i - self.lo])
+    }
 }
 
 /// The row being merged.
@@ -93,11 +113,17 @@ pub(super) fn compose_fused(
     pattern: Option<&TwoRing>,
 ) -> Result<Operator> {
     let degenerate = degenerate_faces(mesh);
+    let input = Input {
+        mesh,
+        topology,
+        averaged,
+        degenerate: &degenerate,
+    };
     match pattern {
-        Some(pattern) => compose_on_pattern(mesh, topology, averaged, scheme, &degenerate, pattern),
+        Some(pattern) => compose_on_pattern(input, scheme, pattern),
         None => {
             let tight = |i: usize| two_ball_bound(topology, i);
-            match compose_merged(mesh, topology, averaged, scheme, &degenerate, tight)? {
+            match compose_merged(input, scheme, tight)? {
                 Some(op) => Ok(op),
                 // Every gradient entry of every neighbour: a bound no merged row exceeds.
                 None => {
@@ -108,7 +134,7 @@ pub(super) fn compose_fused(
                             .map(|&j| topology.valence(j as usize) + c)
                             .sum::<usize>()
                     };
-                    let op = compose_merged(mesh, topology, averaged, scheme, &degenerate, safe)?;
+                    let op = compose_merged(input, scheme, safe)?;
                     Ok(op.expect("no merged row is longer than its neighbours' gradients"))
                 }
             }
@@ -120,19 +146,12 @@ pub(super) fn compose_fused(
 /// the final arrays, at offsets from `bound`; shorter rows are moved up afterwards. `None` when a
 /// row is longer than its bound ([`two_ball_bound`] is exact on common meshes, and too small only
 /// on tiny closed meshes such as the octahedron).
-fn compose_merged<B>(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    scheme: Scheme,
-    degenerate: &[bool],
-    bound: B,
-) -> Result<Option<Operator>>
+fn compose_merged<B>(input: Input<'_>, scheme: Scheme, bound: B) -> Result<Option<Operator>>
 where
     B: Fn(usize) -> usize + Sync,
 {
     const BLOCK: usize = 8192;
-    let n = mesh.vertex_count();
+    let n = input.mesh.vertex_count();
     let mut rows = BoundedRows::with_bounds(n, bound)?;
     let (starts, blocks) = rows.blocks(BLOCK);
     let (exact, overflow) = blocks
@@ -140,12 +159,10 @@ where
         .map(|slots| {
             FUSED.with(|cell| {
                 let Fused { block, merge } = &mut *cell.borrow_mut();
-                begin_block(
-                    mesh, topology, averaged, degenerate, slots.lo, slots.hi, block,
-                );
+                begin_block(input, slots.lo, slots.hi, block);
                 let (mut exact, mut overflow) = (true, false);
                 for i in slots.lo..slots.hi {
-                    let s = merged_row(mesh, topology, averaged, degenerate, i, block, merge);
+                    let s = merged_row(input, i, block, merge);
                     let span = slots.span(starts, i);
                     let len = merge.acc_len;
                     let len = if len > span.len() {
@@ -179,15 +196,8 @@ where
 
 /// [`compose_fused`] on the two-ring pattern: the matrix shares the pattern's rows and only its
 /// values are computed. Should a row turn out empty (degenerate), the rows are copied and closed up.
-fn compose_on_pattern(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    scheme: Scheme,
-    degenerate: &[bool],
-    pattern: &TwoRing,
-) -> Result<Operator> {
-    let n = mesh.vertex_count();
+fn compose_on_pattern(input: Input<'_>, scheme: Scheme, pattern: &TwoRing) -> Result<Operator> {
+    let n = input.mesh.vertex_count();
     let mut rows = BoundedRows::on_structure(Arc::clone(pattern.structure()));
     let (starts, blocks) = rows.blocks(TwoRing::BLOCK);
     let full = blocks
@@ -196,20 +206,14 @@ fn compose_on_pattern(
         .map(|(mut slots, part)| {
             FUSED.with(|cell| {
                 let Fused { block, merge } = &mut *cell.borrow_mut();
-                begin_block(
-                    mesh, topology, averaged, degenerate, slots.lo, slots.hi, block,
-                );
+                begin_block(input, slots.lo, slots.hi, block);
                 let rows = PatternRows {
                     starts,
                     offsets: &part.scatter_offsets,
                 };
                 let full = match &part.scatter {
-                    Positions::Narrow(p) => rows.fill(
-                        mesh, topology, averaged, degenerate, block, merge, p, &mut slots,
-                    ),
-                    Positions::Wide(p) => rows.fill(
-                        mesh, topology, averaged, degenerate, block, merge, p, &mut slots,
-                    ),
+                    Positions::Narrow(p) => rows.fill(input, block, merge, p, &mut slots),
+                    Positions::Wide(p) => rows.fill(input, block, merge, p, &mut slots),
                 };
                 end_block(block);
                 full
@@ -229,13 +233,9 @@ struct PatternRows<'a> {
 
 impl PatternRows<'_> {
     /// Writes the block's values, statuses and row lengths; whether every non-empty row is valid.
-    #[allow(clippy::too_many_arguments)]
     fn fill<P: Copy>(
         &self,
-        mesh: &TriMesh,
-        topology: &Topology,
-        averaged: bool,
-        degenerate: &[bool],
+        input: Input<'_>,
         block: &mut Block,
         merge: &mut Merge,
         positions: &[P],
@@ -250,10 +250,7 @@ impl PatternRows<'_> {
             let r = i - lo;
             let span = slots.span(self.starts, i);
             let s = scattered_row(
-                mesh,
-                topology,
-                averaged,
-                degenerate,
+                input,
                 i,
                 block,
                 &mut merge.spans,
@@ -307,15 +304,13 @@ fn two_ball_bound(topology: &Topology, i: usize) -> usize {
 
 /// Computes the gradients of the block's vertices `lo..hi`, and the edge normals and doubled area
 /// of their fans (for ∇ᴬ in the same pass over the faces).
-fn begin_block(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    degenerate: &[bool],
-    lo: usize,
-    hi: usize,
-    f: &mut Block,
-) {
+fn begin_block(input: Input<'_>, lo: usize, hi: usize, f: &mut Block) {
+    let Input {
+        mesh,
+        topology,
+        averaged,
+        degenerate,
+    } = input;
     let n = mesh.vertex_count();
     if f.gslot.len() < n {
         f.gslot.resize(n, u32::MAX);
@@ -392,15 +387,9 @@ fn end_block(f: &mut Block) {
 /// Where halo vertex `j`'s gradient weights start in `f.weights`, and its status, computed on first
 /// use.
 #[inline(never)]
-fn halo_gradient(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    degenerate: &[bool],
-    j: usize,
-    f: &mut Block,
-) -> (usize, VertexStatus) {
-    let c = usize::from(averaged);
+fn halo_gradient(input: Input<'_>, j: usize, f: &mut Block) -> (usize, VertexStatus) {
+    let (mesh, topology, degenerate) = (input.mesh, input.topology, input.degenerate);
+    let c = usize::from(input.averaged);
     let slot = f.gslot[j];
     if slot != u32::MAX {
         let h = slot as usize;
@@ -409,7 +398,7 @@ fn halo_gradient(
     let at = f.weights.len();
     f.weights.resize(at + topology.valence(j) + c, [0.0; 3]);
     let w = &mut f.weights[at..];
-    let mut st = if averaged {
+    let mut st = if input.averaged {
         averaged_row_with(mesh, topology, j, w, |t| degenerate[t])
     } else {
         loop_row_with(mesh, topology, j, w, |t| degenerate[t])
@@ -428,14 +417,12 @@ fn halo_gradient(
 /// row can be merged, else the status of its (empty) row, as [`super::divergence_row`] finds it.
 #[inline(always)]
 fn gather_neighbours(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    degenerate: &[bool],
+    input: Input<'_>,
     i: usize,
     block: &mut Block,
     spans: &mut Vec<(u32, u32, u32)>,
 ) -> Option<VertexStatus> {
+    let (mesh, topology, averaged) = (input.mesh, input.topology, input.averaged);
     if let Some(s) = block.fan[i - block.lo] {
         return Some(s);
     }
@@ -463,7 +450,7 @@ fn gather_neighbours(
         let (at, st) = if (lo..hi).contains(&j) {
             (r0 as usize - base + c * (j - lo), block.status[j - lo])
         } else {
-            halo_gradient(mesh, topology, averaged, degenerate, j, block)
+            halo_gradient(input, j, block)
         };
         if !st.is_valid() {
             return Some(VertexStatus::Degenerate);
@@ -478,27 +465,12 @@ fn gather_neighbours(
 /// the row is valid (a non-finite row is [`VertexStatus::Degenerate`]).
 // Kept whole: the inner loop of fused Δᴬ/Δᴸ assembly, run once per vertex over one set of borrowed
 // block buffers.
-fn merged_row(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    degenerate: &[bool],
-    i: usize,
-    block: &mut Block,
-    merge: &mut Merge,
-) -> VertexStatus {
+fn merged_row(input: Input<'_>, i: usize, block: &mut Block, merge: &mut Merge) -> VertexStatus {
     merge.acc_len = 0;
-    if let Some(s) = gather_neighbours(
-        mesh,
-        topology,
-        averaged,
-        degenerate,
-        i,
-        block,
-        &mut merge.spans,
-    ) {
+    if let Some(s) = gather_neighbours(input, i, block, &mut merge.spans) {
         return s;
     }
+    let (mesh, topology, averaged) = (input.mesh, input.topology, input.averaged);
     let n = mesh.vertex_count();
     if merge.cslot.len() < n {
         merge.cslot.resize(n, u32::MAX);
@@ -512,9 +484,7 @@ fn merged_row(
         .iter()
         .map(|&(_, r0, r1)| (r1 - r0) as usize + c)
         .sum();
-    let r0 = offsets[i] as usize - block.base;
-    let normals = &block.normals[r0..r0 + ring.len()];
-    let s = 1.0 / block.area2[i - block.lo];
+    let (normals, s) = block.fan_normals(offsets[i] as usize, m, i);
     let weights = &block.weights[..];
     let Merge {
         spans,
@@ -588,12 +558,8 @@ fn merged_row(
 /// is added at its position from `positions` in `out`, row `i`'s values, which arrive zeroed. Same
 /// sums in the same order as merging (adding to zero changes no value). Not valid (then `out` is
 /// left non-zero) when the row is empty or not finite.
-#[allow(clippy::too_many_arguments)]
 fn scattered_row<P: Copy>(
-    mesh: &TriMesh,
-    topology: &Topology,
-    averaged: bool,
-    degenerate: &[bool],
+    input: Input<'_>,
     i: usize,
     block: &mut Block,
     spans: &mut Vec<(u32, u32, u32)>,
@@ -603,15 +569,14 @@ fn scattered_row<P: Copy>(
 where
     usize: From<P>,
 {
-    if let Some(s) = gather_neighbours(mesh, topology, averaged, degenerate, i, block, spans) {
+    if let Some(s) = gather_neighbours(input, i, block, spans) {
         return s;
     }
+    let (topology, averaged) = (input.topology, input.averaged);
     let c = averaged as usize;
     let (offsets, _) = topology.ring_arrays();
     let m = topology.valence(i);
-    let r0 = offsets[i] as usize - block.base;
-    let normals = &block.normals[r0..r0 + m];
-    let s = 1.0 / block.area2[i - block.lo];
+    let (normals, s) = block.fan_normals(offsets[i] as usize, m, i);
     let weights = &block.weights[..];
     let mut prev = normals[m - 1];
     let mut at_position = 0;
