@@ -65,96 +65,23 @@ pub fn run(args: Args) -> Result<()> {
             .map(|s| super::parse_scheme(s, -1.0))
             .collect::<Result<Vec<_>>>()?
     };
-    let noise = match args.noise {
-        Some(fraction) => Some(Noise {
-            fraction,
-            seed: args.seed,
-        }),
-        None => None,
-    };
+    let noise = args.noise.map(|fraction| Noise {
+        fraction,
+        seed: args.seed,
+    });
     let steps = match noise {
         None => domain.default_steps(),
         Some(_) => vec![noise_step(domain)],
     };
     let setup = DomainSetup::with_steps(domain, &steps)?;
-    let total = (functions.len() * schemes.len() * setup.levels().len()) as u64;
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template("{msg:>24} [{bar:40}] {pos}/{len} {elapsed}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    let mut measurements = Vec::new();
-    let mut seconds = Vec::new();
-    let mut unavailable: Vec<(Scheme, String)> = Vec::new();
-    for &f in &functions {
-        for &s in &schemes {
-            bar.set_message(format!("{f} {s}"));
-            if unavailable.iter().any(|u| u.0 == s) {
-                bar.inc(setup.levels().len() as u64);
-                continue;
-            }
-            let t = Instant::now();
-            let mut these = Vec::with_capacity(setup.levels().len());
-            let mut failed = None;
-            for level in 0..setup.levels().len() {
-                match measure(&setup, level, f, s, noise) {
-                    Ok(m) => these.push(m),
-                    Err(Error::Unsupported(why)) => {
-                        failed = Some(why);
-                        break;
-                    }
-                    Err(e) => {
-                        bar.abandon();
-                        return Err(e);
-                    }
-                }
-                bar.inc(1);
-            }
-            match failed {
-                Some(why) => {
-                    bar.inc((setup.levels().len() - these.len()) as u64);
-                    unavailable.push((s, why));
-                }
-                None => {
-                    seconds.push((f, s, t.elapsed().as_secs_f64()));
-                    measurements.extend(these);
-                }
-            }
-        }
-    }
-    bar.finish_and_clear();
-    for (s, why) in &unavailable {
+    let runs = measure_all(&setup, &functions, &schemes, noise)?;
+    for (s, why) in &runs.unavailable {
         eprintln!("note: {s} left out: {why}");
     }
-
     if let Some(fraction) = args.noise {
-        let h = setup.levels()[0].h;
-        let errors = value_table(
-            format!(
-                "Maximal errors for domain ({}) with h = {} and {}% noise on the function values (Table 5.4)",
-                domain.name(),
-                sci(h),
-                fraction * 100.0
-            ),
-            &functions,
-            &schemes,
-            |f, s| {
-                measurements
-                    .iter()
-                    .find(|m| m.function == f && m.scheme == s)
-                    .map(|m| m.max_error)
-            },
-        );
-        super::say!("{}", errors.to_markdown(|v| format!("{v:.3}")));
-        let times = value_table(
-            "Seconds spent per entry of the table above (Table 5.5)".into(),
-            &functions,
-            &schemes,
-            |f, s| seconds.iter().find(|t| t.0 == f && t.1 == s).map(|t| t.2),
-        );
-        super::say!("{}", times.to_markdown(|v| format!("{v:.3}")));
+        print_noise_tables(&setup, fraction, &functions, &schemes, &runs);
     } else {
-        let table = law_table(domain, &functions, &schemes, &measurements)?;
+        let table = law_table(domain, &functions, &schemes, &runs.measurements)?;
         if args.brief {
             super::say!("{}", table.to_paper_markdown());
         } else {
@@ -168,16 +95,135 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     if let Some(path) = &args.csv {
-        write_csv(path, &measurements)?;
+        write_csv(path, &runs.measurements)?;
     }
     if let Some(path) = &args.plot {
         if noise.is_some() {
             eprintln!("note: --plot needs several mesh sizes; not drawn in --noise mode");
         } else {
-            plot(path, domain, &functions, &schemes, &measurements)?;
+            plot(path, domain, &functions, &schemes, &runs.measurements)?;
         }
     }
     Ok(())
+}
+
+/// What [`measure_all`] found.
+struct Runs {
+    measurements: Vec<Measurement>,
+    /// Seconds each function and scheme took over all levels.
+    seconds: Vec<(TestFunction, Scheme, f64)>,
+    /// The schemes left out, and why.
+    unavailable: Vec<(Scheme, String)>,
+}
+
+/// Every function with every scheme at every level of `setup`, behind a progress bar. A scheme
+/// that cannot run on the domain ([`Error::Unsupported`]) is left out from then on.
+fn measure_all(
+    setup: &DomainSetup,
+    functions: &[TestFunction],
+    schemes: &[Scheme],
+    noise: Option<Noise>,
+) -> Result<Runs> {
+    let levels = setup.levels().len();
+    let total = (functions.len() * schemes.len() * levels) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{msg:>24} [{bar:40}] {pos}/{len} {elapsed}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let mut runs = Runs {
+        measurements: Vec::new(),
+        seconds: Vec::new(),
+        unavailable: Vec::new(),
+    };
+    for &f in functions {
+        for &s in schemes {
+            bar.set_message(format!("{f} {s}"));
+            if runs.unavailable.iter().any(|u| u.0 == s) {
+                bar.inc(levels as u64);
+                continue;
+            }
+            let t = Instant::now();
+            let mut these = Vec::with_capacity(levels);
+            let failed =
+                measure_levels(setup, f, s, noise, &bar, &mut these).inspect_err(|_| {
+                    bar.abandon();
+                })?;
+            match failed {
+                Some(why) => {
+                    bar.inc((levels - these.len()) as u64);
+                    runs.unavailable.push((s, why));
+                }
+                None => {
+                    runs.seconds.push((f, s, t.elapsed().as_secs_f64()));
+                    runs.measurements.extend(these);
+                }
+            }
+        }
+    }
+    bar.finish_and_clear();
+    Ok(runs)
+}
+
+/// Measures `f` with `s` at each level into `these`, one tick of `bar` each; stops at the first
+/// level the scheme does not support, and returns why.
+fn measure_levels(
+    setup: &DomainSetup,
+    f: TestFunction,
+    s: Scheme,
+    noise: Option<Noise>,
+    bar: &ProgressBar,
+    these: &mut Vec<Measurement>,
+) -> Result<Option<String>> {
+    for level in 0..setup.levels().len() {
+        match measure(setup, level, f, s, noise) {
+            Ok(m) => these.push(m),
+            Err(Error::Unsupported(why)) => return Ok(Some(why)),
+            Err(e) => return Err(e),
+        }
+        bar.inc(1);
+    }
+    Ok(None)
+}
+
+/// Tables 5.4 and 5.5: the noisy errors and the time each entry took.
+fn print_noise_tables(
+    setup: &DomainSetup,
+    fraction: f64,
+    functions: &[TestFunction],
+    schemes: &[Scheme],
+    runs: &Runs,
+) {
+    let h = setup.levels()[0].h;
+    let errors = value_table(
+        format!(
+            "Maximal errors for domain ({}) with h = {} and {}% noise on the function values (Table 5.4)",
+            setup.domain().name(),
+            sci(h),
+            fraction * 100.0
+        ),
+        functions,
+        schemes,
+        |f, s| {
+            runs.measurements
+                .iter()
+                .find(|m| m.function == f && m.scheme == s)
+                .map(|m| m.max_error)
+        },
+    );
+    super::say!("{}", errors.to_markdown(|v| format!("{v:.3}")));
+    let times = value_table(
+        "Seconds spent per entry of the table above (Table 5.5)".into(),
+        functions,
+        schemes,
+        |f, s| {
+            runs.seconds
+                .iter()
+                .find(|t| t.0 == f && t.1 == s)
+                .map(|t| t.2)
+        },
+    );
+    super::say!("{}", times.to_markdown(|v| format!("{v:.3}")));
 }
 
 /// h = 2⁻⁶ for (a) and (b); for (c) the subdivision level nearest to it.
@@ -234,6 +280,7 @@ fn write_csv(path: &Path, measurements: &[Measurement]) -> Result<()> {
     })
 }
 
+/// The errors against h on log–log axes, one panel per function, into the PNG `path`.
 fn plot(
     path: &Path,
     domain: Domain,
@@ -265,72 +312,86 @@ fn plot(
         let panels = root.split_evenly((rows, cols));
         for (&f, area) in functions.iter().zip(panels.iter()) {
             let ms: Vec<&Measurement> = measurements.iter().filter(|m| m.function == f).collect();
-            if ms.is_empty() {
-                continue;
-            }
-            let positive = |v: f64| v.is_finite() && v > 0.0;
-            let (mut h_lo, mut h_hi, mut e_lo, mut e_hi) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
-            for m in ms.iter().filter(|m| positive(m.max_error)) {
-                h_lo = h_lo.min(m.h);
-                h_hi = h_hi.max(m.h);
-                e_lo = e_lo.min(m.max_error);
-                e_hi = e_hi.max(m.max_error);
-            }
-            if h_lo >= h_hi {
-                continue;
-            }
-            let mut chart = ChartBuilder::on(area)
-                .caption(f.name(), ("sans-serif", 22))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(70)
-                // x is log₂ h so that the ticks fall on the powers of two the paper uses.
-                .build_cartesian_2d(
-                    h_lo.log2() - 0.25..h_hi.log2() + 0.25,
-                    (e_lo / 2.0..e_hi * 2.0).log_scale(),
-                )
-                .map_err(|e| err(&e))?;
-            chart
-                .configure_mesh()
-                .x_desc("h")
-                .y_desc("max error")
-                .x_labels((h_hi.log2() - h_lo.log2()).ceil() as usize + 2)
-                .x_label_formatter(&|v| format!("2^{v:.0}"))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| err(&e))?;
-            for (i, &s) in schemes.iter().enumerate() {
-                let pts: Vec<(f64, f64)> = ms
-                    .iter()
-                    .filter(|m| m.scheme == s && positive(m.max_error))
-                    .map(|m| (m.h.log2(), m.max_error))
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let color = Palette99::pick(i).to_rgba();
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                    .map_err(|e| err(&e))?
-                    .label(s.name())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                    .map_err(|e| err(&e))?;
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font(("sans-serif", 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| err(&e))?;
+            plot_panel(area, f, schemes, &ms, &err)?;
         }
         root.present().map_err(|e| err(&e))?;
     }
     super::render::write_png(path, &super::render::Picture { width, height, rgb })
+}
+
+/// A positive, finite error: one a log scale can show.
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+/// The panel of function `f`, with its measurements `ms`: one line per scheme. Nothing is drawn
+/// without two mesh sizes with positive errors.
+fn plot_panel(
+    area: &plotters::drawing::DrawingArea<plotters::prelude::BitMapBackend, plotters::coord::Shift>,
+    f: TestFunction,
+    schemes: &[Scheme],
+    ms: &[&Measurement],
+    err: &dyn Fn(&dyn std::fmt::Display) -> Error,
+) -> Result<()> {
+    use plotters::prelude::*;
+    let (mut h_lo, mut h_hi, mut e_lo, mut e_hi) = (f64::MAX, 0.0f64, f64::MAX, 0.0f64);
+    for m in ms.iter().filter(|m| positive(m.max_error)) {
+        h_lo = h_lo.min(m.h);
+        h_hi = h_hi.max(m.h);
+        e_lo = e_lo.min(m.max_error);
+        e_hi = e_hi.max(m.max_error);
+    }
+    if h_lo >= h_hi {
+        return Ok(());
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(f.name(), ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        // x is log₂ h so that the ticks fall on the powers of two the paper uses.
+        .build_cartesian_2d(
+            h_lo.log2() - 0.25..h_hi.log2() + 0.25,
+            (e_lo / 2.0..e_hi * 2.0).log_scale(),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("h")
+        .y_desc("max error")
+        .x_labels((h_hi.log2() - h_lo.log2()).ceil() as usize + 2)
+        .x_label_formatter(&|v| format!("2^{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (i, &s) in schemes.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = ms
+            .iter()
+            .filter(|m| m.scheme == s && positive(m.max_error))
+            .map(|m| (m.h.log2(), m.max_error))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(s.name())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))
 }
