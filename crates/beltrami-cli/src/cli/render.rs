@@ -133,51 +133,123 @@ fn normalize(v: [f64; 3]) -> [f64; 3] {
 /// so before/after pictures share one camera).
 pub fn render(mesh: &TriMesh, colors: &[[u8; 3]], frame: &TriMesh, view: View) -> Picture {
     let (w, h) = (view.width, view.height);
-    let mut rgb = vec![255u8; w * h * 3];
-    let mut depth = vec![f64::NEG_INFINITY; w * h];
-    let (lo, hi) = frame.bounding_box();
-    let center = scale([lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]], 0.5);
-    let radius = (0.5 * norm(sub(hi, lo))).max(f64::MIN_POSITIVE);
-    let eye = normalize(view.eye);
-    let up = normalize(view.up);
-    let world_up = if dot(eye, up).abs() > 0.99 {
-        // Looking straight along `up`: any other direction will do.
-        if up[2].abs() > 0.9 {
-            [0.0, 1.0, 0.0]
-        } else {
-            [0.0, 0.0, 1.0]
-        }
-    } else {
-        up
+    let camera = Camera::framing(frame, view);
+    let eye = camera.eye;
+    let mut canvas = Canvas {
+        width: w,
+        height: h,
+        rgb: vec![255u8; w * h * 3],
+        depth: vec![f64::NEG_INFINITY; w * h],
+        light: normalize([eye[0] + 0.3, eye[1] + 0.2, eye[2] + 0.8]),
     };
-    let right = normalize(cross(scale(eye, -1.0), world_up));
-    let up = cross(right, scale(eye, -1.0));
-    let s = 0.47 * w.min(h) as f64 / radius;
-    let light = normalize([eye[0] + 0.3, eye[1] + 0.2, eye[2] + 0.8]);
     let normals = beltrami::curvature::vertex_normals(mesh);
-    let pos = mesh.positions();
-    let project = |p: [f64; 3]| {
-        let d = sub(p, center);
-        [
-            w as f64 / 2.0 + s * dot(d, right),
-            h as f64 / 2.0 - s * dot(d, up),
-            dot(d, eye),
-        ]
-    };
-    let screen: Vec<[f64; 3]> = pos.iter().map(|&p| project(p)).collect();
+    let screen: Vec<[f64; 3]> = mesh
+        .positions()
+        .iter()
+        .map(|&p| camera.project(p))
+        .collect();
     for &[a, b, c] in mesh.faces() {
-        let (a, b, c) = (a as usize, b as usize, c as usize);
+        canvas.fill_triangle(
+            [a as usize, b as usize, c as usize],
+            &screen,
+            &normals,
+            colors,
+        );
+    }
+    Picture {
+        width: w,
+        height: h,
+        rgb: canvas.rgb,
+    }
+}
+
+/// An orthographic camera looking along `-eye` at the centre of a bounding box.
+struct Camera {
+    width: usize,
+    height: usize,
+    center: [f64; 3],
+    eye: [f64; 3],
+    right: [f64; 3],
+    up: [f64; 3],
+    /// Pixels per unit length.
+    scale: f64,
+}
+
+impl Camera {
+    /// The camera of `view` whose picture holds `frame`'s bounding sphere.
+    fn framing(frame: &TriMesh, view: View) -> Self {
+        let (w, h) = (view.width, view.height);
+        let (lo, hi) = frame.bounding_box();
+        let center = scale([lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]], 0.5);
+        let radius = (0.5 * norm(sub(hi, lo))).max(f64::MIN_POSITIVE);
+        let eye = normalize(view.eye);
+        let up = normalize(view.up);
+        let world_up = if dot(eye, up).abs() > 0.99 {
+            // Looking straight along `up`: any other direction will do.
+            if up[2].abs() > 0.9 {
+                [0.0, 1.0, 0.0]
+            } else {
+                [0.0, 0.0, 1.0]
+            }
+        } else {
+            up
+        };
+        let right = normalize(cross(scale(eye, -1.0), world_up));
+        let up = cross(right, scale(eye, -1.0));
+        Self {
+            width: w,
+            height: h,
+            center,
+            eye,
+            right,
+            up,
+            scale: 0.47 * w.min(h) as f64 / radius,
+        }
+    }
+
+    /// Screen x, y (pixels, y down) and depth (larger is nearer) of `p`.
+    fn project(&self, p: [f64; 3]) -> [f64; 3] {
+        let d = sub(p, self.center);
+        [
+            self.width as f64 / 2.0 + self.scale * dot(d, self.right),
+            self.height as f64 / 2.0 - self.scale * dot(d, self.up),
+            dot(d, self.eye),
+        ]
+    }
+}
+
+/// A picture being drawn, with its depth buffer.
+struct Canvas {
+    width: usize,
+    height: usize,
+    rgb: Vec<u8>,
+    depth: Vec<f64>,
+    /// Direction towards the light.
+    light: [f64; 3],
+}
+
+impl Canvas {
+    /// Draws the triangle of vertices `[a, b, c]` (at `screen`), its normals and colours
+    /// interpolated across it, where it is nearer than what is drawn.
+    fn fill_triangle(
+        &mut self,
+        [a, b, c]: [usize; 3],
+        screen: &[[f64; 3]],
+        normals: &[[f64; 3]],
+        colors: &[[u8; 3]],
+    ) {
+        let (w, h) = (self.width, self.height);
         let (pa, pb, pc) = (screen[a], screen[b], screen[c]);
         let area = (pb[0] - pa[0]) * (pc[1] - pa[1]) - (pb[1] - pa[1]) * (pc[0] - pa[0]);
         if area.abs() < 1e-12 {
-            continue;
+            return;
         }
         let x0 = pa[0].min(pb[0]).min(pc[0]).floor().max(0.0) as usize;
         let x1 = (pa[0].max(pb[0]).max(pc[0]).ceil() as isize).min(w as isize - 1);
         let y0 = pa[1].min(pb[1]).min(pc[1]).floor().max(0.0) as usize;
         let y1 = (pa[1].max(pb[1]).max(pc[1]).ceil() as isize).min(h as isize - 1);
         if x1 < 0 || y1 < 0 {
-            continue;
+            return;
         }
         for y in y0..=y1 as usize {
             for x in x0..=x1 as usize {
@@ -190,30 +262,25 @@ pub fn render(mesh: &TriMesh, colors: &[[u8; 3]], frame: &TriMesh, view: View) -
                 }
                 let z = wa * pa[2] + wb * pb[2] + wc * pc[2];
                 let k = y * w + x;
-                if z <= depth[k] {
+                if z <= self.depth[k] {
                     continue;
                 }
-                depth[k] = z;
+                self.depth[k] = z;
                 let n = normalize([
                     wa * normals[a][0] + wb * normals[b][0] + wc * normals[c][0],
                     wa * normals[a][1] + wb * normals[b][1] + wc * normals[c][1],
                     wa * normals[a][2] + wb * normals[b][2] + wc * normals[c][2],
                 ]);
                 // Two-sided lighting: open meshes show their inside too.
-                let shade = 0.3 + 0.7 * dot(n, light).abs();
+                let shade = 0.3 + 0.7 * dot(n, self.light).abs();
                 for ch in 0..3 {
                     let col = wa * colors[a][ch] as f64
                         + wb * colors[b][ch] as f64
                         + wc * colors[c][ch] as f64;
-                    rgb[k * 3 + ch] = (col * shade).round().clamp(0.0, 255.0) as u8;
+                    self.rgb[k * 3 + ch] = (col * shade).round().clamp(0.0, 255.0) as u8;
                 }
             }
         }
-    }
-    Picture {
-        width: w,
-        height: h,
-        rgb,
     }
 }
 

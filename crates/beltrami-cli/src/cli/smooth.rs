@@ -98,18 +98,7 @@ pub(super) fn before_after_png(
 /// Runs `beltrami smooth`.
 pub fn run(args: Args) -> Result<()> {
     super::check_outputs(&args.output, args.png.as_deref())?;
-    let mut options = FlowOptions::default();
-    options.flow = Flow::from_name(&args.flow)?;
-    options.scheme = super::parse_scheme(&args.scheme, args.alpha)?;
-    options.steps = args.steps;
-    options.stepping = if args.implicit {
-        Stepping::SemiImplicit
-    } else {
-        Stepping::Explicit
-    };
-    options.adaptive = args.adaptive;
-    options.preserve_volume = args.preserve_volume;
-    options.constraint = parse_constraint(&args.constraint)?;
+    let mut options = flow_options(&args)?;
     let mut mesh = super::load_repaired(Some(&args.mesh), &args.repair)?;
     let before = mesh.clone();
     let topology = Topology::new(&mesh)?;
@@ -129,10 +118,64 @@ pub fn run(args: Args) -> Result<()> {
         super::say!("wrote {}", args.output.display());
         return Ok(());
     }
+    set_time_step(&args, &mesh, &topology, bound, &mut options);
+    let bar = progress_bar(options.steps);
+    bar.set_message(options.flow.name());
+    let result = flow::evolve(&mut mesh, &topology, &options, None, &mut |k, _| {
+        bar.set_position(k as u64);
+        true
+    });
+    bar.finish_and_clear();
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            // The mesh is at its last good positions: keep it for inspection, then report.
+            if matches!(e, Error::Diverged { .. }) {
+                beltrami::io::write(&args.output, &mesh)?;
+                eprintln!("wrote the last good mesh to {}", args.output.display());
+            }
+            return Err(e);
+        }
+    };
+    beltrami::io::write(&args.output, &mesh)?;
+    print_report(&report, &options);
+    super::say!("wrote {}", args.output.display());
+    if let Some(path) = &args.png {
+        before_after_png(path, &before, &mesh)?;
+    }
+    Ok(())
+}
+
+/// The flow options the arguments ask for (the time step is set later).
+fn flow_options(args: &Args) -> Result<FlowOptions> {
+    let mut options = FlowOptions::default();
+    options.flow = Flow::from_name(&args.flow)?;
+    options.scheme = super::parse_scheme(&args.scheme, args.alpha)?;
+    options.steps = args.steps;
+    options.stepping = if args.implicit {
+        Stepping::SemiImplicit
+    } else {
+        Stepping::Explicit
+    };
+    options.adaptive = args.adaptive;
+    options.preserve_volume = args.preserve_volume;
+    options.constraint = parse_constraint(&args.constraint)?;
+    Ok(options)
+}
+
+/// `--dt`, or the default for the stepping (told on stderr); explicit steps with the default take
+/// half the stability bound (`bound` at the first step) at each step.
+fn set_time_step(
+    args: &Args,
+    mesh: &TriMesh,
+    topology: &Topology,
+    bound: f64,
+    options: &mut FlowOptions,
+) {
     options.dt = match args.dt {
         Some(dt) => dt,
         None if args.implicit => {
-            let dt = flow::implicit_time_step(&mesh, &topology, options.flow);
+            let dt = flow::implicit_time_step(mesh, topology, options.flow);
             eprintln!(
                 "time step {dt:.3e} ({} x the mean edge length{})",
                 flow::IMPLICIT_DT_FACTOR,
@@ -154,25 +197,10 @@ pub fn run(args: Args) -> Result<()> {
             f64::MAX
         }
     };
-    let bar = progress_bar(options.steps);
-    bar.set_message(options.flow.name());
-    let result = flow::evolve(&mut mesh, &topology, &options, None, &mut |k, _| {
-        bar.set_position(k as u64);
-        true
-    });
-    bar.finish_and_clear();
-    let report = match result {
-        Ok(r) => r,
-        Err(e) => {
-            // The mesh is at its last good positions: keep it for inspection, then report.
-            if matches!(e, Error::Diverged { .. }) {
-                beltrami::io::write(&args.output, &mesh)?;
-                eprintln!("wrote the last good mesh to {}", args.output.display());
-            }
-            return Err(e);
-        }
-    };
-    beltrami::io::write(&args.output, &mesh)?;
+}
+
+/// The steps taken, time steps, energy and volume before and after.
+fn print_report(report: &flow::FlowReport, options: &FlowOptions) {
     let (e0, e1) = (
         report.energy[0],
         *report.energy.last().expect("initial energy"),
@@ -198,9 +226,4 @@ pub fn run(args: Args) -> Result<()> {
         100.0 * (v1 - v0) / v0.abs().max(f64::MIN_POSITIVE),
         report.held_fixed
     );
-    super::say!("wrote {}", args.output.display());
-    if let Some(path) = &args.png {
-        before_after_png(path, &before, &mesh)?;
-    }
-    Ok(())
 }
