@@ -47,6 +47,7 @@ fn build(py: Python<'_>, err: &Error, argument: Option<&str>) -> PyResult<PyErr>
 }
 
 /// The error's kind (snake case) and its fields, put into `fields`.
+// One arm per variant of `Error`: a table, which reads best whole.
 fn describe(err: &Error, fields: &Bound<'_, PyDict>) -> PyResult<&'static str> {
     let set = |k: &str, v: usize| fields.set_item(k, v);
     Ok(match err {
