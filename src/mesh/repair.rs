@@ -109,11 +109,9 @@ fn manifold_adjacency(faces: &[[u32; 3]]) -> (Vec<Vec<(u32, bool)>>, Vec<bool>) 
     for run in equal_runs(&edges, |e| e.0) {
         match edges[run] {
             [(_, f, _)] => on_boundary[f as usize] = true,
-            [(_, f, df), (_, g, dg)] => {
-                if f != g {
-                    adjacency[f as usize].push((g, df == dg));
-                    adjacency[g as usize].push((f, df == dg));
-                }
+            [(_, f, df), (_, g, dg)] if f != g => {
+                adjacency[f as usize].push((g, df == dg));
+                adjacency[g as usize].push((f, df == dg));
             }
             _ => {}
         }
