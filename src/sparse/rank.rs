@@ -3,32 +3,34 @@
 /// Sorts rows of distinct columns by placing each entry at its rank (the number of smaller columns),
 /// counted in SIMD lanes: no branches and no moves, where a comparison sort of the 13 to 19 columns
 /// of a two-ring row branches unpredictably at every step. Equal columns are detected, not
-/// merged: the ranks then sum to less than `0 + 1 + … + (n − 1)`. Where the processor has AVX2
-/// (checked once, when the ranker is made), the lanes are eight wide instead of four; the ranks,
-/// integers, are the same either way.
+/// merged: the ranks then sum to less than `0 + 1 + … + (n − 1)`. Where the processor has AVX2 with
+/// the rest of x86-64-v3 (checked once, when the ranker is made, by `pulp`), the lanes are eight wide
+/// instead of four; the ranks, integers, are the same either way.
 pub(crate) struct Ranker {
     /// Ranks of rows longer than [`Ranker::WIDEST`].
     ranks: Vec<i32>,
-    avx2: bool,
+    /// The proof that the processor has x86-64-v3 (AVX2), when it has.
+    avx2: Option<Avx2>,
 }
+
+#[cfg(target_arch = "x86_64")]
+type Avx2 = pulp::x86::V3;
+
+/// No AVX2 off x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+enum Avx2 {}
 
 impl Default for Ranker {
     fn default() -> Self {
         Self {
             ranks: Vec::new(),
-            avx2: has_avx2(),
+            #[cfg(target_arch = "x86_64")]
+            avx2: Avx2::try_new(),
+            #[cfg(not(target_arch = "x86_64"))]
+            avx2: None,
         }
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-fn has_avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn has_avx2() -> bool {
-    false
 }
 
 impl Ranker {
@@ -37,7 +39,7 @@ impl Ranker {
     fn portable() -> Self {
         Self {
             ranks: Vec::new(),
-            avx2: false,
+            avx2: None,
         }
     }
 
@@ -129,9 +131,8 @@ impl Ranker {
         out_vals: &mut [f64],
     ) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2 {
-            // SAFETY: AVX2 was detected when the ranker was made.
-            return unsafe { place_avx2::<C>(cols, vals, out_cols, out_vals) };
+        if let Some(simd) = self.avx2 {
+            return simd.vectorize(move || place_avx2::<C>(simd, cols, vals, out_cols, out_vals));
         }
         let ranks = self.rank::<C>(cols, cols);
         scatter(
@@ -147,9 +148,8 @@ impl Ranker {
     #[inline(always)]
     fn rank<const C: usize>(&self, part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
         #[cfg(target_arch = "x86_64")]
-        if self.avx2 {
-            // SAFETY: AVX2 was detected when the ranker was made.
-            return unsafe { rank_avx2::<C>(part, all) };
+        if let Some(simd) = self.avx2 {
+            return simd.vectorize(move || rank_avx2::<C>(simd, part, all));
         }
         rank_portable::<C>(part, all)
     }
@@ -217,104 +217,85 @@ fn rank_portable<const C: usize>(part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
     ranks
 }
 
-/// [`rank_portable`] eight lanes to a vector.
-///
-/// # Safety
-/// The processor must support AVX2.
+/// [`rank_portable`] eight lanes to a vector, inlined into [`pulp::x86::V3::vectorize`].
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn rank_avx2<const C: usize>(part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
-    use std::arch::x86_64::{
-        __m256i, _mm256_cmpgt_epi32, _mm256_loadu_si256, _mm256_set1_epi32, _mm256_setzero_si256,
-        _mm256_storeu_si256, _mm256_sub_epi32,
-    };
-    let lanes = padded_keys::<C>(part);
-    let mut keys = [_mm256_setzero_si256(); C];
-    for (key, lane) in keys.iter_mut().zip(&lanes) {
-        *key = _mm256_loadu_si256(lane.as_ptr().cast::<__m256i>());
-    }
-    let mut ranks = [_mm256_setzero_si256(); C];
+#[inline(always)]
+fn rank_avx2<const C: usize>(simd: Avx2, part: &[u32], all: &[u32]) -> [[i32; 8]; C] {
+    use pulp::{bytemuck::cast, i32x8};
+    let keys: [i32x8; C] = padded_keys::<C>(part).map(cast);
+    let mut ranks = [simd.splat_i32x8(0); C];
     for &c in all {
-        let c = _mm256_set1_epi32((c ^ 0x8000_0000) as i32);
+        let c = simd.splat_i32x8((c ^ 0x8000_0000) as i32);
         for (rank, key) in ranks.iter_mut().zip(&keys) {
             // True lanes are −1.
-            *rank = _mm256_sub_epi32(*rank, _mm256_cmpgt_epi32(*key, c));
+            *rank = simd.wrapping_sub_i32x8(*rank, cast(simd.cmp_gt_i32x8(*key, c)));
         }
     }
-    let mut out = [[0i32; 8]; C];
-    for (o, rank) in out.iter_mut().zip(&ranks) {
-        _mm256_storeu_si256(o.as_mut_ptr().cast::<__m256i>(), *rank);
-    }
-    out
+    ranks.map(cast)
 }
 
-/// [`Ranker::place`] for `8(C − 1) < n ≤ 8C` columns on AVX2, in one pass: the keys are loaded
-/// under a mask, the ranks summed in the vector lanes, and the entries placed without bounds checks
-/// (a rank counts the other columns smaller than one's own, so it is below `n`).
-///
-/// # Safety
-/// The processor must support AVX2; `vals`, `out_cols` and `out_vals` are as long as `cols`.
+/// [`Ranker::place`] for `8(C − 1) < n ≤ 8C` columns on AVX2, in one pass, inlined into
+/// [`pulp::x86::V3::vectorize`]: the keys are loaded under a mask, the ranks summed in the vector
+/// lanes, and the entries placed without bounds checks (a rank counts the other columns smaller
+/// than one's own, so it is below `n`). `vals`, `out_cols` and `out_vals` are as long as `cols`.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn place_avx2<const C: usize>(
+#[inline(always)]
+fn place_avx2<const C: usize>(
+    simd: Avx2,
     cols: &[u32],
     vals: &[f64],
     out_cols: &mut [u32],
     out_vals: &mut [f64],
 ) -> bool {
-    use std::arch::x86_64::{
-        __m256i, _mm256_add_epi32, _mm256_blendv_epi8, _mm256_castsi256_si128, _mm256_cmpgt_epi32,
-        _mm256_extracti128_si256, _mm256_maskload_epi32, _mm256_set1_epi32, _mm256_setr_epi32,
-        _mm256_setzero_si256, _mm256_storeu_si256, _mm256_sub_epi32, _mm256_xor_si256,
-        _mm_add_epi32, _mm_cvtsi128_si32, _mm_shuffle_epi32,
-    };
+    use pulp::{bytemuck::cast, i32x8, MemMask, Simd};
     let n = cols.len();
     debug_assert!(n > 8 * (C - 1) && n <= 8 * C);
-    debug_assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
-    let flip = _mm256_set1_epi32(i32::MIN);
-    let padding = _mm256_set1_epi32(i32::MAX);
-    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
+    let flip = simd.splat_i32x8(i32::MIN);
+    let padding = simd.splat_i32x8(i32::MAX);
+    let lane: i32x8 = cast([0, 1, 2, 3, 4, 5, 6, 7]);
     // Flipping the top bit orders u32 as i32; padding lanes, at i32::MAX, are greater than every
     // column (columns are below u32::MAX) and are not read from `cols`.
-    let mut keys = [_mm256_setzero_si256(); C];
+    let mut keys = [padding; C];
     let mut flat = [[0i32; 8]; C];
     for (q, (key, out)) in keys.iter_mut().zip(flat.iter_mut()).enumerate() {
-        let inside = _mm256_cmpgt_epi32(_mm256_set1_epi32((n - 8 * q) as i32), lane);
-        let loaded = _mm256_maskload_epi32(cols.as_ptr().add(8 * q).cast::<i32>(), inside);
-        *key = _mm256_blendv_epi8(padding, _mm256_xor_si256(loaded, flip), inside);
-        _mm256_storeu_si256(out.as_mut_ptr().cast::<__m256i>(), *key);
+        let inside = simd.cmp_gt_i32x8(simd.splat_i32x8(n as i32 - 8 * q as i32), lane);
+        // SAFETY: the lanes loaded, `8q + k < n`, are inside `cols`.
+        let loaded = unsafe {
+            simd.mask_load_ptr_i32s(MemMask::new(inside), cols.as_ptr().add(8 * q).cast::<i32>())
+        };
+        *key = simd.select_i32x8(inside, simd.xor_i32x8(loaded, flip), padding);
+        *out = cast(*key);
     }
-    let mut ranks = [_mm256_setzero_si256(); C];
+    let mut ranks = [simd.splat_i32x8(0); C];
     for &c in &flat.as_flattened()[..n] {
-        let c = _mm256_set1_epi32(c);
+        let c = simd.splat_i32x8(c);
         for (rank, key) in ranks.iter_mut().zip(&keys) {
             // True lanes are −1.
-            *rank = _mm256_sub_epi32(*rank, _mm256_cmpgt_epi32(*key, c));
+            *rank = simd.wrapping_sub_i32x8(*rank, cast(simd.cmp_gt_i32x8(*key, c)));
         }
     }
     let mut total = ranks[0];
     for rank in &ranks[1..] {
-        total = _mm256_add_epi32(total, *rank);
+        total = simd.wrapping_add_i32x8(total, *rank);
     }
-    let half = _mm_add_epi32(
-        _mm256_castsi256_si128(total),
-        _mm256_extracti128_si256::<1>(total),
-    );
-    let half = _mm_add_epi32(half, _mm_shuffle_epi32::<0b01_00_11_10>(half));
-    let half = _mm_add_epi32(half, _mm_shuffle_epi32::<0b10_11_00_01>(half));
+    let total: [i32; 8] = cast(total);
     // Padding lanes have rank n.
-    let sum = _mm_cvtsi128_si32(half) as i64 - ((8 * C - n) * n) as i64;
-    if sum != (n * (n - 1) / 2) as i64 {
+    let sum = total.iter().sum::<i32>() as usize - (8 * C - n) * n;
+    if sum != n * (n - 1) / 2 {
         return false;
     }
     for (out, rank) in flat.iter_mut().zip(&ranks) {
-        _mm256_storeu_si256(out.as_mut_ptr().cast::<__m256i>(), *rank);
+        *out = cast(*rank);
     }
     for (k, &r) in flat.as_flattened()[..n].iter().enumerate() {
         let r = r as usize;
         debug_assert!(r < n);
-        *out_cols.get_unchecked_mut(r) = *cols.get_unchecked(k);
-        *out_vals.get_unchecked_mut(r) = *vals.get_unchecked(k);
+        // SAFETY: `k < n` and `r < n`, and the four slices are `n` long.
+        unsafe {
+            *out_cols.get_unchecked_mut(r) = *cols.get_unchecked(k);
+            *out_vals.get_unchecked_mut(r) = *vals.get_unchecked(k);
+        }
     }
     true
 }
