@@ -83,7 +83,8 @@ fuzz_target!(|input: Input| {
         let hn = curvature::mean_curvature_normal(&mesh, &op).expect("lengths agree");
         assert!(hn.iter().flatten().all(|v| v.is_finite()), "{scheme}: Hn");
     }
-    let (k, usable) = curvature::gaussian_curvature(&mesh, &topology);
+    let (k, usable) =
+        curvature::gaussian_curvature(&mesh, &topology).expect("the topology is the mesh's");
     assert_eq!(k.len(), mesh.vertex_count());
     assert_eq!(usable.len(), mesh.vertex_count());
     for (i, (k, ok)) in k.iter().zip(&usable).enumerate() {
