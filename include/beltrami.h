@@ -9,7 +9,8 @@
  *   it (thread-local; cleared when a status-returning function starts).
  * - Results come back through out-pointers, written only when the status is BELTRAMI_OK.
  * - Every buffer is a pointer followed by its length in elements; lengths must be exact.
- *   Output buffers must not overlap inputs.
+ *   Output buffers must not overlap inputs or each other: such a call gives
+ *   BELTRAMI_INVALID_OPTION and writes nothing.
  * - Results of variable size are read in two calls: pass NULL buffers to learn the sizes,
  *   then buffers of those sizes.
  * - A panic inside the library comes out as BELTRAMI_PANIC with a message, never an abort,
@@ -455,11 +456,12 @@ enum beltrami_status beltrami_mesh_non_manifold_flags(const struct beltrami_mesh
  * Orients every connected component of the triangles `indices` consistently (closed components
  * outward), writing the triangles to `out_indices` (`3·F` values, the same faces, some with two
  * corners swapped) and the number of faces turned to `*out_flipped`, and the number of components
- * that cannot be oriented (left as they were) to `*out_non_orientable`.
+ * that cannot be oriented (left as they were) to `*out_non_orientable`. `out_indices` must not
+ * overlap the inputs (`BELTRAMI_INVALID_OPTION`: orienting in place is refused).
  *
  * # Safety
  * `coords`, `indices` and `out_indices` must hold their stated lengths; the out-pointers must be
- * writable; `out_indices` must not overlap the inputs.
+ * writable.
  */
 enum beltrami_status beltrami_orient(const double *coords,
                                      size_t coords_len,
@@ -560,7 +562,8 @@ enum beltrami_status beltrami_operator_dims(const struct beltrami_operator *op,
  * `int32` arrays) expect. A matrix with more than `UINT32_MAX` stored entries (a mesh of some
  * hundreds of millions of vertices) gives `BELTRAMI_TOO_LARGE` and writes nothing.
  *
- * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`.
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`,
+ * `BELTRAMI_INVALID_OPTION` (buffers that overlap).
  *
  * # Safety
  * `op` must be a live handle; non-NULL buffers must hold their stated lengths; the out-pointers
@@ -635,7 +638,7 @@ enum beltrami_status beltrami_operator_mass_diagonal(const struct beltrami_opera
 
 /**
  * `out = L f` for a scalar field: `f_len` must be the column count, `out_len` the row count.
- * `f` and `out` must not overlap.
+ * `f` and `out` must not overlap (`BELTRAMI_INVALID_OPTION`).
  *
  * # Safety
  * `op` must be a live handle; `f` and `out` must hold their stated lengths.
@@ -649,9 +652,10 @@ enum beltrami_status beltrami_operator_apply(const struct beltrami_operator *op,
 /**
  * `out = L x` for a field of 3-vectors, interleaved (x0 y0 z0 x1 …): `x_len` must be 3 × the column
  * count, `out_len` 3 × the row count. With `x` the positions, `out` is `Δx = −(κ₁+κ₂) n`.
+ * `x` and `out` must not overlap (`BELTRAMI_INVALID_OPTION`).
  *
  * # Safety
- * `op` must be a live handle; `x` and `out` must hold their stated lengths and not overlap.
+ * `op` must be a live handle; `x` and `out` must hold their stated lengths.
  */
 enum beltrami_status beltrami_operator_apply_vec3(const struct beltrami_operator *op,
                                                   const double *x,
@@ -682,7 +686,7 @@ enum beltrami_status beltrami_operator_vertex_status(const struct beltrami_opera
  *
  * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator was assembled
  * on another mesh handle, or on this one before `beltrami_smooth`/`beltrami_fair_region` moved
- * it), `BELTRAMI_INVALID_OPTION` (a gradient operator).
+ * it), `BELTRAMI_INVALID_OPTION` (a gradient operator, or outputs that overlap).
  *
  * # Safety
  * `mesh` and `op` must be live handles; non-NULL outputs must hold their lengths.
@@ -703,10 +707,11 @@ enum beltrami_status beltrami_curvature(const struct beltrami_mesh *mesh,
  * `normal` (`3N`, the fit's unit normal on the side of the mesh's orientation), `status` (`N`, as
  * `beltrami_operator_vertex_status`; vertices with status ≥ 16 hold zeros).
  *
- * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`.
+ * Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_INVALID_OPTION` (outputs
+ * that overlap).
  *
  * # Safety
- * `mesh` must be a live handle; non-NULL outputs must hold their lengths and not overlap.
+ * `mesh` must be a live handle; non-NULL outputs must hold their lengths.
  */
 enum beltrami_status beltrami_principal_curvatures(const struct beltrami_mesh *mesh,
                                                    double *k1,

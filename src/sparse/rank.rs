@@ -334,7 +334,14 @@ mod tests {
 
     fn check_ranker(ranker: &mut Ranker) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        for n in (0..150).chain([511, 512, 513, 700, 2000]) {
+        // Under miri, fewer lengths that still reach every path: chunks of eight, counted long
+        // rows, and rows beyond `COUNTED` that are sorted.
+        let lengths: Vec<usize> = if cfg!(miri) {
+            (0..50).chain([100, 600]).collect()
+        } else {
+            (0..150).chain([511, 512, 513, 700, 2000]).collect()
+        };
+        for n in lengths {
             // Distinct columns across the whole u32 range (the top bit is where signed lanes
             // would go wrong), shuffled, with values that travel along.
             let mut cols: Vec<u32> = (0..n as u32)

@@ -10,7 +10,8 @@
 //! - Functions return a [`beltrami_status`]; on failure, [`beltrami_last_error_message`] explains it
 //!   (thread-local; cleared when a status-returning function starts).
 //! - Results come back through out-pointers, written only when the status is `BELTRAMI_OK`.
-//! - Every buffer is a pointer followed by its length in elements; lengths must be exact.
+//! - Every buffer is a pointer followed by its length in elements; lengths must be exact. Output
+//!   buffers that overlap inputs or each other give `BELTRAMI_INVALID_OPTION`.
 //! - Results of variable size are read in two calls: pass NULL buffers to learn the sizes, then
 //!   buffers of those sizes.
 //! - Every entry point runs inside one `catch_unwind` boundary (`boundary`): a Rust panic comes out
@@ -301,7 +302,133 @@ fn check_buffer<T>(what: &str, len: usize, expected: Option<usize>) -> FfiResult
     check_size::<T>(what, len)
 }
 
-/// A caller's input buffer as a slice, of `expected` elements when given.
+/// The bytes a caller's buffer covers, named for error messages: calls with several buffers check
+/// that no output shares memory with another buffer before any of them becomes a slice, since a
+/// mutable slice over memory another live slice covers is undefined behaviour even unused.
+#[derive(Clone, Copy)]
+pub(crate) struct Span<'w> {
+    start: usize,
+    end: usize,
+    what: &'w str,
+}
+
+impl<'w> Span<'w> {
+    fn of<T>(ptr: *const T, len: usize, what: &'w str) -> Self {
+        let start = ptr as usize;
+        // Saturating: the size was checked to fit `isize`, the address is the caller's.
+        let end = start.saturating_add(len * std::mem::size_of::<T>());
+        Span { start, end, what }
+    }
+
+    fn overlaps(&self, other: &Span) -> bool {
+        self.start < other.end && other.start < self.end
+    }
+}
+
+/// A caller's input buffer whose pointer and length passed their checks, not yet a slice.
+pub(crate) struct Input<'w, T> {
+    ptr: *const T,
+    len: usize,
+    what: &'w str,
+}
+
+impl<'w, T> Input<'w, T> {
+    /// Checks `ptr` (non-NULL, aligned) and `len` (`expected` when given, fits in memory), on the
+    /// raw pointer: nothing is read.
+    pub(crate) fn check(
+        ptr: *const T,
+        len: usize,
+        expected: Option<usize>,
+        what: &'w str,
+    ) -> FfiResult<Self> {
+        non_null(ptr, what)?;
+        check_buffer::<T>(what, len, expected)?;
+        Ok(Input { ptr, len, what })
+    }
+
+    pub(crate) fn span(&self) -> Span<'w> {
+        Span::of(self.ptr, self.len, self.what)
+    }
+
+    /// # Safety
+    /// `ptr` must point to `len` readable elements that stay valid and unchanged for `'a`, and no
+    /// mutable slice over them may be live during `'a`.
+    pub(crate) unsafe fn slice<'a>(self) -> &'a [T] {
+        // SAFETY: non-NULL, aligned and sized as checked; validity is the caller's contract.
+        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
+    }
+}
+
+/// A caller's output buffer whose pointer and length passed their checks, not yet a slice.
+pub(crate) struct Output<'w, T> {
+    ptr: *mut T,
+    len: usize,
+    what: &'w str,
+}
+
+impl<'w, T> Output<'w, T> {
+    /// Checks a required output of `expected` elements on the raw pointer: nothing is written.
+    pub(crate) fn check(
+        ptr: *mut T,
+        len: usize,
+        expected: usize,
+        what: &'w str,
+    ) -> FfiResult<Self> {
+        non_null(ptr, what)?;
+        check_buffer::<T>(what, len, Some(expected))?;
+        Ok(Output { ptr, len, what })
+    }
+
+    /// As [`Output::check`], with `None` for NULL (optional outputs and size queries).
+    pub(crate) fn check_optional(
+        ptr: *mut T,
+        len: usize,
+        expected: usize,
+        what: &'w str,
+    ) -> FfiResult<Option<Self>> {
+        if ptr.is_null() {
+            return Ok(None);
+        }
+        Self::check(ptr, len, expected, what).map(Some)
+    }
+
+    pub(crate) fn span(&self) -> Span<'w> {
+        Span::of(self.ptr, self.len, self.what)
+    }
+
+    /// # Safety
+    /// `ptr` must point to `len` writable elements, valid for `'a` and reached by no other live
+    /// reference during `'a` ([`disjoint`] checks the call's other buffers).
+    pub(crate) unsafe fn slice<'a>(self) -> &'a mut [T] {
+        // SAFETY: as for `Input::slice`, with exclusive access promised by the caller.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr, self.len) }
+    }
+}
+
+/// The span of an optional output, for [`disjoint`].
+pub(crate) fn span_of<'w, T>(output: &Option<Output<'w, T>>) -> Option<Span<'w>> {
+    output.as_ref().map(Output::span)
+}
+
+/// Fails with `BELTRAMI_INVALID_OPTION`, naming both, when an output shares memory with another
+/// output or with an input (inputs may share memory with each other). Called on the checked raw
+/// buffers, before any becomes a slice.
+pub(crate) fn disjoint(outputs: &[Option<Span>], inputs: &[Span]) -> FfiResult {
+    let outputs: Vec<&Span> = outputs.iter().flatten().collect();
+    for (i, out) in outputs.iter().enumerate() {
+        let earlier = inputs.iter().chain(outputs[..i].iter().copied());
+        if let Some(other) = earlier.into_iter().find(|other| out.overlaps(other)) {
+            return Err(Failure::new(
+                BELTRAMI_INVALID_OPTION,
+                format!("{} and {} overlap", other.what, out.what),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A caller's input buffer as a slice, of `expected` elements when given (calls with one buffer,
+/// or inputs only).
 ///
 /// # Safety
 /// When non-NULL, `ptr` must point to `len` readable elements that stay valid and unchanged for `'a`.
@@ -311,14 +438,12 @@ pub(crate) unsafe fn input<'a, T>(
     expected: Option<usize>,
     what: &str,
 ) -> FfiResult<&'a [T]> {
-    non_null(ptr, what)?;
-    check_buffer::<T>(what, len, expected)?;
-    // SAFETY: non-NULL, aligned and sized as checked; validity is the caller's contract.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+    // SAFETY: forwarded contract.
+    Ok(unsafe { Input::check(ptr, len, expected, what)?.slice() })
 }
 
-/// A caller's output buffer as a slice of `expected` elements, or `None` for NULL (optional
-/// outputs and size queries).
+/// A caller's output buffer as a slice of `expected` elements, or `None` for NULL (calls with one
+/// buffer; calls with more check them with [`Output::check_optional`] and [`disjoint`] first).
 ///
 /// # Safety
 /// When non-NULL, `ptr` must point to `len` writable elements, not aliased by any other argument.
@@ -328,16 +453,12 @@ pub(crate) unsafe fn optional_output<'a, T>(
     expected: usize,
     what: &str,
 ) -> FfiResult<Option<&'a mut [T]>> {
-    if ptr.is_null() {
-        return Ok(None);
-    }
-    non_null(ptr, what)?;
-    check_buffer::<T>(what, len, Some(expected))?;
-    // SAFETY: as for `input`, with exclusive access promised by the caller.
-    Ok(Some(unsafe { std::slice::from_raw_parts_mut(ptr, len) }))
+    let checked = Output::check_optional(ptr, len, expected, what)?;
+    // SAFETY: forwarded contract.
+    Ok(checked.map(|o| unsafe { o.slice() }))
 }
 
-/// A caller's required output buffer of `expected` elements.
+/// A caller's required output buffer of `expected` elements (calls with one buffer).
 ///
 /// # Safety
 /// As for [`optional_output`].
@@ -347,9 +468,8 @@ pub(crate) unsafe fn output<'a, T>(
     expected: usize,
     what: &str,
 ) -> FfiResult<&'a mut [T]> {
-    non_null(ptr, what)?;
     // SAFETY: forwarded contract.
-    unsafe { optional_output(ptr, len, expected, what) }.map(|o| o.expect("checked non-NULL"))
+    Ok(unsafe { Output::check(ptr, len, expected, what)?.slice() })
 }
 
 /// A borrowed handle.
@@ -370,19 +490,6 @@ pub(crate) unsafe fn handle_mut<'a, T>(ptr: *mut T, what: &str) -> FfiResult<&'a
     non_null(ptr, what)?;
     // SAFETY: checked non-NULL; liveness and exclusivity are the caller's contract.
     Ok(unsafe { &mut *ptr })
-}
-
-/// Whether two buffers share memory (outputs must not alias inputs).
-pub(crate) fn overlaps<T, U>(a: &[T], b: &[U]) -> bool {
-    let (a0, a1) = (
-        a.as_ptr() as usize,
-        a.as_ptr() as usize + std::mem::size_of_val(a),
-    );
-    let (b0, b1) = (
-        b.as_ptr() as usize,
-        b.as_ptr() as usize + std::mem::size_of_val(b),
-    );
-    a0 < b1 && b0 < a1
 }
 
 /// The library's version, `"MAJOR.MINOR.PATCH"` (the `BELTRAMI_VERSION_*` macros give the header's).

@@ -1,7 +1,10 @@
 //! Mesh handles: construction (which validates connectivity), read-back and one-rings.
 
 use super::beltrami_status::{self, *};
-use super::{boundary, handle, input, non_null, optional_output, output, release, Failure};
+use super::{
+    boundary, disjoint, handle, input, non_null, optional_output, output, release, span_of,
+    Failure, Input, Output,
+};
 use beltrami::mesh::{Topology, TriMesh};
 
 /// A triangle mesh with its connectivity (opaque). Made by `beltrami_mesh_new`, released by
@@ -195,9 +198,11 @@ pub unsafe extern "C" fn beltrami_mesh_one_rings(
         let mesh = unsafe { handle(mesh, "mesh") }?;
         non_null(out_ring_len, "out_ring_len")?;
         let (all_offsets, all_ring) = mesh.topology.ring_arrays();
-        let offsets =
-            unsafe { optional_output(offsets, offsets_len, all_offsets.len(), "offsets") }?;
-        let ring = unsafe { optional_output(ring, ring_len, all_ring.len(), "ring") }?;
+        let offsets = Output::check_optional(offsets, offsets_len, all_offsets.len(), "offsets")?;
+        let ring = Output::check_optional(ring, ring_len, all_ring.len(), "ring")?;
+        disjoint(&[span_of(&offsets), span_of(&ring)], &[])?;
+        // SAFETY: checked above; validity is the caller's contract.
+        let (offsets, ring) = unsafe { (offsets.map(|o| o.slice()), ring.map(|o| o.slice())) };
         if let Some(o) = offsets {
             o.copy_from_slice(all_offsets);
         }
@@ -283,11 +288,12 @@ pub unsafe extern "C" fn beltrami_mesh_non_manifold_flags(
 /// Orients every connected component of the triangles `indices` consistently (closed components
 /// outward), writing the triangles to `out_indices` (`3·F` values, the same faces, some with two
 /// corners swapped) and the number of faces turned to `*out_flipped`, and the number of components
-/// that cannot be oriented (left as they were) to `*out_non_orientable`.
+/// that cannot be oriented (left as they were) to `*out_non_orientable`. `out_indices` must not
+/// overlap the inputs (`BELTRAMI_INVALID_OPTION`: orienting in place is refused).
 ///
 /// # Safety
 /// `coords`, `indices` and `out_indices` must hold their stated lengths; the out-pointers must be
-/// writable; `out_indices` must not overlap the inputs.
+/// writable.
 #[no_mangle]
 pub unsafe extern "C" fn beltrami_orient(
     coords: *const f64,
@@ -302,9 +308,12 @@ pub unsafe extern "C" fn beltrami_orient(
     boundary(|| {
         non_null(out_flipped, "out_flipped")?;
         non_null(out_non_orientable, "out_non_orientable")?;
-        let coords = unsafe { input(coords, coords_len, None, "coords") }?;
-        let indices = unsafe { input(indices, indices_len, None, "indices") }?;
-        let out = unsafe { output(out_indices, out_indices_len, indices.len(), "out_indices") }?;
+        let coords = Input::check(coords, coords_len, None, "coords")?;
+        let indices = Input::check(indices, indices_len, None, "indices")?;
+        let out = Output::check(out_indices, out_indices_len, indices_len, "out_indices")?;
+        disjoint(&[Some(out.span())], &[coords.span(), indices.span()])?;
+        // SAFETY: checked above; validity is the caller's contract.
+        let (coords, indices, out) = unsafe { (coords.slice(), indices.slice(), out.slice()) };
         let mesh = TriMesh::from_flat(coords, indices)?;
         let (oriented, report) = beltrami::mesh::repair::orient(&mesh);
         out.copy_from_slice(oriented.faces().as_flattened());

@@ -5,8 +5,8 @@ use std::ffi::{c_char, CStr};
 use super::beltrami_status::{self, BELTRAMI_INVALID_LENGTH, BELTRAMI_TOO_LARGE};
 use super::mesh::{beltrami_mesh, invalid_option};
 use super::{
-    boundary, check_len, handle, input, non_null, optional_output, output, overlaps, release,
-    Failure, FfiResult,
+    boundary, check_len, disjoint, handle, non_null, optional_output, output, release, span_of,
+    Failure, FfiResult, Input, Output,
 };
 use beltrami::curvature;
 use beltrami::operator::{self, gradient, jet, MassKind, MassMatrix, Operator, Scheme};
@@ -404,9 +404,18 @@ pub(crate) unsafe fn write_csr(
     let (rows, nnz) = (m.nrows(), m.nnz());
     index_u32(nnz, "the number of stored entries")?;
     index_u32(m.ncols(), "the number of columns")?;
-    let ro = unsafe { optional_output(row_offsets, row_offsets_len, rows + 1, "row_offsets") }?;
-    let ci = unsafe { optional_output(col_indices, col_indices_len, nnz, "col_indices") }?;
-    let va = unsafe { optional_output(values, values_len, nnz, "values") }?;
+    let ro = Output::check_optional(row_offsets, row_offsets_len, rows + 1, "row_offsets")?;
+    let ci = Output::check_optional(col_indices, col_indices_len, nnz, "col_indices")?;
+    let va = Output::check_optional(values, values_len, nnz, "values")?;
+    disjoint(&[span_of(&ro), span_of(&ci), span_of(&va)], &[])?;
+    // SAFETY: checked above; validity is the caller's contract.
+    let (ro, ci, va) = unsafe {
+        (
+            ro.map(|o| o.slice()),
+            ci.map(|o| o.slice()),
+            va.map(|o| o.slice()),
+        )
+    };
     if let Some(o) = ro {
         o.copy_from_slice(m.row_offsets());
     }
@@ -436,7 +445,8 @@ pub(crate) unsafe fn write_csr(
 /// `int32` arrays) expect. A matrix with more than `UINT32_MAX` stored entries (a mesh of some
 /// hundreds of millions of vertices) gives `BELTRAMI_TOO_LARGE` and writes nothing.
 ///
-/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`.
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_TOO_LARGE`,
+/// `BELTRAMI_INVALID_OPTION` (buffers that overlap).
 ///
 /// # Safety
 /// `op` must be a live handle; non-NULL buffers must hold their stated lengths; the out-pointers
@@ -599,7 +609,7 @@ pub unsafe extern "C" fn beltrami_operator_mass_diagonal(
 }
 
 /// `out = L f` for a scalar field: `f_len` must be the column count, `out_len` the row count.
-/// `f` and `out` must not overlap.
+/// `f` and `out` must not overlap (`BELTRAMI_INVALID_OPTION`).
 ///
 /// # Safety
 /// `op` must be a live handle; `f` and `out` must hold their stated lengths.
@@ -614,20 +624,21 @@ pub unsafe extern "C" fn beltrami_operator_apply(
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
         let m = op.op.matrix();
-        let f = unsafe { input(f, f_len, Some(m.ncols()), "f") }?;
-        let out = unsafe { output(out, out_len, m.nrows(), "out") }?;
-        if overlaps(f, out) {
-            return Err(invalid_option("f and out overlap"));
-        }
+        let f = Input::check(f, f_len, Some(m.ncols()), "f")?;
+        let out = Output::check(out, out_len, m.nrows(), "out")?;
+        disjoint(&[Some(out.span())], &[f.span()])?;
+        // SAFETY: checked above; validity is the caller's contract.
+        let (f, out) = unsafe { (f.slice(), out.slice()) };
         Ok(op.op.apply_into(f, out)?)
     })
 }
 
 /// `out = L x` for a field of 3-vectors, interleaved (x0 y0 z0 x1 …): `x_len` must be 3 × the column
 /// count, `out_len` 3 × the row count. With `x` the positions, `out` is `Δx = −(κ₁+κ₂) n`.
+/// `x` and `out` must not overlap (`BELTRAMI_INVALID_OPTION`).
 ///
 /// # Safety
-/// `op` must be a live handle; `x` and `out` must hold their stated lengths and not overlap.
+/// `op` must be a live handle; `x` and `out` must hold their stated lengths.
 #[no_mangle]
 pub unsafe extern "C" fn beltrami_operator_apply_vec3(
     op: *const beltrami_operator,
@@ -639,11 +650,11 @@ pub unsafe extern "C" fn beltrami_operator_apply_vec3(
     boundary(|| {
         let op = unsafe { handle(op, "op") }?;
         let m = op.op.matrix();
-        let x = unsafe { input(x, x_len, Some(3 * m.ncols()), "x") }?;
-        let out = unsafe { output(out, out_len, 3 * m.nrows(), "out") }?;
-        if overlaps(x, out) {
-            return Err(invalid_option("x and out overlap"));
-        }
+        let x = Input::check(x, x_len, Some(3 * m.ncols()), "x")?;
+        let out = Output::check(out, out_len, 3 * m.nrows(), "out")?;
+        disjoint(&[Some(out.span())], &[x.span()])?;
+        // SAFETY: checked above; validity is the caller's contract.
+        let (x, out) = unsafe { (x.slice(), out.slice()) };
         // SAFETY: `[f64; 3]` has the layout of three f64s and f64's alignment; lengths are multiples of 3.
         let x3 = unsafe { std::slice::from_raw_parts(x.as_ptr().cast::<[f64; 3]>(), x.len() / 3) };
         let out3 = unsafe {
@@ -685,7 +696,7 @@ pub unsafe extern "C" fn beltrami_operator_vertex_status(
 ///
 /// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH` (`n`, or the operator was assembled
 /// on another mesh handle, or on this one before `beltrami_smooth`/`beltrami_fair_region` moved
-/// it), `BELTRAMI_INVALID_OPTION` (a gradient operator).
+/// it), `BELTRAMI_INVALID_OPTION` (a gradient operator, or outputs that overlap).
 ///
 /// # Safety
 /// `mesh` and `op` must be live handles; non-NULL outputs must hold their lengths.
@@ -720,10 +731,16 @@ pub unsafe extern "C" fn beltrami_curvature(
                 m.ncols()
             )));
         }
-        let mean = unsafe { optional_output(mean, n, n, "mean") }?;
-        let mean_normal = unsafe { optional_output(mean_normal, 3 * n, 3 * n, "mean_normal") }?;
-        let gaussian = unsafe { optional_output(gaussian, n, n, "gaussian") }?;
-        let status = unsafe { optional_output(status, n, n, "status") }?;
+        let mean = Output::check_optional(mean, n, n, "mean")?;
+        let mean_normal = Output::check_optional(mean_normal, 3 * n, 3 * n, "mean_normal")?;
+        let gaussian = Output::check_optional(gaussian, n, n, "gaussian")?;
+        let status = Output::check_optional(status, n, n, "status")?;
+        let spans = [&mean, &mean_normal, &gaussian].map(span_of);
+        disjoint(&[spans[0], spans[1], spans[2], span_of(&status)], &[])?;
+        // SAFETY: checked above; validity is the caller's contract.
+        let [mean, mean_normal, gaussian] =
+            [mean, mean_normal, gaussian].map(|o| o.map(|o| unsafe { o.slice() }));
+        let status = status.map(|o| unsafe { o.slice() });
         // Compute everything before writing anything.
         // One product Δx serves both the normal and the signed value.
         let hn = match (&mean, &mean_normal) {
@@ -762,10 +779,11 @@ pub unsafe extern "C" fn beltrami_curvature(
 /// `normal` (`3N`, the fit's unit normal on the side of the mesh's orientation), `status` (`N`, as
 /// `beltrami_operator_vertex_status`; vertices with status ≥ 16 hold zeros).
 ///
-/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`.
+/// Errors: `BELTRAMI_NULL_ARGUMENT`, `BELTRAMI_INVALID_LENGTH`, `BELTRAMI_INVALID_OPTION` (outputs
+/// that overlap).
 ///
 /// # Safety
-/// `mesh` must be a live handle; non-NULL outputs must hold their lengths and not overlap.
+/// `mesh` must be a live handle; non-NULL outputs must hold their lengths.
 #[no_mangle]
 pub unsafe extern "C" fn beltrami_principal_curvatures(
     mesh: *const beltrami_mesh,
@@ -780,12 +798,19 @@ pub unsafe extern "C" fn beltrami_principal_curvatures(
     boundary(|| {
         let mesh = unsafe { handle(mesh, "mesh") }?;
         check_len("n", mesh.mesh.vertex_count(), n)?;
-        let k1 = unsafe { optional_output(k1, n, n, "k1") }?;
-        let k2 = unsafe { optional_output(k2, n, n, "k2") }?;
-        let d1 = unsafe { optional_output(d1, 3 * n, 3 * n, "d1") }?;
-        let d2 = unsafe { optional_output(d2, 3 * n, 3 * n, "d2") }?;
-        let normal = unsafe { optional_output(normal, 3 * n, 3 * n, "normal") }?;
-        let status = unsafe { optional_output(status, n, n, "status") }?;
+        let k1 = Output::check_optional(k1, n, n, "k1")?;
+        let k2 = Output::check_optional(k2, n, n, "k2")?;
+        let d1 = Output::check_optional(d1, 3 * n, 3 * n, "d1")?;
+        let d2 = Output::check_optional(d2, 3 * n, 3 * n, "d2")?;
+        let normal = Output::check_optional(normal, 3 * n, 3 * n, "normal")?;
+        let status = Output::check_optional(status, n, n, "status")?;
+        let fields = [k1, k2, d1, d2, normal];
+        let mut spans: Vec<_> = fields.iter().map(span_of).collect();
+        spans.push(span_of(&status));
+        disjoint(&spans, &[])?;
+        // SAFETY: checked above; validity is the caller's contract.
+        let [k1, k2, d1, d2, normal] = fields.map(|o| o.map(|o| unsafe { o.slice() }));
+        let status = status.map(|o| unsafe { o.slice() });
         let pc = jet::principal_curvatures(&mesh.mesh, &mesh.topology)?;
         for (o, v) in [(k1, &pc.k1), (k2, &pc.k2)] {
             if let Some(o) = o {

@@ -624,6 +624,14 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
             BELTRAMI_INVALID_LENGTH,
             "x has length",
         );
+        // Overlap is refused on the raw pointers, before any slice is made of either buffer.
+        let mut xs = vec![5.0; 4 * n];
+        expect(
+            beltrami_operator_apply_vec3(op.0, xs.as_ptr(), 3 * n, xs.as_mut_ptr().add(n), 3 * n),
+            BELTRAMI_INVALID_OPTION,
+            "x and out overlap",
+        );
+        assert!(xs.iter().all(|&v| v == 5.0), "outputs written on failure");
         let (mut rows, mut cols, mut nnz) = (0, 0, 0);
         let (r, c_, z) = (&mut rows, &mut cols, &mut nnz);
         expect(
@@ -651,6 +659,20 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
             "row_offsets",
         );
         assert!(ro.iter().all(|&r| r == 7), "row_offsets written on failure");
+        // Row offsets and column indices sharing their last and first element.
+        let ci_len = nnz;
+        let mut shared = vec![7u32; n + ci_len];
+        let (r, c_, z) = (&mut rows, &mut cols, &mut nnz);
+        let (ro_ptr, ci_ptr) = (shared.as_mut_ptr(), shared.as_mut_ptr().add(n));
+        expect(
+            beltrami_operator_csr(op.0, ro_ptr, n + 1, ci_ptr, ci_len, null_mut(), 0, r, c_, z),
+            BELTRAMI_INVALID_OPTION,
+            "row_offsets and col_indices overlap",
+        );
+        assert!(
+            shared.iter().all(|&r| r == 7),
+            "row_offsets written on failure"
+        );
         expect(
             beltrami_operator_csr(
                 op.0,
@@ -679,6 +701,19 @@ fn operator_calls_check_lengths_nulls_and_aliasing() {
             ),
             BELTRAMI_INVALID_LENGTH,
             "n has length",
+        );
+        expect(
+            beltrami_curvature(
+                c.0,
+                op.0,
+                out.as_mut_ptr(),
+                null_mut(),
+                out.as_mut_ptr(),
+                null_mut(),
+                n,
+            ),
+            BELTRAMI_INVALID_OPTION,
+            "mean and gaussian overlap",
         );
         // An operator of another mesh.
         let other = CMesh::new(&shapes::icosahedron(1.0));
@@ -1356,6 +1391,36 @@ fn orient_turns_flipped_faces_back() {
     assert_eq!(out, sphere.faces().as_flattened());
 }
 
+#[test]
+fn orienting_in_place_is_refused_and_leaves_the_indices() {
+    // No mesh is built (no rayon work), so Stacked Borrows runs this too: the overlap is refused
+    // on the raw pointers, before a shared and a mutable slice of one buffer exist.
+    let sphere = shapes::icosahedron(1.0);
+    let coords = sphere.positions().as_flattened().to_vec();
+    let mut indices = sphere.faces().as_flattened().to_vec();
+    let before = indices.clone();
+    let (mut flipped, mut non_orientable) = (7usize, 7usize);
+    let s = unsafe {
+        beltrami_orient(
+            coords.as_ptr(),
+            coords.len(),
+            indices.as_ptr(),
+            indices.len(),
+            indices.as_mut_ptr(),
+            indices.len(),
+            &mut flipped,
+            &mut non_orientable,
+        )
+    };
+    expect(
+        s,
+        BELTRAMI_INVALID_OPTION,
+        "indices and out_indices overlap",
+    );
+    assert_eq!(indices, before);
+    assert_eq!((flipped, non_orientable), (7, 7));
+}
+
 /// Rows, columns, row offsets, column indices and values.
 type CsrArrays = (usize, usize, Vec<u32>, Vec<u32>, Vec<f64>);
 
@@ -1727,6 +1792,20 @@ fn principal_curvatures_check_lengths_and_nulls() {
         let s =
             beltrami_principal_curvatures(c.0, k1.as_mut_ptr(), nul, bad, nul, nul, null_mut(), n);
         expect(s, BELTRAMI_NULL_ARGUMENT, "d1 is misaligned");
+        // d1 and normal sharing one value.
+        let mut shared = vec![3.0; 6 * n - 1];
+        let s = beltrami_principal_curvatures(
+            c.0,
+            k1.as_mut_ptr(),
+            nul,
+            shared.as_mut_ptr(),
+            nul,
+            shared.as_mut_ptr().add(3 * n - 1),
+            null_mut(),
+            n,
+        );
+        expect(s, BELTRAMI_INVALID_OPTION, "d1 and normal overlap");
+        assert!(shared.iter().all(|&x| x == 3.0), "written on failure");
     }
     assert!(
         k1.iter().chain(&d1).all(|&x| x == 3.0),
