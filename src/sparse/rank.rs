@@ -307,8 +307,14 @@ mod tests {
 
     #[test]
     fn ranker_sorts_distinct_columns_and_refuses_repeats() {
-        // The detected path (AVX2 where the processor has it) and the portable one.
-        for mut ranker in [Ranker::default(), Ranker::portable()] {
+        // The detected path (AVX2 where the processor has it) and the portable one. Miri detects
+        // no AVX2, so there both would be the portable path: it runs once.
+        let rankers = if cfg!(miri) {
+            vec![Ranker::portable()]
+        } else {
+            vec![Ranker::default(), Ranker::portable()]
+        };
+        for mut ranker in rankers {
             check_ranker(&mut ranker);
         }
     }
