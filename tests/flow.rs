@@ -164,13 +164,9 @@ fn pair_residual(before: &TriMesh, after: &TriMesh, scheme: Scheme, dt: f64) -> 
     (worst / top, moving)
 }
 
-/// One semi-implicit mean-curvature step solves `(M − dt·C) x⁺ = M x` on the moving rows, by
-/// Cholesky, for Δ⁴ (`C`, `M` libigl's cotmatrix and mixed mass) and for the umbrellas (their
-/// weights and weight sums), on a closed sphere and on a bump with a held boundary.
-#[test]
-fn semi_implicit_step_solves_the_stiffness_mass_system() {
-    let grid = shapes::jittered_grid(12, 12, 0.2, 4);
-    let bump: Vec<[f64; 3]> = grid
+/// A 12 × 12 grid lifted into a Gaussian bump of height 2 at its centre.
+fn bumped(grid: &TriMesh) -> TriMesh {
+    let positions = grid
         .positions()
         .iter()
         .map(|p| {
@@ -178,7 +174,15 @@ fn semi_implicit_step_solves_the_stiffness_mass_system() {
             [p[0], p[1], 2.0 * (-d2 / 8.0).exp()]
         })
         .collect();
-    let bump = TriMesh::new(bump, grid.faces().to_vec()).unwrap();
+    TriMesh::new(positions, grid.faces().to_vec()).unwrap()
+}
+
+/// One semi-implicit mean-curvature step solves `(M − dt·C) x⁺ = M x` on the moving rows, by
+/// Cholesky, for Δ⁴ (`C`, `M` libigl's cotmatrix and mixed mass) and for the umbrellas (their
+/// weights and weight sums), on a closed sphere and on a bump with a held boundary.
+#[test]
+fn semi_implicit_step_solves_the_stiffness_mass_system() {
+    let bump = bumped(&shapes::jittered_grid(12, 12, 0.2, 4));
     let sphere = shapes::scaled(&shapes::icosphere(1.0, 3), [1.3, 1.0, 0.8]);
     for (name, mesh, dt_meyer) in [("ellipsoid", sphere, 1e-2), ("bump", bump, 0.5)] {
         for (scheme, dt) in [
@@ -469,16 +473,7 @@ fn denoising_noisy_sphere() {
 /// constraint their one-ring stays too; nothing becomes non-finite.
 #[test]
 fn constraints_and_invalid_rows_hold_vertices() {
-    let grid = shapes::grid(12, 12);
-    let positions: Vec<[f64; 3]> = grid
-        .positions()
-        .iter()
-        .map(|p| {
-            let d2 = (p[0] - 6.0).powi(2) + (p[1] - 6.0).powi(2);
-            [p[0], p[1], 2.0 * (-d2 / 8.0).exp()]
-        })
-        .collect();
-    let bumped = TriMesh::new(positions, grid.faces().to_vec()).unwrap();
+    let bumped = bumped(&shapes::grid(12, 12));
     let topology = Topology::new(&bumped).unwrap();
     let mut ring = vec![false; bumped.vertex_count()];
     for i in 0..bumped.vertex_count() {
