@@ -143,7 +143,16 @@ def test_a_raising_callback_cancels_with_its_own_exception(call):
     assert np.array_equal(V, before[0]) and np.array_equal(F, before[1])
 
 
-def test_ctrl_c_cancels_a_flow_and_leaves_the_input():
+@pytest.fixture
+def keyboard_interrupt():
+    """Python's own SIGINT handler for the test: a runner started in the background inherits SIGINT
+    ignored, and then Python installs none, so no KeyboardInterrupt could come."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_cancels_a_flow_and_leaves_the_input(keyboard_interrupt):
     V, F = icosphere(3)
     before = V.copy()
     steps_seen = []
@@ -160,7 +169,7 @@ def test_ctrl_c_cancels_a_flow_and_leaves_the_input():
     assert np.array_equal(V, before)
 
 
-def test_ctrl_c_from_outside_stops_a_flow_without_a_callback():
+def test_ctrl_c_from_outside_stops_a_flow_without_a_callback(keyboard_interrupt):
     # The interrupt comes from another thread while the flow runs with the GIL released and no
     # progress callback: the per-step signal check must still see it. On this octahedron the
     # 10⁶ steps take tens of seconds, so an interrupt that is not honoured fails the test (the flow
