@@ -219,17 +219,20 @@ impl TriMesh {
 fn connectivity_fingerprint(vertex_count: usize, faces: &[[u32; 3]]) -> u64 {
     use rayon::prelude::*;
     const MIX: u64 = 0x9E37_79B9_7F4A_7C15;
+    const CHUNK: usize = 1 << 16;
     let mix = |h: u64, x: u64| (h ^ x).wrapping_mul(MIX).rotate_left(29);
-    let chunks: Vec<u64> = faces
-        .par_chunks(1 << 16)
-        .map(|chunk| {
-            chunk.iter().fold(0, |h, t| {
-                let h = mix(h, u64::from(t[0]) | (u64::from(t[1]) << 32));
-                mix(h, u64::from(t[2]))
-            })
+    let hash_chunk = |chunk: &[[u32; 3]]| {
+        chunk.iter().fold(0, |h, t| {
+            let h = mix(h, u64::from(t[0]) | (u64::from(t[1]) << 32));
+            mix(h, u64::from(t[2]))
         })
-        .collect();
+    };
     let seed = mix(vertex_count as u64, faces.len() as u64);
+    // One chunk is hashed where it is: a small mesh does not start the thread pool.
+    if faces.len() <= CHUNK {
+        return mix(seed, hash_chunk(faces));
+    }
+    let chunks: Vec<u64> = faces.par_chunks(CHUNK).map(hash_chunk).collect();
     chunks.into_iter().fold(seed, mix)
 }
 
