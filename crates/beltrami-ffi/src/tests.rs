@@ -84,31 +84,7 @@ impl Drop for COp {
 
 /// An operator's CSR arrays read by the two-call rule: sizes first, then the arrays.
 fn csr_of(op: &COp) -> (Vec<u32>, Vec<u32>, Vec<f64>) {
-    let (mut rows, mut cols, mut nnz) = (0, 0, 0);
-    let none = (null_mut(), null_mut(), null_mut());
-    let s = unsafe {
-        beltrami_operator_csr(
-            op.0, none.0, 0, none.1, 0, none.2, 0, &mut rows, &mut cols, &mut nnz,
-        )
-    };
-    expect(s, BELTRAMI_OK, "");
-    let (mut ro, mut ci, mut va) = (vec![0u32; rows + 1], vec![0u32; nnz], vec![0.0; nnz]);
-    let (ro_len, ci_len, va_len) = (ro.len(), ci.len(), va.len());
-    let s = unsafe {
-        beltrami_operator_csr(
-            op.0,
-            ro.as_mut_ptr(),
-            ro_len,
-            ci.as_mut_ptr(),
-            ci_len,
-            va.as_mut_ptr(),
-            va_len,
-            &mut rows,
-            &mut cols,
-            &mut nnz,
-        )
-    };
-    expect(s, BELTRAMI_OK, "");
+    let (_, _, ro, ci, va) = csr_by(beltrami_operator_csr, op);
     (ro, ci, va)
 }
 
