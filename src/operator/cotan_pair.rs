@@ -235,7 +235,7 @@ pub fn lumped_inverse_times(c: &SparseMatrix, m: &MassMatrix) -> Result<SparseMa
 /// corner (zero for a face of zero area, as in [`cotan_stiffness`]), each corner's lumped mass
 /// share, and whether the face is sound for the fan schemes (the degeneracy test of Δ⁴'s fan faces).
 ///
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct FaceCorners {
     half_cot: [f64; 3],
     share: [f64; 3],
@@ -320,16 +320,15 @@ pub(crate) fn one_ring_pair(
     use crate::operator::umbrella::for_each_face_at;
     use rayon::prelude::*;
     let (pos, faces) = (mesh.positions(), mesh.faces());
-    let mut table = vec![FaceCorners::default(); faces.len()];
-    crate::memory::advise_huge_pages(&table);
-    table
-        .par_chunks_mut(4096)
-        .zip(faces.par_chunks(4096))
-        .for_each(|(out, fs)| {
-            for (o, f) in out.iter_mut().zip(fs) {
-                *o = face_corners(f.map(|v| pos[v as usize]), kind);
-            }
-        });
+    // Collected in parallel, each face written once where it lands: a filled table first would
+    // cost a single-threaded pass over every page.
+    let mut table = Vec::with_capacity(faces.len());
+    crate::memory::advise_huge_pages(table.spare_capacity_mut());
+    faces
+        .par_iter()
+        .with_min_len(4096)
+        .map(|f| face_corners(f.map(|v| pos[v as usize]), kind))
+        .collect_into_vec(&mut table);
     let (offsets, ring) = topology.ring_arrays();
     let (stiffness, rows) = crate::sparse::assemble_adjacency(offsets, ring, |i, w| {
         let n = topology.one_ring(i).len();
