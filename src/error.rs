@@ -153,3 +153,36 @@ pub enum Error {
 
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The item of `all` whose `name_of` is `name`, else [`Error::InvalidOption`] for `option`
+/// listing every known name: one parser for every enum chosen by name on the command line.
+pub(crate) fn find_by_name<T: Copy>(
+    all: impl Iterator<Item = T> + Clone,
+    name_of: impl Fn(T) -> &'static str,
+    option: &'static str,
+    name: &str,
+) -> Result<T> {
+    all.clone()
+        .find(|&item| name_of(item) == name)
+        .ok_or_else(|| Error::InvalidOption {
+            name: option,
+            message: format!(
+                "unknown {} '{name}'; known: {}",
+                option.replace('-', " "),
+                all.map(name_of).collect::<Vec<_>>().join(", ")
+            ),
+        })
+}
+
+/// [`Error::LengthMismatch`] for `what` unless `found == expected`.
+pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch {
+            what,
+            expected,
+            found,
+        })
+    }
+}

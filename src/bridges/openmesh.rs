@@ -107,13 +107,7 @@ pub fn write_with(
     let path = path.as_ref();
     let n = mesh.vertex_count();
     for (_, values) in scalars {
-        if values.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "vertex property",
-                expected: n,
-                found: values.len(),
-            });
-        }
+        crate::error::check_len("vertex property", n, values.len())?;
     }
     let names: Vec<&str> = scalars.iter().map(|(name, _)| *name).collect();
     check_names(&names)?;

@@ -128,14 +128,7 @@ impl Flow {
     /// # Errors
     /// [`Error::InvalidOption`] listing the known names.
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL
-            .iter()
-            .copied()
-            .find(|f| f.name() == name)
-            .ok_or_else(|| Error::InvalidOption {
-                name: "flow",
-                message: format!("unknown flow '{name}'; known: mcf, amcf, sdf, willmore"),
-            })
+        crate::error::find_by_name(Self::ALL.iter().copied(), Self::name, "flow", name)
     }
 
     /// Whether the flow is of fourth order (surface diffusion, Willmore).

@@ -602,13 +602,7 @@ fn check_vertex_data(
         names.extend(["red", "green", "blue"]);
     }
     for (name, values) in scalars {
-        if values.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "PLY scalar property",
-                expected: n,
-                found: values.len(),
-            });
-        }
+        crate::error::check_len("PLY scalar property", n, values.len())?;
         if name.is_empty() || name.chars().any(char::is_whitespace) || names.contains(name) {
             return Err(Error::InvalidOption {
                 name: "PLY property name",

@@ -11,26 +11,16 @@
 
 use crate::error::Result;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::assemble_one_ring;
-use crate::operator::umbrella::{cot_weights, natural_row, scale_row};
-use crate::operator::{Operator, Scheme, VertexStatus};
+use crate::operator::umbrella::cotangent_scheme;
+use crate::operator::{Operator, Scheme};
 
 /// Assembles Δ³.
 ///
 /// # Errors
 /// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn desbrun(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    crate::operator::check_topology(mesh, topology)?;
-    let pos = mesh.positions();
-    let (matrix, status) =
-        assemble_one_ring(topology, |i, w| match cot_weights(pos, topology, i, w) {
-            Ok((_, twice_area)) => {
-                // 3/𝒜 · ½(cot α + cot β).
-                scale_row(w, 1.5 / (0.5 * twice_area));
-                VertexStatus::Valid
-            }
-            Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, Scheme::Desbrun, w),
-            Err(status) => status,
-        })?;
-    Ok(Operator::new(Scheme::Desbrun, matrix, status))
+    // 3/𝒜 · ½(cot α + cot β), 𝒜 the area of the faces around p_i.
+    cotangent_scheme(mesh, topology, Scheme::Desbrun, |_, twice_area| {
+        1.5 / (0.5 * twice_area)
+    })
 }

@@ -355,46 +355,48 @@ fn push_weights(fit: &Fit, samples: &[Sample], row: &mut RowBuilder) {
     }
 }
 
-fn one_ring_fit(
+/// Which neighbourhood a fit samples.
+#[derive(Clone, Copy)]
+enum Reach {
+    OneRing,
+    TwoRing,
+}
+
+/// The fit at vertex `i` over its one-ring (the reduced basis at valence 3–4) or its two-ring
+/// (the full basis; refused near the boundary and where the support is too large).
+fn fit_at(
     mesh: &TriMesh,
     topology: &Topology,
     i: usize,
     samples: &mut Vec<Sample>,
+    reach: Reach,
 ) -> std::result::Result<Fit, VertexStatus> {
     if let Some(s) = one_ring_status(mesh, topology, i) {
         return Err(s);
     }
     let ring = topology.one_ring(i);
-    one_ring_samples(mesh.positions(), ring, i, samples);
-    let b = if ring.len() <= 4 {
-        Basis::Reduced
-    } else {
-        Basis::Full
-    };
-    solve(samples, b)
-}
-
-fn two_ring_fit(
-    mesh: &TriMesh,
-    topology: &Topology,
-    i: usize,
-    samples: &mut Vec<Sample>,
-) -> std::result::Result<Fit, VertexStatus> {
-    if let Some(s) = one_ring_status(mesh, topology, i) {
-        return Err(s);
+    match reach {
+        Reach::OneRing => {
+            one_ring_samples(mesh.positions(), ring, i, samples);
+            let b = if ring.len() <= 4 {
+                Basis::Reduced
+            } else {
+                Basis::Full
+            };
+            solve(samples, b)
+        }
+        Reach::TwoRing => {
+            if ring.iter().any(|&j| topology.is_boundary(j as usize)) {
+                return Err(VertexStatus::NearBoundary);
+            }
+            if support_too_large(topology, i) {
+                return Err(VertexStatus::SupportTooLarge);
+            }
+            two_ring_samples(mesh.positions(), topology, i, samples)
+                .ok_or(VertexStatus::Degenerate)?;
+            solve(samples, Basis::Full)
+        }
     }
-    if topology
-        .one_ring(i)
-        .iter()
-        .any(|&j| topology.is_boundary(j as usize))
-    {
-        return Err(VertexStatus::NearBoundary);
-    }
-    if support_too_large(topology, i) {
-        return Err(VertexStatus::SupportTooLarge);
-    }
-    two_ring_samples(mesh.positions(), topology, i, samples).ok_or(VertexStatus::Degenerate)?;
-    solve(samples, Basis::Full)
 }
 
 /// Writes vertex `i`'s Δᶠ row (one-ring fit) and returns its status.
@@ -404,7 +406,7 @@ pub(crate) fn fitting_row(
     i: usize,
     row: &mut RowBuilder,
 ) -> VertexStatus {
-    row_from_fit(one_ring_fit, mesh, topology, i, row)
+    row_from_fit(Reach::OneRing, mesh, topology, i, row)
 }
 
 /// Writes vertex `i`'s two-ring Δᶠ row and returns its status.
@@ -414,12 +416,12 @@ pub(crate) fn fitting_two_ring_row(
     i: usize,
     row: &mut RowBuilder,
 ) -> VertexStatus {
-    row_from_fit(two_ring_fit, mesh, topology, i, row)
+    row_from_fit(Reach::TwoRing, mesh, topology, i, row)
 }
 
-/// Fits with `fit` on the thread's sample buffer and writes the resulting weights into `row`.
+/// Fits over `reach` on the thread's sample buffer and writes the resulting weights into `row`.
 fn row_from_fit(
-    fit: fn(&TriMesh, &Topology, usize, &mut Vec<Sample>) -> std::result::Result<Fit, VertexStatus>,
+    reach: Reach,
     mesh: &TriMesh,
     topology: &Topology,
     i: usize,
@@ -427,7 +429,7 @@ fn row_from_fit(
 ) -> VertexStatus {
     SAMPLES.with(|cell| {
         let samples = &mut cell.borrow_mut();
-        match fit(mesh, topology, i, samples) {
+        match fit_at(mesh, topology, i, samples, reach) {
             Ok(fit) => {
                 push_weights(&fit, samples, row);
                 fit.status()
@@ -511,9 +513,9 @@ pub fn principal_curvatures(
         .map(|i| {
             SAMPLES.with(|cell| {
                 let samples = &mut cell.borrow_mut();
-                let mut fit = one_ring_fit(mesh, topology, i, samples);
+                let mut fit = fit_at(mesh, topology, i, samples, Reach::OneRing);
                 if topology.valence(i) <= 4 {
-                    if let Ok(f2) = two_ring_fit(mesh, topology, i, samples) {
+                    if let Ok(f2) = fit_at(mesh, topology, i, samples, Reach::TwoRing) {
                         fit = Ok(f2);
                     }
                 }

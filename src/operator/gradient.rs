@@ -61,7 +61,9 @@ use crate::sparse::{carve, compact_rows, row_blocks};
 /// ```
 pub fn averaged_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     gradient_operator(mesh, topology, Scheme::AveragedGradient, true, |i, w| {
-        averaged_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+        gradient_row_with(GradientRule::Averaged, mesh, topology, i, w, |f| {
+            mesh.is_degenerate(f)
+        })
     })
 }
 
@@ -79,17 +81,33 @@ fn gradient_operator(
     Ok(Operator::new(scheme, matrix, status).with_non_manifold(topology, false))
 }
 
-/// ∇ᴬ's weights at vertex `i`: `w[k]` (neighbour `k`) and `w[n]` (the centre), with face
-/// degeneracy from `degenerate(f)` (the fused Δᴬ assembly evaluates it
-/// once per face instead of once per fan holding the face).
-pub(crate) fn averaged_row_with(
+/// Which vertex gradient a row is of: ∇ᴬ (the averaged one, with a centre entry) or ∇ᴸ (Loop's).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum GradientRule {
+    Averaged,
+    Loop,
+}
+
+/// The gradient row of `rule` at vertex `i`: `w[k]` (neighbour `k`), and for ∇ᴬ `w[n]` (the
+/// centre); face degeneracy from `degenerate(f)` (the fused assemblies evaluate it once per face
+/// instead of once per fan holding the face).
+pub(crate) fn gradient_row_with(
+    rule: GradientRule,
     mesh: &TriMesh,
     topology: &Topology,
     i: usize,
     w: &mut [[f64; 3]],
     degenerate: impl Fn(usize) -> bool,
 ) -> VertexStatus {
-    averaged_fan::<false>(mesh, topology, i, w, &mut [], degenerate).0
+    match rule {
+        GradientRule::Averaged => {
+            averaged_fan::<false>(mesh, topology, i, w, &mut [], degenerate).0
+        }
+        GradientRule::Loop => match ring_status_with(topology, i, degenerate) {
+            Some(s) => s,
+            None => loop_row_interior(mesh, topology, i, w),
+        },
+    }
 }
 
 /// Of the fan face `(p_i, p_j, p_{j₊})`, given `dj = p_j − p_i` and `dn = p_{j₊} − p_i`: `a = n × dj`
@@ -332,26 +350,13 @@ impl GradientLayout<'_> {
 /// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn loop_gradient(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
     gradient_operator(mesh, topology, Scheme::LoopGradient, false, |i, w| {
-        loop_row_with(mesh, topology, i, w, |f| mesh.is_degenerate(f))
+        gradient_row_with(GradientRule::Loop, mesh, topology, i, w, |f| {
+            mesh.is_degenerate(f)
+        })
     })
 }
 
-/// ∇ᴸ's weights at vertex `i`: `w[k]` for neighbour `k` (no centre entry; all written when valid); face
-/// degeneracy from `degenerate(f)` (see [`averaged_row_with`]).
-pub(crate) fn loop_row_with(
-    mesh: &TriMesh,
-    topology: &Topology,
-    i: usize,
-    w: &mut [[f64; 3]],
-    degenerate: impl Fn(usize) -> bool,
-) -> VertexStatus {
-    if let Some(s) = ring_status_with(topology, i, degenerate) {
-        return s;
-    }
-    loop_row_interior(mesh, topology, i, w)
-}
-
-/// [`loop_row_with`] at a vertex that passed [`ring_status_with`].
+/// ∇ᴸ's weights at a vertex that passed [`ring_status_with`]: `w[k]` for neighbour `k`.
 pub(crate) fn loop_row_interior(
     mesh: &TriMesh,
     topology: &Topology,

@@ -51,16 +51,7 @@ impl MassKind {
     /// # Errors
     /// [`Error::InvalidOption`] naming the unknown kind and listing the known ones.
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL
-            .iter()
-            .copied()
-            .find(|k| k.name() == name)
-            .ok_or_else(|| Error::InvalidOption {
-                name: "mass-kind",
-                message: format!(
-                    "unknown mass kind '{name}'; known: barycentric, voronoi, mixed, galerkin"
-                ),
-            })
+        crate::error::find_by_name(Self::ALL.iter().copied(), Self::name, "mass-kind", name)
     }
 }
 

@@ -13,27 +13,18 @@
 use crate::error::Result;
 use crate::geometry::mixed_area_at;
 use crate::mesh::{Topology, TriMesh};
-use crate::operator::assemble_one_ring;
-use crate::operator::umbrella::{cot_weights, natural_row, scale_row};
-use crate::operator::{Operator, Scheme, VertexStatus};
+use crate::operator::umbrella::cotangent_scheme;
+use crate::operator::{Operator, Scheme};
 
 /// Assembles Δ⁴.
 ///
 /// # Errors
 /// [`Topology::check_belongs_to`]'s errors when `topology` belongs to another mesh.
 pub fn meyer(mesh: &TriMesh, topology: &Topology) -> Result<Operator> {
-    crate::operator::check_topology(mesh, topology)?;
-    let pos = mesh.positions();
-    let (matrix, status) =
-        assemble_one_ring(topology, |i, w| match cot_weights(pos, topology, i, w) {
-            Ok((mixed_area, _)) => {
-                scale_row(w, 0.5 / mixed_area);
-                VertexStatus::Valid
-            }
-            Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, Scheme::Meyer, w),
-            Err(status) => status,
-        })?;
-    Ok(Operator::new(Scheme::Meyer, matrix, status))
+    // 1/𝒜_M · ½(cot α + cot β).
+    cotangent_scheme(mesh, topology, Scheme::Meyer, |mixed_area, _| {
+        0.5 / mixed_area
+    })
 }
 
 /// Meyer et al.'s mixed area `𝒜_M(p_i)` of interior vertex `i` with cyclic one-ring `ring`.

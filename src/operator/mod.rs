@@ -155,23 +155,8 @@ impl Scheme {
     /// # Errors
     /// [`Error::InvalidOption`] naming the unknown scheme and listing the known ones.
     pub fn from_name(name: &str, alpha: f64) -> Result<Self> {
-        let scheme = Self::ALL
-            .iter()
-            .chain(&Self::INTRINSIC)
-            .copied()
-            .find(|s| s.name() == name)
-            .ok_or_else(|| Error::InvalidOption {
-                name: "scheme",
-                message: format!(
-                    "unknown scheme '{name}'; known: {}",
-                    Self::ALL
-                        .iter()
-                        .chain(&Self::INTRINSIC)
-                        .map(|s| s.name())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            })?;
+        let known = Self::ALL.iter().chain(&Self::INTRINSIC).copied();
+        let scheme = crate::error::find_by_name(known, |s: Scheme| s.name(), "scheme", name)?;
         Ok(match scheme {
             Scheme::UmbrellaEdge { .. } => {
                 if !alpha.is_finite() {

@@ -227,6 +227,30 @@ pub(crate) fn interior_fan<R>(
     Ok(f(faces))
 }
 
+/// A scheme `Σ_j s·(cot α_ij + cot β_ij)(f_j − f_i)` with the row scale `s = scale(mixed area,
+/// doubled fan area)` at interior vertices, the natural per-face row at non-manifold ones (Δ³, Δ⁴).
+pub(crate) fn cotangent_scheme(
+    mesh: &TriMesh,
+    topology: &Topology,
+    scheme: Scheme,
+    scale: impl Fn(f64, f64) -> f64 + Sync,
+) -> Result<Operator> {
+    crate::operator::check_topology(mesh, topology)?;
+    let pos = mesh.positions();
+    let (matrix, status) =
+        crate::operator::assemble_one_ring(topology, |i, w| {
+            match cot_weights(pos, topology, i, w) {
+                Ok((mixed_area, twice_area)) => {
+                    scale_row(w, scale(mixed_area, twice_area));
+                    VertexStatus::Valid
+                }
+                Err(VertexStatus::NonManifold) => natural_row(pos, topology, i, scheme, w),
+                Err(status) => status,
+            }
+        })?;
+    Ok(Operator::new(scheme, matrix, status))
+}
+
 /// Writes `cot α_ij + cot β_ij` of each neighbour `j_k` of vertex `i` into `w[k]`, streaming the fan
 /// without a buffer (the cotangent schemes need nothing else of it), and returns the sums over the
 /// fan of Meyer's mixed area and of the doubled face area. `Err` with the row's status as in

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use super::blocks::{carve, carve_by_offsets, carve_rows, row_blocks};
 use super::csr::{all_finite, check_size, SparseMatrix, Structure};
-use super::rank::Ranker;
+use super::rank::{Ranker, Slots};
 use super::RowStatus;
 use crate::error::Result;
 
@@ -312,7 +312,7 @@ where
                 }
                 let len = if s.is_valid() {
                     // Distinct columns are placed by rank; repeats are summed by the general path.
-                    if ranker.place(ic, iv, rc, rv) {
+                    if ranker.place(ic, iv, Slots::new(rc, rv)) {
                         rc.len()
                     } else {
                         rc.copy_from_slice(ic);

@@ -204,8 +204,8 @@ impl SparseMatrix {
     /// # Errors
     /// [`Error::LengthMismatch`] when `x` or `y` has the wrong length.
     pub fn apply_into(&self, x: &[f64], y: &mut [f64]) -> Result<()> {
-        check_len("x", self.ncols, x.len())?;
-        check_len("y", self.nrows, y.len())?;
+        crate::error::check_len("x", self.ncols, x.len())?;
+        crate::error::check_len("y", self.nrows, y.len())?;
         self.rows_into(y, |cols, vals| {
             let mut acc = 0.0;
             for (&c, &w) in cols.iter().zip(vals) {
@@ -231,8 +231,8 @@ impl SparseMatrix {
     /// # Errors
     /// [`Error::LengthMismatch`] when `x` or `y` has the wrong length.
     pub fn apply_vec3_into(&self, x: &[[f64; 3]], y: &mut [[f64; 3]]) -> Result<()> {
-        check_len("x", self.ncols, x.len())?;
-        check_len("y", self.nrows, y.len())?;
+        crate::error::check_len("x", self.ncols, x.len())?;
+        crate::error::check_len("y", self.nrows, y.len())?;
         self.rows_into(y, |cols, vals| {
             let mut acc = [0.0; 3];
             for (&c, &w) in cols.iter().zip(vals) {
@@ -330,18 +330,6 @@ pub(crate) fn check_size(nrows: usize, ncols: usize, nnz: usize) -> Result<()> {
         name: "matrix size",
         message,
     })
-}
-
-fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
-    if expected == found {
-        Ok(())
-    } else {
-        Err(Error::LengthMismatch {
-            what,
-            expected,
-            found,
-        })
-    }
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ pub(crate) use assemble::{
 };
 pub(crate) use blocks::{carve, carve_by_offsets, row_blocks};
 pub(crate) use csr::{all_finite, check_size, Structure};
-pub(crate) use rank::Ranker;
+pub(crate) use rank::{Ranker, Slots};
 
 /// What the engines need to know of a row's status: whether the row is kept, and the status of a
 /// row that came out non-finite.

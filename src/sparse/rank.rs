@@ -21,6 +21,18 @@ type Avx2 = pulp::x86::V3;
 #[derive(Clone, Copy)]
 enum Avx2 {}
 
+/// Where a sorted row goes: its columns and values, as long as the row.
+pub(crate) struct Slots<'a> {
+    cols: &'a mut [u32],
+    vals: &'a mut [f64],
+}
+
+impl<'a> Slots<'a> {
+    pub(crate) fn new(cols: &'a mut [u32], vals: &'a mut [f64]) -> Self {
+        Self { cols, vals }
+    }
+}
+
 impl Default for Ranker {
     fn default() -> Self {
         Self {
@@ -43,32 +55,26 @@ impl Ranker {
         }
     }
 
-    /// Writes `(cols[k], vals[k])` into `out_cols`/`out_vals` (of the same length) sorted by column;
+    /// Writes `(cols[k], vals[k])` into `out` (of the same length) sorted by column;
     /// returns `false`, having written nothing, when two columns are equal.
-    pub(crate) fn place(
-        &mut self,
-        cols: &[u32],
-        vals: &[f64],
-        out_cols: &mut [u32],
-        out_vals: &mut [f64],
-    ) -> bool {
+    pub(crate) fn place(&mut self, cols: &[u32], vals: &[f64], out: Slots<'_>) -> bool {
         let n = cols.len();
-        debug_assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
+        debug_assert!(vals.len() == n && out.cols.len() == n && out.vals.len() == n);
         // With the number of eight-column chunks known at compile time, keys and ranks stay in
         // registers.
         match n.div_ceil(8) {
             0 => true,
-            1 => self.place_in::<1>(cols, vals, out_cols, out_vals),
-            2 => self.place_in::<2>(cols, vals, out_cols, out_vals),
-            3 => self.place_in::<3>(cols, vals, out_cols, out_vals),
-            4 => self.place_in::<4>(cols, vals, out_cols, out_vals),
-            5 => self.place_in::<5>(cols, vals, out_cols, out_vals),
-            6 => self.place_in::<6>(cols, vals, out_cols, out_vals),
+            1 => self.place_in::<1>(cols, vals, out),
+            2 => self.place_in::<2>(cols, vals, out),
+            3 => self.place_in::<3>(cols, vals, out),
+            4 => self.place_in::<4>(cols, vals, out),
+            5 => self.place_in::<5>(cols, vals, out),
+            6 => self.place_in::<6>(cols, vals, out),
             _ => {
                 let mut ranks = std::mem::take(&mut self.ranks);
                 ranks.clear();
                 self.long_ranks(cols, &mut ranks);
-                let placed = scatter(&ranks, cols, vals, out_cols, out_vals);
+                let placed = scatter(&ranks, cols, vals, out);
                 self.ranks = ranks;
                 placed
             }
@@ -123,25 +129,13 @@ impl Ranker {
 
     /// [`Ranker::place`] for rows of at most `8C` columns.
     #[inline(always)]
-    fn place_in<const C: usize>(
-        &self,
-        cols: &[u32],
-        vals: &[f64],
-        out_cols: &mut [u32],
-        out_vals: &mut [f64],
-    ) -> bool {
+    fn place_in<const C: usize>(&self, cols: &[u32], vals: &[f64], out: Slots<'_>) -> bool {
         #[cfg(target_arch = "x86_64")]
         if let Some(simd) = self.avx2 {
-            return simd.vectorize(move || place_avx2::<C>(simd, cols, vals, out_cols, out_vals));
+            return simd.vectorize(move || place_avx2::<C>(simd, cols, vals, out));
         }
         let ranks = self.rank::<C>(cols, cols);
-        scatter(
-            &ranks.as_flattened()[..cols.len()],
-            cols,
-            vals,
-            out_cols,
-            out_vals,
-        )
+        scatter(&ranks.as_flattened()[..cols.len()], cols, vals, out)
     }
 
     /// The ranks among `all` of the columns `part` (at most `8C`); lanes past `part` are padding.
@@ -157,21 +151,15 @@ impl Ranker {
 
 /// Writes each entry at its rank, unless the ranks show a repeated column.
 #[inline(always)]
-fn scatter(
-    ranks: &[i32],
-    cols: &[u32],
-    vals: &[f64],
-    out_cols: &mut [u32],
-    out_vals: &mut [f64],
-) -> bool {
+fn scatter(ranks: &[i32], cols: &[u32], vals: &[f64], out: Slots<'_>) -> bool {
     let n = cols.len();
     let total: usize = ranks.iter().map(|&r| r as usize).sum();
     if total != n * n.saturating_sub(1) / 2 {
         return false;
     }
     for ((&r, &c), &v) in ranks.iter().zip(cols).zip(vals) {
-        out_cols[r as usize] = c;
-        out_vals[r as usize] = v;
+        out.cols[r as usize] = c;
+        out.vals[r as usize] = v;
     }
     true
 }
@@ -237,20 +225,14 @@ fn rank_avx2<const C: usize>(simd: Avx2, part: &[u32], all: &[u32]) -> [[i32; 8]
 /// [`Ranker::place`] for `8(C − 1) < n ≤ 8C` columns on AVX2, in one pass, inlined into
 /// [`pulp::x86::V3::vectorize`]: the keys are loaded under a mask, the ranks summed in the vector
 /// lanes, and the entries placed without bounds checks (a rank counts the other columns smaller
-/// than one's own, so it is below `n`). `vals`, `out_cols` and `out_vals` are as long as `cols`.
+/// than one's own, so it is below `n`). `vals` and `out` are as long as `cols`.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn place_avx2<const C: usize>(
-    simd: Avx2,
-    cols: &[u32],
-    vals: &[f64],
-    out_cols: &mut [u32],
-    out_vals: &mut [f64],
-) -> bool {
+fn place_avx2<const C: usize>(simd: Avx2, cols: &[u32], vals: &[f64], out: Slots<'_>) -> bool {
     use pulp::{bytemuck::cast, i32x8, MemMask, Simd};
     let n = cols.len();
     debug_assert!(n > 8 * (C - 1) && n <= 8 * C);
-    assert!(vals.len() == n && out_cols.len() == n && out_vals.len() == n);
+    assert!(vals.len() == n && out.cols.len() == n && out.vals.len() == n);
     let flip = simd.splat_i32x8(i32::MIN);
     let padding = simd.splat_i32x8(i32::MAX);
     let lane: i32x8 = cast([0, 1, 2, 3, 4, 5, 6, 7]);
@@ -293,8 +275,8 @@ fn place_avx2<const C: usize>(
         debug_assert!(r < n);
         // SAFETY: `k < n` and `r < n`, and the four slices are `n` long.
         unsafe {
-            *out_cols.get_unchecked_mut(r) = *cols.get_unchecked(k);
-            *out_vals.get_unchecked_mut(r) = *vals.get_unchecked(k);
+            *out.cols.get_unchecked_mut(r) = *cols.get_unchecked(k);
+            *out.vals.get_unchecked_mut(r) = *vals.get_unchecked(k);
         }
     }
     true
@@ -302,7 +284,7 @@ fn place_avx2<const C: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::Ranker;
+    use super::{Ranker, Slots};
     use rand::{seq::SliceRandom, Rng, SeedableRng};
 
     #[test]
@@ -341,7 +323,10 @@ mod tests {
             let vals: Vec<f64> = cols.iter().map(|&c| f64::from(c) * 0.5).collect();
             let len = cols.len();
             let (mut oc, mut ov) = (vec![0u32; len], vec![0.0; len]);
-            assert!(ranker.place(&cols, &vals, &mut oc, &mut ov), "n = {n}");
+            assert!(
+                ranker.place(&cols, &vals, Slots::new(&mut oc, &mut ov)),
+                "n = {n}"
+            );
             let mut want = cols.clone();
             want.sort_unstable();
             assert_eq!(oc, want, "n = {n}");
@@ -353,7 +338,10 @@ mod tests {
                 if a != b {
                     repeated[a] = repeated[b];
                     let (mut rc, mut rv) = (vec![7u32; len], vec![7.0; len]);
-                    assert!(!ranker.place(&repeated, &vals, &mut rc, &mut rv), "n = {n}");
+                    assert!(
+                        !ranker.place(&repeated, &vals, Slots::new(&mut rc, &mut rv)),
+                        "n = {n}"
+                    );
                     assert!(rc.iter().all(|&c| c == 7) && rv.iter().all(|&v| v == 7.0));
                 }
             }

@@ -15,11 +15,11 @@ use crate::error::Result;
 use crate::geometry::{add, scale};
 use crate::mesh::{Topology, TriMesh};
 use crate::operator::gradient::{
-    averaged_fan, averaged_row_with, loop_row_and_normals, loop_row_with, ring_status_with,
+    averaged_fan, gradient_row_with, loop_row_and_normals, ring_status_with, GradientRule,
 };
 use crate::operator::support::support_too_large;
 use crate::operator::{Operator, Scheme, VertexStatus};
-use crate::sparse::{all_finite, BoundedRows, Ranker, RowSlots};
+use crate::sparse::{all_finite, BoundedRows, Ranker, RowSlots, Slots};
 
 /// What every step of [`compose_fused`] reads: the mesh, its topology, which gradient (∇ᴬ when
 /// `averaged`, else ∇ᴸ) and each face's degeneracy.
@@ -173,8 +173,7 @@ where
                         let placed = merge.ranker.place(
                             &merge.acc_cols[..len],
                             &merge.acc_vals[..len],
-                            &mut slots.cols[to.clone()],
-                            &mut slots.vals[to],
+                            Slots::new(&mut slots.cols[to.clone()], &mut slots.vals[to]),
                         );
                         debug_assert!(placed, "merged columns are distinct");
                         len
@@ -398,11 +397,12 @@ fn halo_gradient(input: Input<'_>, j: usize, f: &mut Block) -> (usize, VertexSta
     let at = f.weights.len();
     f.weights.resize(at + topology.valence(j) + c, [0.0; 3]);
     let w = &mut f.weights[at..];
-    let mut st = if input.averaged {
-        averaged_row_with(mesh, topology, j, w, |t| degenerate[t])
+    let rule = if input.averaged {
+        GradientRule::Averaged
     } else {
-        loop_row_with(mesh, topology, j, w, |t| degenerate[t])
+        GradientRule::Loop
     };
+    let mut st = gradient_row_with(rule, mesh, topology, j, w, |t| degenerate[t]);
     if st.is_valid() && !w.iter().flatten().all(|x| x.is_finite()) {
         st = VertexStatus::Degenerate;
     }
