@@ -9,8 +9,14 @@
 //! vertex (George's automatic nested dissection). Cost: a few breadth-first searches per level of
 //! dissection, `O(nnz · log n)` in all, well below that of minimum degree on large meshes.
 
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering::Relaxed};
+
 /// Parts at or below this size are not dissected further: their vertices keep breadth-first order.
 const LEAF: usize = 64;
+
+/// Parts at least this large order their two sides on two threads: below it the work of a side is
+/// too small to pay for handing it over.
+const PARALLEL_MIN: usize = 8_192;
 
 /// `part[v]` once `v` has its position.
 const SEPARATED: u32 = u32::MAX;
@@ -20,85 +26,108 @@ type Part = (u32, Vec<usize>, usize);
 
 /// The nested dissection ordering of the `n × n` pattern given in CSR form (both triangles, any
 /// diagonal): `order[k]` is the original index eliminated `k`-th.
+///
+/// The two sides of a separator are ordered in parallel. Each part reads and writes the state of
+/// its own vertices only and tells its neighbours in other parts by their different part ids, so
+/// the ordering does not depend on the schedule.
 pub(crate) fn nested_dissection(n: usize, row_offsets: &[usize], cols: &[usize]) -> Vec<usize> {
-    let mut d = Dissection {
+    let d = Dissection {
         row_offsets,
         cols,
-        part: vec![0u32; n],
-        next_id: 1,
-        level: vec![u32::MAX; n],
-        order: vec![0usize; n],
-        bfs: Vec::new(),
-        stack: Vec::new(),
+        part: (0..n).map(|_| AtomicU32::new(0)).collect(),
+        next_id: AtomicU32::new(1),
+        level: (0..n).map(|_| AtomicU32::new(u32::MAX)).collect(),
+        order: (0..n).map(|_| AtomicUsize::new(0)).collect(),
     };
     // Connected components of the whole graph first.
     let all: Vec<usize> = (0..n).collect();
-    d.split_components(&all, 0, 0);
-    while let Some((id, verts, start)) = d.stack.pop() {
-        let (far, _) = d.levels(verts[0], id);
-        d.reset_levels();
-        if d.bfs.len() < verts.len() {
-            // A side of a separator may be disconnected: its components become parts.
-            d.split_components(&verts, id, start);
-            continue;
-        }
-        let separator = if verts.len() > LEAF {
-            d.separator_level(far, id)
-        } else {
-            None
-        };
-        match separator {
-            None => d.place_leaf(start),
-            Some(mid) => d.dissect(&verts, start, mid),
-        }
+    let mut bfs = Vec::new();
+    for component in d.split_components(&all, 0, 0) {
+        d.order_part(component, &mut bfs);
     }
-    d.order
+    d.order.into_iter().map(AtomicUsize::into_inner).collect()
 }
 
-/// The state of [`nested_dissection`] on one graph.
+/// The state of [`nested_dissection`] on one graph, shared by the threads that order its parts;
+/// every vertex's entries are touched only by the part that holds it.
 struct Dissection<'a> {
     row_offsets: &'a [usize],
     cols: &'a [usize],
     /// The part each vertex belongs to (parts get fresh ids), or [`SEPARATED`].
-    part: Vec<u32>,
-    next_id: u32,
+    part: Vec<AtomicU32>,
+    next_id: AtomicU32,
     /// Breadth-first distances, `u32::MAX` where none.
-    level: Vec<u32>,
-    order: Vec<usize>,
-    /// The last breadth-first visit order.
-    bfs: Vec<usize>,
-    stack: Vec<Part>,
+    level: Vec<AtomicU32>,
+    order: Vec<AtomicUsize>,
 }
 
 impl Dissection<'_> {
+    /// Orders one connected or disconnected part into its range; `bfs` is scratch.
+    fn order_part(&self, (id, verts, start): Part, bfs: &mut Vec<usize>) {
+        let (far, _) = self.levels(verts[0], id, bfs);
+        self.reset_levels(bfs);
+        if bfs.len() < verts.len() {
+            // A side of a separator may be disconnected: its components become parts.
+            for component in self.split_components(&verts, id, start) {
+                self.order_part(component, bfs);
+            }
+            return;
+        }
+        let separator = if verts.len() > LEAF {
+            self.separator_level(far, id, bfs)
+        } else {
+            None
+        };
+        let Some(mid) = separator else {
+            self.place_leaf(start, bfs);
+            return;
+        };
+        let sides = self.dissect(&verts, start, mid, bfs);
+        match <[Part; 2]>::try_from(sides) {
+            Ok([near, far]) if verts.len() >= PARALLEL_MIN => {
+                drop(verts);
+                rayon::join(
+                    || self.order_part(near, &mut Vec::new()),
+                    || self.order_part(far, &mut Vec::new()),
+                );
+            }
+            Ok(sides) => sides
+                .into_iter()
+                .for_each(|side| self.order_part(side, bfs)),
+            Err(sides) => sides
+                .into_iter()
+                .for_each(|side| self.order_part(side, bfs)),
+        }
+    }
+
     /// Breadth-first levels from `root` within part `id`: fills `bfs` with the visit order and
     /// `level` with the distances; returns the last vertex visited and the depth.
-    fn levels(&mut self, root: usize, id: u32) -> (usize, u32) {
+    fn levels(&self, root: usize, id: u32, bfs: &mut Vec<usize>) -> (usize, u32) {
         let (cols, row_offsets) = (self.cols, self.row_offsets);
-        let (bfs, level, part) = (&mut self.bfs, &mut self.level, &self.part);
+        let (level, part) = (&self.level, &self.part);
         bfs.clear();
         bfs.push(root);
-        level[root] = 0;
+        level[root].store(0, Relaxed);
         let mut head = 0;
         while head < bfs.len() {
             let u = bfs[head];
             head += 1;
-            let next = level[u] + 1;
+            let next = level[u].load(Relaxed) + 1;
             for &j in &cols[row_offsets[u]..row_offsets[u + 1]] {
-                if part[j] == id && level[j] == u32::MAX {
-                    level[j] = next;
+                if part[j].load(Relaxed) == id && level[j].load(Relaxed) == u32::MAX {
+                    level[j].store(next, Relaxed);
                     bfs.push(j);
                 }
             }
         }
         let last = *bfs.last().expect("root visited");
-        (last, level[last])
+        (last, level[last].load(Relaxed))
     }
 
     /// Clears the levels of the last search.
-    fn reset_levels(&mut self) {
-        for &v in &self.bfs {
-            self.level[v] = u32::MAX;
+    fn reset_levels(&self, bfs: &[usize]) {
+        for &v in bfs {
+            self.level[v].store(u32::MAX, Relaxed);
         }
     }
 
@@ -106,82 +135,86 @@ impl Dissection<'_> {
     /// vertex, the last one `far` reached from any start (one sweep; more sweeps lengthen the
     /// structure little on meshes and cost a search each). `None` when the structure is too
     /// shallow to split; otherwise `level` keeps the distances until the part is split.
-    fn separator_level(&mut self, far: usize, id: u32) -> Option<u32> {
-        let (_, depth) = self.levels(far, id);
+    fn separator_level(&self, far: usize, id: u32, bfs: &mut Vec<usize>) -> Option<u32> {
+        let (_, depth) = self.levels(far, id, bfs);
         if depth < 2 {
-            self.reset_levels();
+            self.reset_levels(bfs);
             return None;
         }
         // The level holding the median vertex in breadth-first order.
-        Some(self.level[self.bfs[self.bfs.len() / 2]].clamp(1, depth - 1))
+        let median = self.level[bfs[bfs.len() / 2]].load(Relaxed);
+        Some(median.clamp(1, depth - 1))
     }
 
     /// A leaf (connected): breadth-first order, a banded profile, fills its range from `start`.
-    fn place_leaf(&mut self, start: usize) {
-        for (k, &v) in self.bfs.iter().enumerate() {
-            self.order[start + k] = v;
-            self.part[v] = SEPARATED;
+    fn place_leaf(&self, start: usize, bfs: &[usize]) {
+        for (k, &v) in bfs.iter().enumerate() {
+            self.order[start + k].store(v, Relaxed);
+            self.part[v].store(SEPARATED, Relaxed);
         }
     }
 
     /// Splits the part `verts` filling the range from `start` at level `mid`: separator last; the
-    /// nearer side, then the farther one, become parts.
-    fn dissect(&mut self, verts: &[usize], start: usize, mid: u32) {
+    /// nearer side, then the farther one, become parts, which it returns.
+    fn dissect(&self, verts: &[usize], start: usize, mid: u32, bfs: &[usize]) -> Vec<Part> {
         let (mut near, mut far) = (Vec::new(), Vec::new());
         let mut end = start + verts.len();
         for &v in verts {
-            let l = self.level[v];
+            let l = self.level[v].load(Relaxed);
             if l == mid {
                 end -= 1;
-                self.order[end] = v;
-                self.part[v] = SEPARATED;
+                self.order[end].store(v, Relaxed);
+                self.part[v].store(SEPARATED, Relaxed);
             } else if l < mid {
                 near.push(v);
             } else {
                 far.push(v);
             }
         }
-        self.reset_levels();
+        self.reset_levels(bfs);
         let near_len = near.len();
+        let mut sides = Vec::with_capacity(2);
         for (side, first) in [(near, start), (far, start + near_len)] {
             if side.is_empty() {
                 continue;
             }
+            let id = self.next_id.fetch_add(1, Relaxed);
             for &v in &side {
-                self.part[v] = self.next_id;
+                self.part[v].store(id, Relaxed);
             }
-            self.stack.push((self.next_id, side, first));
-            self.next_id += 1;
+            sides.push((id, side, first));
         }
+        sides
     }
 
-    /// Pushes the connected components of the vertices of `verts` still in part `id` as new
-    /// parts, filling consecutive ranges from `start`.
-    fn split_components(&mut self, verts: &[usize], id: u32, mut start: usize) {
+    /// The connected components of the vertices of `verts` still in part `id`, as new parts
+    /// filling consecutive ranges from `start`.
+    fn split_components(&self, verts: &[usize], id: u32, mut start: usize) -> Vec<Part> {
         let (cols, row_offsets) = (self.cols, self.row_offsets);
+        let mut parts = Vec::new();
         for &s in verts {
-            if self.part[s] != id {
+            if self.part[s].load(Relaxed) != id {
                 continue;
             }
-            let new = self.next_id;
-            self.next_id += 1;
+            let new = self.next_id.fetch_add(1, Relaxed);
             let mut comp = vec![s];
-            self.part[s] = new;
+            self.part[s].store(new, Relaxed);
             let mut head = 0;
             while head < comp.len() {
                 let u = comp[head];
                 head += 1;
                 for &j in &cols[row_offsets[u]..row_offsets[u + 1]] {
-                    if self.part[j] == id {
-                        self.part[j] = new;
+                    if self.part[j].load(Relaxed) == id {
+                        self.part[j].store(new, Relaxed);
                         comp.push(j);
                     }
                 }
             }
             let len = comp.len();
-            self.stack.push((new, comp, start));
+            parts.push((new, comp, start));
             start += len;
         }
+        parts
     }
 }
 
@@ -255,5 +288,21 @@ mod tests {
         let amd = fill(SymmetricOrdering::Amd);
         assert!(2 * nd < natural, "nd {nd}, natural {natural}");
         assert!(nd < 2 * amd, "nd {nd}, amd {amd}");
+    }
+
+    /// The sides of a separator are ordered on several threads, yet the ordering is the same on
+    /// one thread as on four.
+    #[test]
+    fn the_ordering_does_not_depend_on_the_threads() {
+        let (w, h) = (300usize, 200usize);
+        let (ro, cols) = grid(w, h);
+        let on = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| nested_dissection(w * h, &ro, &cols))
+        };
+        assert_eq!(on(1), on(4));
     }
 }
