@@ -49,7 +49,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             cotan_pair_on(&mesh, &topology, Scheme::Meyer, None).unwrap()
         }));
         from_faces.push(time(|| {
-            (cotan_stiffness(&mesh), mass_matrix(&mesh, MassKind::Mixed))
+            (
+                cotan_stiffness(&mesh).unwrap(),
+                mass_matrix(&mesh, MassKind::Mixed),
+            )
         }));
     }
     let (t, d, p, f) = (

@@ -98,7 +98,7 @@ fn pair_meshes() -> Vec<(&'static str, TriMesh)> {
 #[test]
 fn cotan_pairs_are_symmetric_negative_semidefinite_and_masses_sum_to_the_area() {
     for (name, mesh) in pair_meshes() {
-        let c = cotan_stiffness(&mesh);
+        let c = cotan_stiffness(&mesh).unwrap();
         check_stiffness(name, &c);
         let area = total_area(&mesh);
         for kind in MassKind::ALL {
@@ -174,7 +174,7 @@ fn the_one_ring_pair_equals_the_face_list_pair_and_gives_the_schemes_rows() {
             let op = assemble_with_pair(&mesh, &topology, scheme, None).unwrap();
             let c = op.stiffness().unwrap();
             let d = op.mass().unwrap().diagonal().unwrap();
-            let rel = relative_difference(c, &cotan_stiffness(&mesh));
+            let rel = relative_difference(c, &cotan_stiffness(&mesh).unwrap());
             assert!(rel <= 1e-12, "{name} {scheme}: C differs by {rel:e}");
             let want = mass_matrix(&mesh, kind);
             let want = want.diagonal().unwrap();
@@ -496,7 +496,7 @@ fn intrinsic_delaunay_keeps_the_maximum_principle_where_cotan_breaks_it() {
     let boundary: Vec<bool> = (0..mesh.vertex_count())
         .map(|i| topology.is_boundary(i))
         .collect();
-    let plain = cotan_stiffness(&mesh);
+    let plain = cotan_stiffness(&mesh).unwrap();
     let (id, _, status) = intrinsic_delaunay(&mesh, MassKind::Barycentric, 0.0).unwrap();
     assert!(status.iter().all(|s| *s == VertexStatus::Valid));
     check_stiffness("intrinsic-delaunay", &id);
@@ -558,7 +558,7 @@ fn intrinsic_delaunay_equals_robust_on_closed_manifold_meshes() {
         assert!(e0 < 1e-3, "{name}: unmollified C differs by {e0:e}");
         // The jittered torus has obtuse faces: the flips changed something.
         if name == "jittered torus" {
-            assert!(relative_difference(&cotan_stiffness(&mesh), &cr) > 1e-3);
+            assert!(relative_difference(&cotan_stiffness(&mesh).unwrap(), &cr) > 1e-3);
         }
     }
 }
@@ -583,7 +583,7 @@ fn divergence_of_the_gradient_is_the_cotangent_stiffness() {
             (g.nrows(), g.ncols()),
             (3 * mesh.face_count(), mesh.vertex_count())
         );
-        let c = cotan_stiffness(&mesh);
+        let c = cotan_stiffness(&mesh).unwrap();
         // D·G column by column through dense products (the meshes are small).
         let (dd, gd) = (dense(&d), dense(&g));
         let cd = dense(&c);
@@ -631,7 +631,7 @@ fn csr_arrays(m: &SparseMatrix) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
 fn heat_method_geodesic_distance_on_a_sphere() {
     let mesh = shapes::icosphere(1.0, 5);
     let n = mesh.vertex_count();
-    let c = cotan_stiffness(&mesh);
+    let c = cotan_stiffness(&mesh).unwrap();
     let m = mass_matrix(&mesh, MassKind::Barycentric);
     let mass = m.diagonal().unwrap();
     let h = {

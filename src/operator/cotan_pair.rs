@@ -29,7 +29,10 @@ use crate::sparse::SparseMatrix;
 ///
 /// Each face's weights are computed as libigl's `cotmatrix` computes them (edge lengths, and the
 /// doubled area from them by Kahan's formula), so the two agree to rounding even on needles.
-pub fn cotan_stiffness(mesh: &TriMesh) -> SparseMatrix {
+///
+/// # Errors
+/// [`crate::Error::InvalidOption`] when `C` would have more entries than a `u32` offset holds.
+pub fn cotan_stiffness(mesh: &TriMesh) -> Result<SparseMatrix> {
     let p = mesh.positions();
     let mut edges: Vec<(u32, u32, f64)> = Vec::with_capacity(3 * mesh.face_count());
     for f in mesh.faces() {
@@ -188,7 +191,7 @@ pub(crate) fn cotan_pair_from_faces(
     kind: Option<MassKind>,
 ) -> Result<(SparseMatrix, MassMatrix)> {
     check_cotan_scheme(scheme)?;
-    let c = cotan_stiffness(mesh);
+    let c = cotan_stiffness(mesh)?;
     let m = match (kind, scheme) {
         (Some(k), _) => mass_matrix(mesh, k),
         (None, Scheme::Meyer) => mass_matrix(mesh, MassKind::Mixed),

@@ -232,33 +232,50 @@ impl IntrinsicTriangulation {
     /// The stiffness matrix `C` (scaled by `scale`) and the statuses: a vertex on no face is
     /// [`VertexStatus::Isolated`] with an empty row; a face whose area is not positive, or whose
     /// weights are not finite, adds nothing and makes its vertices [`VertexStatus::Degenerate`].
-    pub fn stiffness(&self, scale: f64) -> (SparseMatrix, Vec<VertexStatus>) {
+    ///
+    /// # Errors
+    /// [`Error::InvalidOption`] when `C` would have more entries than a `u32` offset holds.
+    pub fn stiffness(&self, scale: f64) -> Result<(SparseMatrix, Vec<VertexStatus>)> {
         let nv = self.vertex_count;
+        // Each face's three `½ cot`, or `None` for a face that adds nothing.
+        let weights: Vec<Option<[f64; 3]>> = (0..self.face_count())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|f| {
+                let w = [0, 1, 2].map(|k| self.half_cot(3 * f + k));
+                (self.face_area(3 * f) > 0.0 && w.iter().all(|x| x.is_finite())).then_some(w)
+            })
+            .collect();
         let mut status = vec![VertexStatus::Isolated; nv];
-        let mut triplets: Vec<(u32, u32, f64)> = Vec::with_capacity(self.tail.len());
-        for f in 0..self.face_count() {
-            let h0 = 3 * f;
-            let weights = [0, 1, 2].map(|k| self.half_cot(h0 + k));
-            let sound = self.face_area(h0) > 0.0 && weights.iter().all(|w| w.is_finite());
-            for k in 0..3 {
-                let v = self.tail[h0 + k] as usize;
-                if !sound {
-                    status[v] = VertexStatus::Degenerate;
-                } else if status[v] == VertexStatus::Isolated {
-                    status[v] = VertexStatus::Valid;
-                }
-            }
-            if !sound {
-                continue;
-            }
-            for k in 0..3 {
-                let (i, j) = (self.tail[h0 + k], self.tail[next(h0 + k)]);
-                if i != j {
-                    triplets.push((i, j, scale * weights[k]));
+        for (f, w) in weights.iter().enumerate() {
+            for &v in &self.tail[3 * f..3 * f + 3] {
+                let s = &mut status[v as usize];
+                if w.is_none() {
+                    *s = VertexStatus::Degenerate;
+                } else if *s == VertexStatus::Isolated {
+                    *s = VertexStatus::Valid;
                 }
             }
         }
-        (laplacian_from_edges(nv, &triplets), status)
+        let term = |h: usize| weights[h / 3].map(|w| w[h % 3]);
+        // One term per edge, both of its half-edges' angles summed.
+        let edges: Vec<(u32, u32, f64)> = self
+            .canonical
+            .par_iter()
+            .with_min_len(4096)
+            .filter_map(|&h| {
+                let h = h as usize;
+                let (i, j) = (self.tail[h], self.tail[next(h)]);
+                let t = self.twin[h];
+                let across = if t == NO_TWIN { None } else { term(t as usize) };
+                let w = match (term(h), across) {
+                    (None, None) => return None,
+                    (a, b) => a.unwrap_or(0.0) + b.unwrap_or(0.0),
+                };
+                (i != j).then_some((i, j, scale * w))
+            })
+            .collect();
+        Ok((laplacian_from_edges(nv, &edges)?, status))
     }
 
     /// A mass matrix of `kind` on this triangulation, scaled by `scale`.
@@ -276,112 +293,88 @@ impl IntrinsicTriangulation {
 
 /// The symmetric Laplacian with off-diagonal `C_ij = Σ w` over the listed edges `(i, j, w)` (each
 /// edge once, in either direction) and diagonal `C_ii = −Σ_j C_ij`: CSR with sorted columns, a
-/// diagonal entry in every row that has an edge.
-pub(crate) fn laplacian_from_edges(n: usize, edges: &[(u32, u32, f64)]) -> SparseMatrix {
-    use rayon::prelude::*;
-    let mut counts = vec![0usize; n + 1];
+/// diagonal entry in every row that has an edge. Both rows of an edge sum its terms in the order of
+/// `edges`, so `C` is exactly symmetric.
+///
+/// # Errors
+/// [`Error::InvalidOption`] when the matrix would have more entries than a `u32` offset holds.
+pub(crate) fn laplacian_from_edges(n: usize, edges: &[(u32, u32, f64)]) -> Result<SparseMatrix> {
+    // Each row's terms, in the order of `edges`, by a counting sort.
+    let mut starts = vec![0usize; n + 1];
     for &(i, j, _) in edges {
-        counts[i as usize + 1] += 1;
-        counts[j as usize + 1] += 1;
+        starts[i as usize + 1] += 1;
+        starts[j as usize + 1] += 1;
     }
     for r in 0..n {
-        counts[r + 1] += counts[r];
+        starts[r + 1] += starts[r];
     }
-    let mut fill = counts.clone();
-    let mut scattered = vec![(0u32, 0.0f64); counts[n]];
+    let mut fill = starts.clone();
+    let mut terms = vec![(0u32, 0.0f64); starts[n]];
     for &(i, j, w) in edges {
         for (r, c) in [(i, j), (j, i)] {
             let slot = &mut fill[r as usize];
-            scattered[*slot] = (c, w);
+            terms[*slot] = (c, w);
             *slot += 1;
         }
     }
-    // Each row: sort by column, merge repeats, add the diagonal.
-    let rows: Vec<Vec<(u32, f64)>> = (0..n)
-        .into_par_iter()
-        .map(|r| {
-            let mut row: Vec<(u32, f64)> = scattered[counts[r]..counts[r + 1]].to_vec();
-            if row.is_empty() {
-                return row;
-            }
-            row.sort_unstable_by_key(|e| e.0);
-            let mut merged: Vec<(u32, f64)> = Vec::with_capacity(row.len() + 1);
-            let mut diagonal = 0.0;
-            for (c, w) in row {
-                diagonal -= w;
-                match merged.last_mut() {
-                    Some(last) if last.0 == c => last.1 += w,
-                    _ => merged.push((c, w)),
-                }
-            }
-            let at = merged.partition_point(|e| e.0 < r as u32);
-            merged.insert(at, (r as u32, diagonal));
-            merged
-        })
-        .collect();
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0u32);
-    let total: usize = rows.iter().map(Vec::len).sum();
-    let mut cols = Vec::with_capacity(total);
-    let mut vals = Vec::with_capacity(total);
-    for row in rows {
-        for (c, v) in row {
-            cols.push(c);
-            vals.push(v);
+    drop(fill);
+    let len = |r: usize| starts[r + 1] - starts[r];
+    let bound = |r: usize| if len(r) == 0 { 0 } else { len(r) + 1 };
+    let (matrix, _) = crate::sparse::assemble_bounded(n, n, bound, |r, cols, vals| {
+        let mut diagonal = 0.0;
+        for (k, &(c, w)) in terms[starts[r]..starts[r + 1]].iter().enumerate() {
+            (cols[k], vals[k]) = (c, w);
+            diagonal -= w;
         }
-        offsets.push(cols.len() as u32);
-    }
-    SparseMatrix::from_parts_unchecked(n, n, offsets, cols, vals)
+        if let (Some(c), Some(v)) = (cols.last_mut(), vals.last_mut()) {
+            (*c, *v) = (r as u32, diagonal);
+        }
+        VertexStatus::Valid
+    })?;
+    Ok(matrix)
 }
 
 /// The Euclidean edge lengths of each face's half-edges (`3f + k` from corner `k` to `k + 1`).
 pub(crate) fn face_lengths(mesh: &TriMesh) -> Vec<f64> {
     let p = mesh.positions();
-    mesh.faces()
-        .iter()
-        .flat_map(|f| [0, 1, 2].map(|k| norm(sub(p[f[(k + 1) % 3] as usize], p[f[k] as usize]))))
-        .collect()
+    let mut lengths = vec![0.0; 3 * mesh.face_count()];
+    lengths
+        .par_chunks_mut(3)
+        .zip(mesh.faces().par_iter())
+        .with_min_len(4096)
+        .for_each(|(l, f)| {
+            for k in 0..3 {
+                l[k] = norm(sub(p[f[(k + 1) % 3] as usize], p[f[k] as usize]));
+            }
+        });
+    lengths
 }
 
 /// Geometry-central's intrinsic mollification: with `δ = factor × mean edge length` (each distinct
 /// vertex pair counted once), every length grows by `ε = max(0, max over corners of l_c − l_a − l_b + δ)`,
 /// so every triangle satisfies the strict triangle inequality by at least `δ`.
-pub(crate) fn mollify(lengths: &mut [f64], faces: &[[u32; 3]], factor: f64) {
+pub(crate) fn mollify(lengths: &mut [f64], groups: &[EdgeGroup], factor: f64) {
     if !(factor > 0.0) || lengths.is_empty() {
         return;
     }
-    let mut keys: Vec<(u64, usize)> = faces
-        .iter()
-        .enumerate()
-        .flat_map(|(f, t)| {
-            [0, 1, 2].map(move |k| {
-                let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
-                ((u64::from(a) << 32) | u64::from(b), 3 * f + k)
-            })
-        })
-        .collect();
-    keys.sort_unstable();
     // One length per edge, summed in order of first appearance as geometry-central sums them (the
-    // last bits of δ can decide a flip at the tolerance).
-    let mut firsts: Vec<usize> = keys
+    // last bits of δ can decide a flip at the tolerance): the groups are in that order.
+    let sum: f64 = groups
         .iter()
-        .enumerate()
-        .filter(|&(i, &(key, _))| i == 0 || keys[i - 1].0 != key)
-        .map(|(_, &(_, h))| h)
-        .collect();
-    firsts.sort_unstable();
-    let sum: f64 = firsts.iter().map(|&h| lengths[h]).fold(0.0, |a, l| a + l);
-    let delta = sum / firsts.len() as f64 * factor;
-    let mut eps: f64 = 0.0;
-    for f in lengths.chunks_exact(3) {
-        for k in 0..3 {
-            eps = eps.max(f[k] - f[(k + 1) % 3] - f[(k + 2) % 3] + delta);
-        }
-    }
+        .map(|&(h, _, _)| lengths[h as usize])
+        .fold(0.0, |a, l| a + l);
+    let delta = sum / groups.len() as f64 * factor;
+    let eps = lengths
+        .par_chunks_exact(3)
+        .with_min_len(4096)
+        .map(|f| {
+            (0..3)
+                .map(|k| f[k] - f[(k + 1) % 3] - f[(k + 2) % 3] + delta)
+                .fold(0.0f64, f64::max)
+        })
+        .reduce(|| 0.0, f64::max);
     if eps > 0.0 {
-        for l in lengths.iter_mut() {
-            *l += eps;
-        }
+        lengths.par_iter_mut().for_each(|l| *l += eps);
     }
 }
 
@@ -398,10 +391,10 @@ pub fn intrinsic_delaunay(
     mollify_factor: f64,
 ) -> Result<(SparseMatrix, MassMatrix, Vec<VertexStatus>)> {
     let faces = mesh.faces();
-    let mut length = face_lengths(mesh);
-    mollify(&mut length, faces, mollify_factor);
-    let tail: Vec<u32> = faces.iter().flat_map(|f| *f).collect();
     let (keys, groups) = edge_groups(faces);
+    let mut length = face_lengths(mesh);
+    mollify(&mut length, &groups, mollify_factor);
+    let tail: Vec<u32> = faces.iter().flat_map(|f| *f).collect();
     let twin = manifold_twins(&tail, &keys)?;
     // Edges numbered by first appearance, each represented by its first half-edge.
     let mut edge = vec![0u32; tail.len()];
@@ -421,7 +414,7 @@ pub fn intrinsic_delaunay(
         vertex_count: mesh.vertex_count(),
     };
     tri.flip_to_delaunay();
-    let (c, status) = tri.stiffness(1.0);
+    let (c, status) = tri.stiffness(1.0)?;
     Ok((c, tri.mass(mass_kind, 1.0), status))
 }
 

@@ -65,10 +65,10 @@ fn tangent_basis(d: [f64; 3]) -> ([f64; 3], [f64; 3]) {
 /// The intrinsic tufted cover of `mesh`, with mollified lengths.
 pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTriangulation {
     let faces = mesh.faces();
-    let mut face_len = face_lengths(mesh);
-    mollify(&mut face_len, faces, mollify_factor);
-    let (tail, length) = doubled_faces(faces, &face_len);
     let (keys, groups) = edge_groups(faces);
+    let mut face_len = face_lengths(mesh);
+    mollify(&mut face_len, &groups, mollify_factor);
+    let (tail, length) = doubled_faces(faces, &face_len);
     let nf = faces.len();
     let mut gluing = Gluing {
         faces,
@@ -243,6 +243,6 @@ pub fn robust_laplacian(
 ) -> Result<(SparseMatrix, MassMatrix, Vec<VertexStatus>)> {
     let mut cover = tufted_cover(mesh, mollify_factor);
     cover.flip_to_delaunay();
-    let (c, status) = cover.stiffness(0.5);
+    let (c, status) = cover.stiffness(0.5)?;
     Ok((c, cover.mass(mass_kind, 0.5), status))
 }
