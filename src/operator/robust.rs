@@ -21,6 +21,10 @@
 //! The cover is built from the raw faces (no [`crate::Topology`]): one sort of the `3F` half-edges
 //! by vertex pair, and an angular sort only at edges with three or more faces.
 
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
+use rayon::prelude::*;
+
 use crate::error::Result;
 use crate::geometry::{cross, dot, norm, scale, sub};
 use crate::mesh::TriMesh;
@@ -70,24 +74,37 @@ pub(crate) fn tufted_cover(mesh: &TriMesh, mollify_factor: f64) -> IntrinsicTria
     mollify(&mut face_len, &groups, mollify_factor);
     let (tail, length) = doubled_faces(faces, &face_len);
     let nf = faces.len();
-    let mut gluing = Gluing {
+    // An edge of m faces splits off m − 1 new edges as it is glued, numbered after every original
+    // edge in the order of the edges: known in advance, so the edges are glued in parallel.
+    let mut first_new = Vec::with_capacity(groups.len());
+    let mut next_id = groups.len() as u32;
+    for &(_, start, end) in &groups {
+        first_new.push(next_id);
+        next_id += (end - start).saturating_sub(1);
+    }
+    let atomic = |len: usize| (0..len).map(|_| AtomicU32::new(0)).collect::<Vec<_>>();
+    let gluing = Gluing {
         faces,
         pos: mesh.positions(),
-        twin: vec![0u32; 6 * nf],
-        edge: vec![0u32; 6 * nf],
-        canonical: vec![0u32; groups.len()],
-        order: Vec::new(),
-        cycle: Vec::new(),
+        twin: atomic(6 * nf),
+        edge: atomic(6 * nf),
+        canonical: atomic(next_id as usize),
     };
-    for (id, &(h1, start, end)) in groups.iter().enumerate() {
-        gluing.glue_edge(id, h1 as usize, &keys[start as usize..end as usize]);
-    }
+    groups
+        .par_iter()
+        .enumerate()
+        .with_min_len(1024)
+        .for_each_init(Scratch::default, |scratch, (id, &(h1, start, end))| {
+            let members = &keys[start as usize..end as usize];
+            gluing.glue_edge(scratch, (id, first_new[id]), h1 as usize, members);
+        });
+    let plain = |v: Vec<AtomicU32>| v.into_iter().map(AtomicU32::into_inner).collect();
     IntrinsicTriangulation {
         tail,
-        twin: gluing.twin,
+        twin: plain(gluing.twin),
         length,
-        edge: gluing.edge,
-        canonical: gluing.canonical,
+        edge: plain(gluing.edge),
+        canonical: plain(gluing.canonical),
         vertex_count: mesh.vertex_count(),
     }
 }
@@ -122,13 +139,19 @@ fn back(h: usize) -> usize {
     cover_halfedge(h / 3, h % 3, true)
 }
 
-/// The cover's twins and edges, built one original edge at a time.
+/// The cover's twins and edges, built one original edge at a time, edges in parallel: each writes
+/// the entries of its own cover half-edges and edge ids only.
 struct Gluing<'a> {
     faces: &'a [[u32; 3]],
     pos: &'a [[f64; 3]],
-    twin: Vec<u32>,
-    edge: Vec<u32>,
-    canonical: Vec<u32>,
+    twin: Vec<AtomicU32>,
+    edge: Vec<AtomicU32>,
+    canonical: Vec<AtomicU32>,
+}
+
+/// A thread's scratch for gluing one edge.
+#[derive(Default)]
+struct Scratch {
     /// The original half-edges about the edge being glued, with their angle.
     order: Vec<(f64, usize)>,
     /// geometry-central's sibling cycle of the edge being glued.
@@ -137,15 +160,22 @@ struct Gluing<'a> {
 
 impl Gluing<'_> {
     /// Glues the cover half-edges of edge `id`, whose original half-edges are `members` (the first
-    /// to appear being `h1`): the back of each face to the front of the next about the edge.
-    fn glue_edge(&mut self, id: usize, h1: usize, members: &[PairKey]) {
+    /// to appear being `h1`): the back of each face to the front of the next about the edge. The
+    /// edges split off get the ids from `first_new` on.
+    fn glue_edge(
+        &self,
+        scratch: &mut Scratch,
+        (id, first_new): (usize, u32),
+        h1: usize,
+        members: &[PairKey],
+    ) {
         let faces = self.faces;
         let m = members.len();
-        self.start_cycle(h1, members);
+        scratch.start_cycle(h1, members);
         let t1 = faces[h1 / 3];
         let (tail_v, tip_v) = (t1[h1 % 3], t1[(h1 % 3 + 1) % 3]);
         if m > 1 {
-            self.sort_about_edge(tail_v, tip_v);
+            self.sort_about_edge(&mut scratch.order, tail_v, tip_v);
         }
         // The cover half-edges of original half-edge h running along the first one and against it.
         let sides = |h: usize| -> (usize, usize) {
@@ -156,23 +186,54 @@ impl Gluing<'_> {
             }
         };
         let mut represent = front(h1);
-        let mut current = sides(self.order[0].1).0;
+        let mut current = sides(scratch.order[0].1).0;
+        let mut new_id = first_new;
         for g in 0..m {
-            let following = sides(self.order[(g + 1) % m].1);
+            let following = sides(scratch.order[(g + 1) % m].1);
             let (a, b) = (current, following.1);
-            self.twin[a] = b as u32;
-            self.twin[b] = a as u32;
-            if self.cycle.len() <= 2 {
-                self.edge[a] = id as u32;
-                self.edge[b] = id as u32;
-                self.canonical[id] = represent as u32;
+            self.twin[a].store(b as u32, Relaxed);
+            self.twin[b].store(a as u32, Relaxed);
+            if scratch.cycle.len() <= 2 {
+                self.name_edge(id as u32, [a, b], represent);
             } else {
-                represent = self.separate_to_new_edge(a, b, represent);
+                // geometry-central's `separateToNewEdge`: the glued pair becomes a new edge
+                // represented by `a`; the old one by the first other half-edge of its cycle from
+                // its present representative.
+                self.name_edge(new_id, [a, b], a);
+                new_id += 1;
+                represent = scratch.separate(a, b, represent);
             }
             current = following.0;
         }
+        debug_assert_eq!(new_id, first_new + (m as u32).saturating_sub(1));
     }
 
+    /// Half-edges `pair` form edge `id`, represented by `represent`.
+    fn name_edge(&self, id: u32, pair: [usize; 2], represent: usize) {
+        for h in pair {
+            self.edge[h].store(id, Relaxed);
+        }
+        self.canonical[id as usize].store(represent as u32, Relaxed);
+    }
+
+    /// Sorts `order` by the angle of each half-edge's opposite corner about the edge
+    /// `tail_v → tip_v`, decreasing.
+    fn sort_about_edge(&self, order: &mut [(f64, usize)], tail_v: u32, tip_v: u32) {
+        let (faces, pos) = (self.faces, self.pos);
+        let (pu, pv) = (pos[tail_v as usize], pos[tip_v as usize]);
+        let (bx, by) = tangent_basis(sub(pv, pu));
+        for g in order.iter_mut() {
+            let t = faces[g.1 / 3];
+            let opposite = pos[t[(g.1 % 3 + 2) % 3] as usize];
+            let out = sub(opposite, pu);
+            let out = scale(out, 1.0 / norm(out));
+            g.0 = dot(by, out).atan2(dot(bx, out));
+        }
+        order.sort_by(|a, b| b.0.total_cmp(&a.0));
+    }
+}
+
+impl Scratch {
     /// geometry-central's sibling cycle from the first half-edge `h1`: the others in reverse order
     /// of appearance, each followed by its back copy; and the original half-edges in that order.
     fn start_cycle(&mut self, h1: usize, members: &[PairKey]) {
@@ -192,30 +253,9 @@ impl Gluing<'_> {
         );
     }
 
-    /// Sorts the half-edges by the angle of their opposite corner about the edge `tail_v → tip_v`,
-    /// decreasing.
-    fn sort_about_edge(&mut self, tail_v: u32, tip_v: u32) {
-        let (faces, pos) = (self.faces, self.pos);
-        let (pu, pv) = (pos[tail_v as usize], pos[tip_v as usize]);
-        let (bx, by) = tangent_basis(sub(pv, pu));
-        for g in self.order.iter_mut() {
-            let t = faces[g.1 / 3];
-            let opposite = pos[t[(g.1 % 3 + 2) % 3] as usize];
-            let out = sub(opposite, pu);
-            let out = scale(out, 1.0 / norm(out));
-            g.0 = dot(by, out).atan2(dot(bx, out));
-        }
-        self.order.sort_by(|a, b| b.0.total_cmp(&a.0));
-    }
-
-    /// geometry-central's `separateToNewEdge`: the glued pair `a`, `b` becomes a new edge
-    /// represented by `a`; the old one is represented by the first other half-edge of its cycle
-    /// from its present representative, which is returned.
-    fn separate_to_new_edge(&mut self, a: usize, b: usize, represent: usize) -> usize {
-        let new_id = self.canonical.len();
-        self.canonical.push(a as u32);
-        self.edge[a] = new_id as u32;
-        self.edge[b] = new_id as u32;
+    /// Removes the glued pair `a`, `b` from the cycle; returns the old edge's new representative:
+    /// the first other half-edge of its cycle from `represent`.
+    fn separate(&mut self, a: usize, b: usize, represent: usize) -> usize {
         let cycle = &mut self.cycle;
         let at = cycle.iter().position(|&c| c == represent).unwrap_or(0);
         let n = cycle.len();
