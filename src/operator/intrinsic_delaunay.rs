@@ -299,34 +299,60 @@ impl IntrinsicTriangulation {
 /// # Errors
 /// [`Error::InvalidOption`] when the matrix would have more entries than a `u32` offset holds.
 pub(crate) fn laplacian_from_edges(n: usize, edges: &[(u32, u32, f64)]) -> Result<SparseMatrix> {
-    // Each row's terms, in the order of `edges`, by a counting sort.
+    use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::Relaxed};
+    // Each row's terms, in the order of `edges`, by a counting sort: each of a few runs of edges
+    // counts its terms per row, then writes them after the earlier runs' in every row.
+    let parts = rayon::current_num_threads().clamp(1, 8);
+    let run = edges.len().div_ceil(parts).max(1);
+    let counts: Vec<Vec<u32>> = edges
+        .par_chunks(run)
+        .map(|run| {
+            let mut count = vec![0u32; n];
+            for &(i, j, _) in run {
+                count[i as usize] += 1;
+                count[j as usize] += 1;
+            }
+            count
+        })
+        .collect();
     let mut starts = vec![0usize; n + 1];
-    for &(i, j, _) in edges {
-        starts[i as usize + 1] += 1;
-        starts[j as usize + 1] += 1;
-    }
+    let mut slots: Vec<Vec<usize>> = vec![vec![0; n]; counts.len()];
     for r in 0..n {
-        starts[r + 1] += starts[r];
-    }
-    let mut fill = starts.clone();
-    let mut terms = vec![(0u32, 0.0f64); starts[n]];
-    for &(i, j, w) in edges {
-        for (r, c) in [(i, j), (j, i)] {
-            let slot = &mut fill[r as usize];
-            terms[*slot] = (c, w);
-            *slot += 1;
+        let mut at = starts[r];
+        for (count, slot) in counts.iter().zip(&mut slots) {
+            slot[r] = at;
+            at += count[r] as usize;
         }
+        starts[r + 1] = at;
     }
-    drop(fill);
+    drop(counts);
+    let cols: Vec<AtomicU32> = (0..starts[n]).map(|_| AtomicU32::new(0)).collect();
+    let vals: Vec<AtomicU64> = (0..starts[n]).map(|_| AtomicU64::new(0)).collect();
+    edges
+        .par_chunks(run)
+        .zip(slots.par_iter_mut())
+        .for_each(|(run, slot)| {
+            for &(i, j, w) in run {
+                for (r, c) in [(i, j), (j, i)] {
+                    let at = &mut slot[r as usize];
+                    cols[*at].store(c, Relaxed);
+                    vals[*at].store(w.to_bits(), Relaxed);
+                    *at += 1;
+                }
+            }
+        });
+    drop(slots);
     let len = |r: usize| starts[r + 1] - starts[r];
     let bound = |r: usize| if len(r) == 0 { 0 } else { len(r) + 1 };
-    let (matrix, _) = crate::sparse::assemble_bounded(n, n, bound, |r, cols, vals| {
+    let (matrix, _) = crate::sparse::assemble_bounded(n, n, bound, |r, row_cols, row_vals| {
         let mut diagonal = 0.0;
-        for (k, &(c, w)) in terms[starts[r]..starts[r + 1]].iter().enumerate() {
-            (cols[k], vals[k]) = (c, w);
+        let terms = starts[r]..starts[r + 1];
+        for (k, t) in terms.enumerate() {
+            let w = f64::from_bits(vals[t].load(Relaxed));
+            (row_cols[k], row_vals[k]) = (cols[t].load(Relaxed), w);
             diagonal -= w;
         }
-        if let (Some(c), Some(v)) = (cols.last_mut(), vals.last_mut()) {
+        if let (Some(c), Some(v)) = (row_cols.last_mut(), row_vals.last_mut()) {
             (*c, *v) = (r as u32, diagonal);
         }
         VertexStatus::Valid
