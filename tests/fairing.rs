@@ -428,3 +428,112 @@ fn closed_mesh_unchanged() {
         sphere
     );
 }
+
+/// Two square holes in a plane touching at one corner, the touching point held by two vertices
+/// (as meshes with holes cut out store it): one boundary loop that passes twice through that
+/// point. Each side is closed on its own (a single disc would fold through the point), flat, and
+/// two zero-area faces join the two copies of the point; the report says so.
+#[test]
+fn loop_pinched_at_a_doubled_vertex_is_closed_side_by_side() {
+    let k = 8;
+    let plane = grid(k, |_, _| 0.0);
+    let id = |i: usize, j: usize| (j * (k + 1) + i) as u32;
+    let removed = |i: usize, j: usize| {
+        (2..4).contains(&i) && (2..4).contains(&j) || (4..6).contains(&i) && (4..6).contains(&j)
+    };
+    let mut positions = plane.positions().to_vec();
+    let pinch = id(4, 4);
+    let copy = positions.len() as u32;
+    positions.push(positions[pinch as usize]);
+    let mut faces = Vec::new();
+    for (c, pair) in plane.faces().chunks(2).enumerate() {
+        let (i, j) = (c % k, c / k);
+        if removed(i, j) {
+            continue;
+        }
+        for t in pair {
+            // The cell above-left of the pinch takes the copy, so each vertex has one fan.
+            faces.push(if (i, j) == (3, 4) {
+                t.map(|v| if v == pinch { copy } else { v })
+            } else {
+                *t
+            });
+        }
+    }
+    let holed = TriMesh::new(positions, faces).unwrap();
+    let topology = Topology::new(&holed).unwrap();
+    let hole = topology
+        .boundary_loops()
+        .iter()
+        .position(|l| l.contains(&pinch))
+        .unwrap();
+    assert!(
+        topology.boundary_loops()[hole].contains(&copy),
+        "one loop through both copies"
+    );
+    let (filled, reports) =
+        fill_holes_report(&holed, Some(&[Hole::new(hole)]), &FairOptions::default()).unwrap();
+    let HoleOutcome::Filled { note, .. } = &reports[0].outcome else {
+        panic!("{:?}", reports[0]);
+    };
+    assert!(note.contains("zero-area"), "{note}");
+    Topology::new(&filled).unwrap();
+    assert_eq!(loops(&filled), loops(&holed) - 1);
+    assert_originals_kept(&holed, &filled);
+    let new_faces = &filled.faces()[holed.face_count()..];
+    let p = |v: u32| filled.positions()[v as usize];
+    let zero_area = new_faces
+        .iter()
+        .filter(|t| triangle_area(p(t[0]), p(t[1]), p(t[2])) == 0.0)
+        .count();
+    assert_eq!(zero_area, 2);
+    for t in new_faces {
+        for &v in t {
+            assert!(
+                p(v)[2].abs() < 1e-12,
+                "vertex {v} off the plane: {:?}",
+                p(v)
+            );
+        }
+        let n = unit_normal(p(t[0]), p(t[1]), p(t[2]));
+        assert!(n == [0.0; 3] || n[2] > 0.999, "a face turned over: {n:?}");
+    }
+}
+
+/// A skew quadrilateral loop, two faces of a regular tetrahedron removed: every triangulation of
+/// it bends its diagonal by 109.5° (the tetrahedron's), more than 90°, and no patch can do better.
+/// The hole is filled, closing the tetrahedron, and the report says the loop forces the bend.
+#[test]
+fn loop_whose_every_triangulation_folds_is_filled_and_reported() {
+    let positions = vec![
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ];
+    let all = [[0u32, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]];
+    let holed = TriMesh::new(positions, all[..2].to_vec()).unwrap();
+    let (filled, reports) = fill_holes_report(&holed, None, &FairOptions::default()).unwrap();
+    let HoleOutcome::Filled { note, .. } = &reports[0].outcome else {
+        panic!("{:?}", reports[0]);
+    };
+    assert!(note.contains("as the loop forces"), "{note}");
+    assert!(Topology::new(&filled).unwrap().is_closed());
+    assert_originals_kept(&holed, &filled);
+    let sorted = |t: &[u32; 3]| {
+        let mut t = *t;
+        t.sort_unstable();
+        t
+    };
+    let mut new: Vec<[u32; 3]> = filled.faces()[2..].iter().map(sorted).collect();
+    let mut removed: Vec<[u32; 3]> = all[2..].iter().map(sorted).collect();
+    new.sort_unstable();
+    removed.sort_unstable();
+    assert_eq!(
+        new, removed,
+        "the patch is the tetrahedron's two missing faces"
+    );
+    let (fold, _) = fold_and_degeneracy(&filled, 2);
+    let tetrahedron = (1.0f64 / 3.0).acos().to_degrees();
+    assert!((fold - (180.0 - tetrahedron)).abs() < 1e-9, "bend {fold}°");
+}

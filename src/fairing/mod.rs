@@ -137,6 +137,8 @@ pub enum HoleOutcome {
         new_faces: usize,
         /// The continuity reached.
         continuity: Continuity,
+        /// What the loop forced on the patch, when anything: empty for an ordinary patch.
+        note: String,
     },
     /// Not attempted, for the reason given.
     Skipped(String),
@@ -220,7 +222,24 @@ pub fn fill_holes_report(
     holes: Option<&[Hole]>,
     options: &FairOptions,
 ) -> Result<(TriMesh, Vec<HoleReport>)> {
-    fill(mesh, holes, options, true)
+    let topology = Topology::new(mesh)?;
+    fill(mesh, &topology, holes, options, true)
+}
+
+/// [`fill_holes_report`] with the mesh's topology already built (a caller that keeps one saves
+/// building it again for every call: the rest of the work is in the holes' neighbourhoods).
+///
+/// # Errors
+/// Those of [`fill_holes_report`]; [`Error::LengthMismatch`] or [`Error::InvalidOption`] for a
+/// topology built from another mesh.
+pub fn fill_holes_report_with(
+    mesh: &TriMesh,
+    topology: &Topology,
+    holes: Option<&[Hole]>,
+    options: &FairOptions,
+) -> Result<(TriMesh, Vec<HoleReport>)> {
+    topology.check_belongs_to(mesh)?;
+    fill(mesh, topology, holes, options, true)
 }
 
 /// The mesh with every hole closed by its triangulated, refined and relaxed patch, not faired,
@@ -230,17 +249,18 @@ pub fn fill_holes_report(
 /// # Errors
 /// The topology's errors.
 pub fn initial_patch(mesh: &TriMesh) -> Result<(TriMesh, usize)> {
-    let (patched, _) = fill(mesh, None, &FairOptions::default(), false)?;
+    let topology = Topology::new(mesh)?;
+    let (patched, _) = fill(mesh, &topology, None, &FairOptions::default(), false)?;
     Ok((patched, mesh.vertex_count()))
 }
 
 fn fill(
     mesh: &TriMesh,
+    topology: &Topology,
     holes: Option<&[Hole]>,
     options: &FairOptions,
     fair: bool,
 ) -> Result<(TriMesh, Vec<HoleReport>)> {
-    let topology = Topology::new(mesh)?;
     let loops = topology.boundary_loops();
     let all: Vec<Hole>;
     let holes = match holes {
@@ -271,7 +291,7 @@ fn fill(
         }
     }
     let (mut positions, mut faces) = mesh.clone().into_parts();
-    let context = Context::new(mesh, &topology);
+    let context = Context::new(mesh, topology);
     let mut reports = Vec::with_capacity(holes.len());
     for h in holes {
         let vertices =
@@ -393,35 +413,71 @@ impl<'a> Context<'a> {
         let first_new = positions.len();
         let mut patch_faces = Vec::new();
         let has_edge = |a: u32, b: u32| self.has_edge(a, b);
-        if !triangulate::triangulate(positions, polygon, &has_edge, &mut patch_faces) {
-            return HoleOutcome::Failed(
-                "every triangulation of the loop repeats an edge the mesh already has".into(),
-            );
+        let (lobes, slivers) = split_pinches(positions, polygon);
+        for lobe in lobes {
+            if !triangulate::triangulate(positions, lobe, &has_edge, &mut patch_faces) {
+                return HoleOutcome::Failed(
+                    "every triangulation of the loop repeats an edge the mesh already has".into(),
+                );
+            }
         }
+        // Liepa's triangulation minimises the largest bend, so the loop itself forces whatever it
+        // keeps: a faired patch may bend as far, and no further.
+        let forced = largest_bend(positions, &patch_faces);
         let mut patch = refine::Patch {
             faces: patch_faces,
             sigma: rim.iter().map(|&v| (v, self.scale(v))).collect(),
         };
         if options.refine {
             let budget = (options.density_budget * rim.len()).max(256);
-            refine::refine(positions, &mut patch, &has_edge, budget);
+            let (bare_faces, bare_sigma) = (patch.faces.clone(), patch.sigma.clone());
+            refine::refine(positions, &mut patch, &has_edge, budget, false);
+            if largest_bend(positions, &patch.faces) > forced.max(std::f64::consts::FRAC_PI_2) {
+                // The Delaunay flips folded the patch: refine again, refusing such flips.
+                positions.truncate(first_new);
+                patch.faces = bare_faces;
+                patch.sigma = bare_sigma;
+                refine::refine(positions, &mut patch, &has_edge, budget, true);
+            }
         }
         let new: Vec<u32> = (first_new as u32..positions.len() as u32).collect();
         relax::relax(positions, &patch.faces, &new, 10);
         let continuity = if fair {
-            match self.fair_patch(positions, &patch, first_new, options) {
+            match self.fair_patch(positions, &patch, first_new, options, forced) {
                 Ok(c) => c,
                 Err(reason) => return HoleOutcome::Failed(reason),
             }
         } else {
             Continuity::G0
         };
-        let new_faces = patch.faces.len();
+        let new_faces = patch.faces.len() + slivers.len();
         faces.extend(&patch.faces);
+        faces.extend(&slivers);
+        let folds = bends(positions, &patch.faces)
+            .filter(|&b| b > std::f64::consts::FRAC_PI_2)
+            .count();
+        let mut notes = Vec::new();
+        if folds > 0 {
+            notes.push(format!(
+                "{folds} edge(s) bent past 90° as the loop forces (its minimum-weight \
+                 triangulation bends {:.0}°)",
+                forced.to_degrees()
+            ));
+        }
+        if !slivers.is_empty() {
+            notes.push(format!(
+                "the loop passes {} time(s) through a point held by two of its vertices; each \
+                 side of such a pinch is closed on its own and {} zero-area face(s) join them there",
+                slivers.len() / 2,
+                slivers.len()
+            ));
+        }
+        let note = notes.join("; ");
         HoleOutcome::Filled {
             new_vertices: new.len(),
             new_faces,
             continuity,
+            note,
         }
     }
 
@@ -454,24 +510,40 @@ impl<'a> Context<'a> {
         patch: &refine::Patch,
         first_new: usize,
         options: &FairOptions,
+        forced: f64,
     ) -> std::result::Result<Continuity, String> {
         let new: Vec<u32> = (first_new as u32..positions.len() as u32).collect();
         let relaxed = positions[first_new..].to_vec();
         let mut continuity = Some(options.continuity);
         let mut last_reason = String::new();
+        // A patch that bends only as far as the loop forces is kept aside: a lower continuity
+        // may still give one that does not fold at all.
+        let mut forced_fit: Option<(Continuity, Vec<[f64; 3]>)> = None;
         while let Some(c) = continuity {
             let faired = match options.flow {
-                None => self.fair_steady(positions, &patch.faces, &new, c),
+                None => self.fair_steady(positions, &patch.faces, c),
                 Some(flow) => self.fair_flow(positions, &patch.faces, &new, c, flow, options),
             };
-            match faired.and_then(|()| check(positions, &patch.faces, &patch.sigma)) {
+            let solved = faired.is_ok();
+            match faired.and_then(|()| check(positions, &patch.faces, &patch.sigma, 0.0)) {
                 Ok(()) => return Ok(c),
                 Err(e) => {
+                    if solved
+                        && forced_fit.is_none()
+                        && forced > std::f64::consts::FRAC_PI_2
+                        && check(positions, &patch.faces, &patch.sigma, forced).is_ok()
+                    {
+                        forced_fit = Some((c, positions[first_new..].to_vec()));
+                    }
                     last_reason = format!("at {c:?}: {e}");
                     positions[first_new..].copy_from_slice(&relaxed);
                     continuity = c.lower();
                 }
             }
+        }
+        if let Some((c, fitted)) = forced_fit {
+            positions[first_new..].copy_from_slice(&fitted);
+            return Ok(c);
         }
         Err(last_reason)
     }
@@ -539,7 +611,6 @@ impl<'a> Context<'a> {
         &self,
         positions: &mut [[f64; 3]],
         patch: &[[u32; 3]],
-        new: &[u32],
         continuity: Continuity,
     ) -> Result<()> {
         let k = continuity.order();
@@ -548,7 +619,6 @@ impl<'a> Context<'a> {
         let free: Vec<u32> = (0..global.len() as u32)
             .filter(|&i| global[i as usize] >= original)
             .collect();
-        debug_assert_eq!(free.len(), new.len());
         let incidence = steady::Incidence::new(global.len(), &local_faces);
         for _ in 0..steady::PASSES {
             steady::solve(&mut local_positions, &local_faces, &incidence, &free, k)?;
@@ -602,45 +672,129 @@ impl<'a> Context<'a> {
     }
 }
 
-/// Checks a patch: finite positions, no degenerate triangle, no edge inside the patch bent past
-/// 90°.
-fn check(positions: &[[f64; 3]], patch: &[[u32; 3]], sigma: &HashMap<u32, f64>) -> Result<()> {
+/// Splits `polygon` at its pinches, pairs of distinct vertices at one point (a loop that touches
+/// itself there): a single disc spanning both sides would have to fold through that point, so each
+/// side becomes its own polygon, and the two zero-length sides between the pinched vertices are
+/// closed by a zero-area face each (returned apart: fairing and checks never see them). Returns
+/// the polygons and those faces.
+fn split_pinches(
+    positions: &[[f64; 3]],
+    polygon: triangulate::Polygon,
+) -> (Vec<triangulate::Polygon>, Vec<[u32; 3]>) {
+    let mut done = Vec::new();
+    let mut slivers = Vec::new();
+    let mut stack = vec![polygon];
+    while let Some(p) = stack.pop() {
+        let Some((i, j)) = pinch(positions, &p.vertices) else {
+            if p.vertices.len() >= 3 {
+                done.push(p);
+            }
+            continue;
+        };
+        let (v, n) = (&p.vertices, p.vertices.len());
+        // Side v_i … v_{j−1}, closed by (v_{j−1}, v_i); the other, v_j … v_{i−1}, by (v_{i−1}, v_j).
+        slivers.push([v[j - 1], v[j], v[i]]);
+        slivers.push([v[(i + n - 1) % n], v[i], v[j]]);
+        let first = triangulate::Polygon {
+            vertices: v[i..j].to_vec(),
+            across: p.across[i..j].to_vec(),
+        };
+        let rest: Vec<usize> = (j..n).chain(0..i).collect();
+        let second = triangulate::Polygon {
+            vertices: rest.iter().map(|&k| v[k]).collect(),
+            across: rest.iter().map(|&k| p.across[k]).collect(),
+        };
+        stack.push(first);
+        stack.push(second);
+    }
+    (done, slivers)
+}
+
+/// The first pair `i < j` of distinct, non-adjacent vertices of `loop_` at the same point.
+fn pinch(positions: &[[f64; 3]], loop_: &[u32]) -> Option<(usize, usize)> {
+    let n = loop_.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    let at = |k: usize| positions[loop_[k] as usize];
+    order.sort_by(|&a, &b| {
+        at(a)
+            .partial_cmp(&at(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut best: Option<(usize, usize)> = None;
+    for w in order.windows(2) {
+        let (i, j) = (w[0].min(w[1]), w[0].max(w[1]));
+        let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+        if at(i) == at(j) && loop_[i] != loop_[j] && !adjacent && best.map_or(true, |b| (i, j) < b)
+        {
+            best = Some((i, j));
+        }
+    }
+    best
+}
+
+/// The angles between the normals of the two faces at each edge inside `faces`, each edge once.
+fn bends<'a>(positions: &'a [[f64; 3]], faces: &'a [[u32; 3]]) -> impl Iterator<Item = f64> + 'a {
     let p = |v: u32| positions[v as usize];
-    let mut normal_of_edge: HashMap<(u32, u32), [f64; 3]> = HashMap::new();
-    for (f, t) in patch.iter().enumerate() {
+    let mut normal_of_edge: HashMap<(u32, u32), [f64; 3]> = HashMap::with_capacity(3 * faces.len());
+    for t in faces {
         let n = unit_normal(p(t[0]), p(t[1]), p(t[2]));
-        let s = t
-            .iter()
-            .map(|v| sigma.get(v).copied().unwrap_or(0.0))
-            .fold(0.0, f64::max);
-        let area = crate::geometry::triangle_area(p(t[0]), p(t[1]), p(t[2]));
+        for e in 0..3 {
+            normal_of_edge.insert((t[e], t[(e + 1) % 3]), n);
+        }
+    }
+    let pairs: Vec<([f64; 3], [f64; 3])> = normal_of_edge
+        .iter()
+        .filter(|(&(a, b), _)| a < b)
+        .filter_map(|(&(a, b), &n)| normal_of_edge.get(&(b, a)).map(|&o| (n, o)))
+        .collect();
+    pairs
+        .into_iter()
+        .map(|(n, o)| dot(n, o).clamp(-1.0, 1.0).acos())
+}
+
+/// The largest of [`bends`], 0 for a single face.
+fn largest_bend(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> f64 {
+    bends(positions, faces).fold(0.0, f64::max)
+}
+
+/// Checks a patch: finite positions, no degenerate triangle, no edge inside the patch bent past
+/// 90° unless the loop forces it (`forced`, the largest bend of its minimum-weight triangulation).
+fn check(
+    positions: &[[f64; 3]],
+    patch: &[[u32; 3]],
+    sigma: &HashMap<u32, f64>,
+    forced: f64,
+) -> Result<()> {
+    let p = |v: u32| positions[v as usize];
+    for (f, t) in patch.iter().enumerate() {
         if t.iter().any(|&v| p(v).iter().any(|c| !c.is_finite())) {
             return Err(Error::Unsupported(format!(
                 "patch face {f} has a non-finite corner"
             )));
         }
-        if n == [0.0; 3]
+        let s = t
+            .iter()
+            .map(|v| sigma.get(v).copied().unwrap_or(0.0))
+            .fold(0.0, f64::max);
+        let area = crate::geometry::triangle_area(p(t[0]), p(t[1]), p(t[2]));
+        if unit_normal(p(t[0]), p(t[1]), p(t[2])) == [0.0; 3]
             || crate::geometry::is_degenerate(p(t[0]), p(t[1]), p(t[2]))
             || area <= 1e-10 * s * s
         {
             return Err(Error::DegenerateTriangle { face: f });
         }
-        for e in 0..3 {
-            let (a, b) = (t[e], t[(e + 1) % 3]);
-            normal_of_edge.insert((a, b), n);
-        }
     }
-    for (&(a, b), &n) in &normal_of_edge {
-        // Only edges inside the patch: a real hole's rim is often already bent past 90° (CGAL's
-        // patches fold there too), and refusing those would leave such holes open.
-        let Some(&other) = normal_of_edge.get(&(b, a)) else {
-            continue;
-        };
-        if dot(n, other) < 0.0 {
-            return Err(Error::Unsupported(format!(
-                "the patch folds at edge ({a}, {b}): its faces meet at more than 90°"
-            )));
-        }
+    // Only edges inside the patch: a real hole's rim is often already bent past 90° (CGAL's
+    // patches fold there too), and refusing those would leave such holes open.
+    let allowed = forced.max(std::f64::consts::FRAC_PI_2) + 1e-9;
+    let worst = largest_bend(positions, patch);
+    if worst > allowed {
+        return Err(Error::Unsupported(format!(
+            "the patch folds: two of its faces meet at {:.0}°, more than 90° and more than the \
+             loop forces ({:.0}°)",
+            worst.to_degrees(),
+            forced.to_degrees()
+        )));
     }
     Ok(())
 }

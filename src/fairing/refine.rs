@@ -41,13 +41,19 @@ fn edge_faces(faces: &[[u32; 3]]) -> HashMap<(u32, u32), Vec<usize>> {
 
 /// Refines `patch` in place, appending new vertices to `positions`. `has_mesh_edge(a, b)` tells
 /// whether the surrounding mesh already joins two rim vertices (a flip must not make such an
-/// edge). At most `budget` vertices are added.
+/// edge). At most `budget` vertices are added. With `keep_unfolded`, a flip that would fold a new
+/// face against its other neighbour in the patch is refused.
 pub fn refine(
     positions: &mut Vec<[f64; 3]>,
     patch: &mut Patch,
     has_mesh_edge: &dyn Fn(u32, u32) -> bool,
     budget: usize,
+    keep_unfolded: bool,
 ) {
+    let flip = Flipper {
+        has_mesh_edge,
+        keep_unfolded,
+    };
     let p = |positions: &[[f64; 3]], v: u32| positions[v as usize];
     // Expected vertex count at the requested density: equilateral triangles of side about 1.2σ.
     let area: f64 = patch
@@ -68,7 +74,7 @@ pub fn refine(
     }
     let first_new = positions.len();
     let mut edges = edge_faces(&patch.faces);
-    relax_edges(positions, patch, &mut edges, has_mesh_edge);
+    relax_edges(positions, patch, &mut edges, &flip);
     loop {
         let mut split = false;
         let count = patch.faces.len();
@@ -106,15 +112,21 @@ pub fn refine(
             edges.insert(key(b, n), vec![f, f1]);
             edges.insert(key(d, n), vec![f1, f2]);
             for e in [key(a, b), key(b, d), key(d, a)] {
-                try_flip(positions, patch, &mut edges, e, has_mesh_edge);
+                try_flip(positions, patch, &mut edges, e, &flip);
             }
             split = true;
         }
         if !split {
             break;
         }
-        relax_edges(positions, patch, &mut edges, has_mesh_edge);
+        relax_edges(positions, patch, &mut edges, &flip);
     }
+}
+
+/// What a Delaunay flip must respect.
+struct Flipper<'a> {
+    has_mesh_edge: &'a dyn Fn(u32, u32) -> bool,
+    keep_unfolded: bool,
 }
 
 fn replace(edges: &mut HashMap<(u32, u32), Vec<usize>>, e: (u32, u32), from: usize, to: usize) {
@@ -132,7 +144,7 @@ fn relax_edges(
     positions: &[[f64; 3]],
     patch: &mut Patch,
     edges: &mut HashMap<(u32, u32), Vec<usize>>,
-    has_mesh_edge: &dyn Fn(u32, u32) -> bool,
+    flip: &Flipper,
 ) {
     for _ in 0..20 {
         let mut keys: Vec<(u32, u32)> = edges
@@ -143,7 +155,7 @@ fn relax_edges(
         keys.sort_unstable();
         let mut flipped = false;
         for e in keys {
-            flipped |= try_flip(positions, patch, edges, e, has_mesh_edge);
+            flipped |= try_flip(positions, patch, edges, e, flip);
         }
         if !flipped {
             break;
@@ -164,7 +176,7 @@ fn try_flip(
     patch: &mut Patch,
     edges: &mut HashMap<(u32, u32), Vec<usize>>,
     e: (u32, u32),
-    has_mesh_edge: &dyn Fn(u32, u32) -> bool,
+    flip: &Flipper,
 ) -> bool {
     let Some(list) = edges.get(&e) else {
         return false;
@@ -182,7 +194,7 @@ fn try_flip(
         (t2[0], t2[1], t2[2], f2, f1)
     };
     let d = rotate_to(patch.faces[f2], b)[2];
-    if c == d || edges.contains_key(&key(c, d)) || has_mesh_edge(c, d) {
+    if c == d || edges.contains_key(&key(c, d)) || (flip.has_mesh_edge)(c, d) {
         return false;
     }
     let p = |v: u32| positions[v as usize];
@@ -194,6 +206,18 @@ fn try_flip(
     let before = add(unit_normal(p(a), p(b), p(c)), unit_normal(p(b), p(a), p(d)));
     if n1 == [0.0; 3] || n2 == [0.0; 3] || dot(n1, n2) <= 0.0 || dot(n1, before) <= 0.0 {
         return false;
+    }
+    // Nor, when asked, may it fold a new face against its other neighbour in the patch.
+    for (x, y, n) in [(a, d, n1), (d, b, n2), (b, c, n2), (c, a, n1)] {
+        let other = edges
+            .get(&key(x, y))
+            .and_then(|l| l.iter().copied().find(|&g| g != f1 && g != f2));
+        if let Some(g) = other.filter(|_| flip.keep_unfolded) {
+            let t = patch.faces[g];
+            if dot(n, unit_normal(p(t[0]), p(t[1]), p(t[2]))) < 0.0 {
+                return false;
+            }
+        }
     }
     patch.faces[f1] = [a, d, c];
     patch.faces[f2] = [d, b, c];

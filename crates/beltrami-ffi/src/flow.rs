@@ -294,8 +294,12 @@ pub unsafe extern "C" fn beltrami_fill_selected_holes(
             .map_or(mesh.topology.boundary_loops().len(), Vec::len);
         let outcomes =
             unsafe { super::optional_output(outcomes, outcomes_len, count, "outcomes") }?;
-        let (filled, reports) =
-            fairing::fill_holes_report(&mesh.mesh, selection.as_deref(), &options)?;
+        let (filled, reports) = fairing::fill_holes_report_with(
+            &mesh.mesh,
+            &mesh.topology,
+            selection.as_deref(),
+            &options,
+        )?;
         let filled = beltrami_mesh::new(filled)?;
         if let Some(o) = outcomes {
             for (slot, r) in o.iter_mut().zip(&reports) {

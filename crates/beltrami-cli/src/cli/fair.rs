@@ -80,10 +80,16 @@ pub fn run(args: Args) -> Result<()> {
                 new_vertices,
                 new_faces,
                 continuity,
+                note,
             } => {
                 count += 1;
+                let note = if note.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {note}")
+                };
                 super::say!(
-                    "hole {} ({} vertices): filled with {new_vertices} new vertices and {new_faces} faces at {continuity:?}",
+                    "hole {} ({} vertices): filled with {new_vertices} new vertices and {new_faces} faces at {continuity:?}{note}",
                     r.hole, r.vertices
                 );
             }
