@@ -41,10 +41,13 @@
 //! parallel over vertices, no per-vertex allocation.
 #![allow(clippy::needless_range_loop)]
 
+mod normal_equations;
+
 use std::cell::RefCell;
 
-use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
+
+use normal_equations::{Factor, Moments, EXPONENTS, MAX as MAX_COEFFS};
 
 use crate::error::Result;
 use crate::geometry::{add, cross, dot, norm, principal_from_forms, scale, sub};
@@ -104,30 +107,24 @@ pub struct PrincipalCurvatureField {
     pub status: Vec<VertexStatus>,
 }
 
-const MAX_COEFFS: usize = 15;
-type Coeffs = SVector<f64, MAX_COEFFS>;
-type Normal = SMatrix<f64, MAX_COEFFS, MAX_COEFFS>;
+type Coeffs = normal_equations::Vector;
 
 fn coefficient_count(degree: usize) -> usize {
     (degree + 1) * (degree + 2) / 2
 }
 
-/// Monomials `x^a y^b`, by total degree then falling `a`; unused slots zero.
+/// Monomials `x^a y^b` in the order of [`normal_equations::EXPONENTS`]; unused slots zero.
 #[inline]
 fn monomials(x: f64, y: f64, degree: usize) -> Coeffs {
-    let mut b = Coeffs::zeros();
-    let mut k = 0;
+    let mut b = [0.0; MAX_COEFFS];
     let mut xp = [1.0; 5];
     let mut yp = [1.0; 5];
     for e in 1..=degree {
         xp[e] = xp[e - 1] * x;
         yp[e] = yp[e - 1] * y;
     }
-    for total in 0..=degree {
-        for a in (0..=total).rev() {
-            b[k] = xp[a] * yp[total - a];
-            k += 1;
-        }
+    for (v, &(a, e)) in b.iter_mut().zip(&EXPONENTS).take(coefficient_count(degree)) {
+        *v = xp[a] * yp[e];
     }
     b
 }
@@ -145,6 +142,9 @@ struct Scratch {
     samples: Vec<Sample>,
     /// Per sample: the monomials and the weight, in the final frame.
     rows: Vec<(Coeffs, f64)>,
+    /// Cholesky factors: `factors[current]` is the last successful fit's, the other a workspace.
+    factors: [Factor; 2],
+    current: usize,
 }
 
 thread_local! {
@@ -159,8 +159,6 @@ struct VertexFit {
     h: f64,
     /// Jet of the height, scaled coordinates.
     c: Coeffs,
-    /// Inverse of the weighted normal matrix (unused block zero).
-    minv: Normal,
     reduced: bool,
 }
 
@@ -191,16 +189,31 @@ fn gather(topology: &Topology, i: usize, options: &JetOptions, s: &mut Scratch, 
     }
 }
 
-/// Solves the weighted fit of the heights in frame `(e1, e2, n)`; `None` when singular.
+/// Solves the weighted fit of the heights in frame `(e1, e2, n)`; `None` when singular. With
+/// `keep_rows`, leaves each sample's monomials and weight in `s.rows` (for the operator's rows).
 fn solve_in_frame(
     s: &mut Scratch,
     frame: ([f64; 3], [f64; 3], [f64; 3]),
     inv_h: f64,
     degree: usize,
     kernel: Option<f64>,
-) -> Option<(Coeffs, Normal)> {
+    keep_rows: bool,
+) -> Option<Coeffs> {
+    match degree {
+        2 => solve_with::<2>(s, frame, inv_h, kernel, keep_rows),
+        3 => solve_with::<3>(s, frame, inv_h, kernel, keep_rows),
+        _ => solve_with::<4>(s, frame, inv_h, kernel, keep_rows),
+    }
+}
+
+fn solve_with<const D: usize>(
+    s: &mut Scratch,
+    frame: ([f64; 3], [f64; 3], [f64; 3]),
+    inv_h: f64,
+    kernel: Option<f64>,
+    keep_rows: bool,
+) -> Option<Coeffs> {
     let (e1, e2, n) = frame;
-    let ncoef = coefficient_count(degree);
     let rmax2 = s
         .samples
         .iter()
@@ -209,40 +222,26 @@ fn solve_in_frame(
         * inv_h
         * inv_h;
     let inv_two_sigma2 = kernel.map(|w| 1.0 / (2.0 * w * w * rmax2.max(1e-300)));
-    let mut m = Normal::zeros();
-    let mut rhs = Coeffs::zeros();
+    let mut moments = Moments::<D>::new();
     s.rows.clear();
     for q in &s.samples {
         let d = scale(q.d, inv_h);
         let (x, y, z) = (dot(d, e1), dot(d, e2), dot(d, n));
         let w = inv_two_sigma2.map_or(1.0, |k| (-(dot(d, d)) * k).exp());
-        let b = monomials(x, y, degree);
-        m.ger(w, &b, &b, 1.0);
-        rhs.axpy(w * z, &b, 1.0);
-        s.rows.push((b, w));
+        moments.add(x, y, z, w);
+        if keep_rows {
+            s.rows.push((monomials(x, y, D), w));
+        }
     }
-    if s.samples.len() < ncoef {
+    if s.samples.len() < coefficient_count(D) {
         return None;
     }
-    for k in ncoef..MAX_COEFFS {
-        m[(k, k)] = 1.0;
-    }
-    let inv = m.cholesky()?.inverse();
-    let rcond = 1.0 / (norm1(&m, ncoef) * norm1(&inv, ncoef));
-    if !(rcond >= MIN_RCOND) {
-        return None;
-    }
-    let mut inv = inv;
-    for k in ncoef..MAX_COEFFS {
-        inv[(k, k)] = 0.0;
-    }
-    Some((inv * rhs, inv))
-}
-
-fn norm1(m: &Normal, n: usize) -> f64 {
-    (0..n)
-        .map(|c| (0..n).map(|r| m[(r, c)].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+    let next = 1 - s.current;
+    let c = moments
+        .equations()
+        .factor_into(MIN_RCOND, &mut s.factors[next])?;
+    s.current = next;
+    Some(c)
 }
 
 fn tangent_frame(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
@@ -264,6 +263,7 @@ fn fit_vertex(
     i: usize,
     options: &JetOptions,
     s: &mut Scratch,
+    keep_rows: bool,
 ) -> std::result::Result<VertexFit, VertexStatus> {
     if let Some(status) = one_ring_status(mesh, topology, i) {
         return Err(status);
@@ -280,7 +280,7 @@ fn fit_vertex(
     let top = options.degree.clamp(2, 4);
     for degree in (2..=top).rev() {
         let (mut e1, mut e2) = tangent_frame(n);
-        let Some((mut c, mut minv)) = solve_in_frame(s, (e1, e2, n), inv_h, degree, options.kernel)
+        let Some(mut c) = solve_in_frame(s, (e1, e2, n), inv_h, degree, options.kernel, keep_rows)
         else {
             continue;
         };
@@ -288,14 +288,15 @@ fn fit_vertex(
             let w = (1.0 + c[1] * c[1] + c[2] * c[2]).sqrt();
             let n2 = scale(add(n, add(scale(e1, -c[1]), scale(e2, -c[2]))), 1.0 / w);
             let (f1, f2) = tangent_frame(n2);
-            match solve_in_frame(s, (f1, f2, n2), inv_h, degree, options.kernel) {
-                Some((c2, m2)) => {
-                    (e1, e2, n, c, minv) = (f1, f2, n2, c2, m2);
+            match solve_in_frame(s, (f1, f2, n2), inv_h, degree, options.kernel, keep_rows) {
+                Some(c2) => {
+                    (e1, e2, n, c) = (f1, f2, n2, c2);
                 }
-                None => {
+                None if keep_rows => {
                     // Keep the first fit, but its rows need the first frame's monomials again.
-                    solve_in_frame(s, (e1, e2, n), inv_h, degree, options.kernel);
+                    solve_in_frame(s, (e1, e2, n), inv_h, degree, options.kernel, true);
                 }
+                None => {}
             }
         }
         return Ok(VertexFit {
@@ -304,7 +305,6 @@ fn fit_vertex(
             n,
             h,
             c,
-            minv,
             reduced: degree < top,
         });
     }
@@ -390,7 +390,7 @@ pub fn principal_curvatures_with(
         .map(|i| {
             SCRATCH.with(|cell| {
                 let s = &mut cell.borrow_mut();
-                match fit_vertex(mesh, topology, i, options, s) {
+                match fit_vertex(mesh, topology, i, options, s, false) {
                     Ok(fit) => {
                         let pc = principal(&fit);
                         let finite = [pc.k1, pc.k2]
@@ -442,7 +442,7 @@ pub(crate) fn jet_row(
 ) -> VertexStatus {
     SCRATCH.with(|cell| {
         let s = &mut cell.borrow_mut();
-        let fit = match fit_vertex(mesh, topology, i, options, s) {
+        let fit = match fit_vertex(mesh, topology, i, options, s, false) {
             Ok(fit) => fit,
             Err(status) => return status,
         };
@@ -453,16 +453,17 @@ pub(crate) fn jet_row(
         // ⟨t_l, t_ij⟩ = z_l z_ij on a graph, so s_l = g^{ij}⟨t_l, t_ij⟩ = z_l · trace.
         let trace = gi11 * zxx + 2.0 * gi12 * zxy + gi22 * zyy;
         let (s1, s2) = (zx * trace, zy * trace);
-        let mut lambda = Coeffs::zeros();
+        let mut lambda = [0.0; MAX_COEFFS];
         lambda[1] = -(gi11 * s1 + gi12 * s2);
         lambda[2] = -(gi12 * s1 + gi22 * s2);
         lambda[3] = 2.0 * gi11;
         lambda[4] = 2.0 * gi12;
         lambda[5] = 2.0 * gi22;
-        let u = fit.minv * lambda;
+        let u = s.factors[s.current].solve(&lambda);
         let inv_h2 = 1.0 / (fit.h * fit.h);
         for (q, (b, w)) in s.samples.iter().zip(&s.rows) {
-            row.push(q.col, w * u.dot(b) * inv_h2);
+            let ub: f64 = u.iter().zip(b).map(|(u, b)| u * b).sum();
+            row.push(q.col, w * ub * inv_h2);
         }
         status_of(&fit)
     })
