@@ -458,6 +458,14 @@ fn estimate_all(dir: &Path, study: bool, repeat: usize) {
     let mut estimators: Vec<(String, Option<Scheme>, JetOptions)> = vec![
         ("jet".into(), None, JetOptions::default()),
         (
+            "jet-quartic".into(),
+            None,
+            JetOptions {
+                noise_adaptive: false,
+                ..JetOptions::default()
+            },
+        ),
+        (
             "fitting".into(),
             Some(Scheme::Fitting),
             JetOptions::default(),
@@ -488,6 +496,7 @@ fn estimate_all(dir: &Path, study: bool, repeat: usize) {
                                 rings,
                                 kernel,
                                 refit_normal,
+                                noise_adaptive: false,
                             },
                         ));
                     }
@@ -541,8 +550,25 @@ fn estimate_all(dir: &Path, study: bool, repeat: usize) {
     std::fs::write(dir.join("times-beltrami.csv"), times).expect("write times");
 }
 
+/// CPU seconds used by this process so far (all threads), or NaN where not measured.
+fn process_cpu_seconds() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid, writable timespec.
+        if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) } == 0 {
+            return t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9;
+        }
+    }
+    f64::NAN
+}
+
 /// Times topology + the jet's principal curvatures, and topology + the `jet` operator, on
-/// `shapes::benchmark_mesh(faces)`, after writing the mesh for the peers.
+/// `shapes::benchmark_mesh(faces)`, after writing the mesh for the peers: the least wall time over
+/// the repeats, and the CPU time of that run (which other processes' load affects less).
 fn time_large(dir: &Path, faces: usize, repeat: usize) {
     let mesh = shapes::benchmark_mesh(faces);
     std::fs::create_dir_all(dir).expect("create output directory");
@@ -560,13 +586,15 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
         .collect();
     std::fs::write(dir.join("positions.f64"), pos).expect("write positions");
     std::fs::write(dir.join("faces.u32"), tri).expect("write faces");
-    let (mut curv, mut op) = (f64::INFINITY, f64::INFINITY);
+    let (mut curv, mut curv_cpu, mut op) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
     for _ in 0..repeat.max(1) {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), process_cpu_seconds());
         let topology = Topology::new(&mesh).expect("topology");
         let pc = jet::principal_curvatures(&mesh, &topology).expect("jet");
         curv = curv.min(t0.elapsed().as_secs_f64());
+        curv_cpu = curv_cpu.min(process_cpu_seconds() - c0);
         assert_eq!(pc.k1.len(), mesh.vertex_count());
+        drop(pc);
         let t1 = Instant::now();
         let topology = Topology::new(&mesh).expect("topology");
         let o = jet::jet(&mesh, &topology).expect("jet operator");
@@ -574,7 +602,7 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
         assert_eq!(o.status().len(), mesh.vertex_count());
     }
     println!(
-        "{{\"faces\": {}, \"vertices\": {}, \"threads\": {}, \"jet_principal_s\": {curv:?}, \"jet_operator_s\": {op:?}}}",
+        "{{\"faces\": {}, \"vertices\": {}, \"threads\": {}, \"jet_principal_s\": {curv:?}, \"jet_principal_cpu_s\": {curv_cpu:?}, \"jet_operator_s\": {op:?}}}",
         mesh.face_count(),
         mesh.vertex_count(),
         rayon::current_num_threads()

@@ -5,8 +5,8 @@
 //! on the two-ring with a Gaussian distance kernel on the samples.
 //!
 //! # The fit at vertex `i`
-//! 1. Samples: `p_i` and its `rings`-ring (grown by up to two rings when it has fewer than
-//!    1.5 × the number of coefficients, e.g. a valence-3 vertex).
+//! 1. Samples: `p_i` and its `rings`-ring (grown by up to two rings when it has fewer points than
+//!    the jet has coefficients, e.g. a valence-3 vertex).
 //! 2. Frame: origin `p_i`, `z` along the area-weighted fan normal, coordinates divided by the mean
 //!    one-ring edge length `h` (so conditioning tests are scale-invariant).
 //! 3. Weighted least squares for `z = Σ c_m x^a y^b` (`a + b ≤ d`), weights
@@ -23,6 +23,17 @@
 //! `O(h^{d−1})` (Cazals–Pouget, Theorem 2), whatever the mesh's connectivity: the fit sees only
 //! positions, so valence and diagonals do not enter it.
 //!
+//! # Noise (principal curvatures only)
+//! A quartic on the two-ring nearly interpolates its samples, so height noise of standard
+//! deviation `σ` reaches its curvature amplified by `(Σ_k (ω_k (M⁻¹e_m)·b_k)²)^½` (the coefficient
+//! `c_m`'s noise gain). With [`JetOptions::noise_adaptive`] (the default) each vertex also fits a
+//! cubic on one more ring (kernel width 0.5), in the same frame, and takes it when its second
+//! derivatives `c₃, c₄, c₅` differ from the quartic's by at most 3 noise standard deviations,
+//! `σ` estimated as the median over the mesh of the quartics' root-mean-square height residuals —
+//! a two-candidate Lepski choice: the wide fit is kept only where its bias cannot be told from
+//! the narrow fit's noise. On a clean mesh the residuals are the quartic's truncation error, far
+//! below the cubic's bias, and every vertex keeps the quartic.
+//!
 //! # The Laplace–Beltrami row
 //! The same fit applied to a function `f` gives its jet `f̃`; the row is `Δf̃` at the origin on the
 //! fitted graph, `Δf = g^{ij}(∂ᵢⱼf − Γᵏᵢⱼ∂ₖf)` with `Γᵏᵢⱼ = g^{kl}⟨t_l, t_ij⟩` (the paper's (2.4),
@@ -37,8 +48,10 @@
 //!   When even the quadric is singular: [`VertexStatus::Degenerate`].
 //!
 //! # Cost
-//! O(support) per vertex plus two Cholesky factorisations of at most 15 × 15: O(N) in all,
-//! parallel over vertices, no per-vertex allocation.
+//! Per vertex: the 45 weighted moments `Σ ω x^p y^q` of the samples (the normal matrix's entries),
+//! one Cholesky factorisation of at most 15 × 15, a few triangular solves for the solution and
+//! the condition estimate (no inverse), and with the noise choice a 10 × 10 fit on one more ring.
+//! O(N) in all, parallel over vertices, no per-vertex allocation.
 #![allow(clippy::needless_range_loop)]
 
 mod normal_equations;
@@ -59,7 +72,7 @@ use crate::operator::{
 };
 
 /// Width of the Gaussian kernel relative to the largest sample distance.
-pub const KERNEL_WIDTH: f64 = 0.4;
+pub const KERNEL_WIDTH: f64 = 0.25;
 
 /// How the jet is fitted. [`JetOptions::default`] is the measured choice (see `docs/accuracy.md`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,6 +85,11 @@ pub struct JetOptions {
     pub kernel: Option<f64>,
     /// Whether to refit in the frame of the jet's normal.
     pub refit_normal: bool,
+    /// Whether [`principal_curvatures_with`] also fits a cubic on one more ring at each vertex (when
+    /// `degree` is 4) and uses it where the two fits' second derivatives agree to within the noise
+    /// that the main fits' residuals show (a Lepski-style choice; see the module documentation).
+    /// The operator rows always use the main fit.
+    pub noise_adaptive: bool,
 }
 
 impl Default for JetOptions {
@@ -81,9 +99,18 @@ impl Default for JetOptions {
             rings: 2,
             kernel: Some(KERNEL_WIDTH),
             refit_normal: false,
+            noise_adaptive: true,
         }
     }
 }
+
+/// Degree and kernel width of the noise fallback, fitted on one more ring than the main fit
+/// (measured best among degrees 2–3, three or four rings, widths 0.3–0.6 on the noisy meshes).
+const FALLBACK_DEGREE: usize = 3;
+const FALLBACK_KERNEL: f64 = 0.5;
+
+/// How many noise standard deviations the two fits may differ by before the main one is kept.
+const AGREEMENT: f64 = 3.0;
 
 /// Per-vertex principal curvatures as a struct of arrays (invalid vertices hold zeros; read
 /// `status`).
@@ -140,8 +167,8 @@ struct Scratch {
     marks: Vec<bool>,
     ring: Vec<u32>,
     samples: Vec<Sample>,
-    /// Per sample: the monomials and the weight, in the final frame.
-    rows: Vec<(Coeffs, f64)>,
+    /// Per sample: the monomials, the weight and the height, in the final frame.
+    rows: Vec<(Coeffs, f64, f64)>,
     /// Cholesky factors: `factors[current]` is the last successful fit's, the other a workspace.
     factors: [Factor; 2],
     current: usize,
@@ -166,7 +193,7 @@ fn gather(topology: &Topology, i: usize, options: &JetOptions, s: &mut Scratch, 
     if s.marks.len() != topology.vertex_count() {
         s.marks = vec![false; topology.vertex_count()];
     }
-    let need = coefficient_count(options.degree) * 3 / 2;
+    let need = coefficient_count(options.degree);
     let mut rings = options.rings.max(1);
     loop {
         topology.k_ring(i, rings, &mut s.marks, &mut s.ring);
@@ -175,6 +202,11 @@ fn gather(topology: &Topology, i: usize, options: &JetOptions, s: &mut Scratch, 
         }
         rings += 1;
     }
+    fill_samples(i, s, pos);
+}
+
+/// `s.samples` from `p_i` and the vertices of `s.ring`.
+fn fill_samples(i: usize, s: &mut Scratch, pos: &[[f64; 3]]) {
     s.samples.clear();
     s.samples.push(Sample {
         d: [0.0; 3],
@@ -230,7 +262,7 @@ fn solve_with<const D: usize>(
         let w = inv_two_sigma2.map_or(1.0, |k| (-(dot(d, d)) * k).exp());
         moments.add(x, y, z, w);
         if keep_rows {
-            s.rows.push((monomials(x, y, D), w));
+            s.rows.push((monomials(x, y, D), w, z));
         }
     }
     if s.samples.len() < coefficient_count(D) {
@@ -351,6 +383,117 @@ fn status_of(fit: &VertexFit) -> VertexStatus {
     }
 }
 
+/// `pc`, or a degenerate vertex's zeros when anything in it is not finite.
+fn checked(pc: PrincipalCurvatures) -> PrincipalCurvatures {
+    let finite = [pc.k1, pc.k2]
+        .iter()
+        .chain(&pc.d1)
+        .chain(&pc.normal)
+        .all(|v| v.is_finite());
+    if finite {
+        pc
+    } else {
+        invalid_curvatures(VertexStatus::Degenerate)
+    }
+}
+
+/// One vertex's curvatures, and the noise fallback's where it was fitted.
+struct Candidates {
+    main: PrincipalCurvatures,
+    /// The fallback's curvatures, and how far its second derivatives are from the main
+    /// fit's in units of their noise standard deviation per unit of height noise.
+    fallback: Option<(PrincipalCurvatures, f64)>,
+    /// Root-mean-square residual of the main fit's heights (scaled coordinates).
+    residual: f64,
+}
+
+fn dot_coeffs(a: &Coeffs, b: &Coeffs) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+fn vertex_candidates(
+    mesh: &TriMesh,
+    topology: &Topology,
+    i: usize,
+    options: &JetOptions,
+    s: &mut Scratch,
+) -> Candidates {
+    let adaptive = options.noise_adaptive && options.degree.clamp(2, 4) > FALLBACK_DEGREE;
+    let only = |main| Candidates {
+        main,
+        fallback: None,
+        residual: f64::NAN,
+    };
+    let fit = match fit_vertex(mesh, topology, i, options, s, adaptive) {
+        Ok(fit) => fit,
+        Err(status) => return only(invalid_curvatures(status)),
+    };
+    let main = checked(principal(&fit));
+    if !adaptive || !main.status.is_valid() {
+        return only(main);
+    }
+    // The standard deviations of the main fit's c₃, c₄, c₅ per unit of independent height noise:
+    // c = M⁻¹ Σ ω_k z_k b_k, so sd(c_m) = σ (Σ_k (ω_k (M⁻¹ e_m)·b_k)²)^½.
+    let mut unit = [[0.0; MAX_COEFFS]; 3];
+    for (m, e) in unit.iter_mut().enumerate() {
+        e[3 + m] = 1.0;
+    }
+    let u = s.factors[s.current].solve_many([&unit[0], &unit[1], &unit[2]]);
+    let (mut gain2, mut rss) = ([0.0f64; 3], 0.0);
+    for (b, w, z) in &s.rows {
+        rss += (z - dot_coeffs(b, &fit.c)).powi(2);
+        for m in 0..3 {
+            gain2[m] += (w * dot_coeffs(&u[m], b)).powi(2);
+        }
+    }
+    let residual = (rss / s.rows.len().max(1) as f64).sqrt();
+    topology.k_ring(i, options.rings.max(1) + 1, &mut s.marks, &mut s.ring);
+    fill_samples(i, s, mesh.positions());
+    let frame = (fit.e1, fit.e2, fit.n);
+    let Some(c) = solve_in_frame(
+        s,
+        frame,
+        1.0 / fit.h,
+        FALLBACK_DEGREE,
+        Some(FALLBACK_KERNEL),
+        false,
+    ) else {
+        return only(main);
+    };
+    let wide = checked(principal(&VertexFit { c, ..fit }));
+    let distance = (0..3)
+        .map(|m| (fit.c[3 + m] - c[3 + m]).abs() / gain2[m].sqrt())
+        .fold(0.0f64, f64::max);
+    Candidates {
+        main,
+        fallback: wide.status.is_valid().then_some((wide, distance)),
+        residual,
+    }
+}
+
+/// Per vertex, the fallback where it agrees with the main fit to within [`AGREEMENT`] noise
+/// standard deviations, the noise being the median over the mesh of the main fits' residuals.
+fn choose(candidates: Vec<Candidates>) -> Vec<PrincipalCurvatures> {
+    let mut residuals: Vec<f64> = candidates
+        .iter()
+        .filter(|c| c.fallback.is_some() && c.residual.is_finite())
+        .map(|c| c.residual)
+        .collect();
+    let noise = if residuals.is_empty() {
+        0.0
+    } else {
+        let mid = residuals.len() / 2;
+        *residuals.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    candidates
+        .into_iter()
+        .map(|c| match c.fallback {
+            Some((wide, distance)) if distance <= AGREEMENT * noise => wide,
+            _ => c.main,
+        })
+        .collect()
+}
+
 /// Principal curvatures, directions and normals of the jet at every vertex, with
 /// [`JetOptions::default`].
 ///
@@ -385,30 +528,14 @@ pub fn principal_curvatures_with(
 ) -> Result<PrincipalCurvatureField> {
     crate::operator::check_topology(mesh, topology)?;
     let n = mesh.vertex_count();
-    let per_vertex: Vec<PrincipalCurvatures> = (0..n)
+    let candidates: Vec<Candidates> = (0..n)
         .into_par_iter()
         .map(|i| {
-            SCRATCH.with(|cell| {
-                let s = &mut cell.borrow_mut();
-                match fit_vertex(mesh, topology, i, options, s, false) {
-                    Ok(fit) => {
-                        let pc = principal(&fit);
-                        let finite = [pc.k1, pc.k2]
-                            .iter()
-                            .chain(&pc.d1)
-                            .chain(&pc.normal)
-                            .all(|v| v.is_finite());
-                        if finite {
-                            pc
-                        } else {
-                            invalid_curvatures(VertexStatus::Degenerate)
-                        }
-                    }
-                    Err(status) => invalid_curvatures(status),
-                }
-            })
+            SCRATCH
+                .with(|cell| vertex_candidates(mesh, topology, i, options, &mut cell.borrow_mut()))
         })
         .collect();
+    let per_vertex = choose(candidates);
     let mut out = PrincipalCurvatureField {
         k1: Vec::with_capacity(n),
         k2: Vec::with_capacity(n),
@@ -461,7 +588,7 @@ pub(crate) fn jet_row(
         lambda[5] = 2.0 * gi22;
         let u = s.factors[s.current].solve(&lambda);
         let inv_h2 = 1.0 / (fit.h * fit.h);
-        for (q, (b, w)) in s.samples.iter().zip(&s.rows) {
+        for (q, (b, w, _)) in s.samples.iter().zip(&s.rows) {
             let ub: f64 = u.iter().zip(b).map(|(u, b)| u * b).sum();
             row.push(q.col, w * ub * inv_h2);
         }

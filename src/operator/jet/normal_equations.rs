@@ -2,8 +2,8 @@
 //! stack. For monomials `b = (x^a y^b)`, `M` holds only the 45 moments `Σ ω x^p y^q`, `p + q ≤ 2d`
 //! (entry `((a, b), (a', b'))` is the moment `(a + a', b + b')`), so a sample costs 45 + 15 products
 //! instead of a rank-1 update of 120. Then an in-place Cholesky factor, solves by substitution and
-//! LAPACK's `dpocon`-style estimate of the reciprocal 1-norm condition number (Hager's method with
-//! Higham's safeguard): no inverse is ever formed.
+//! LAPACK's `dpocon`-style estimate of the reciprocal 1-norm condition number (a step of Hager's
+//! method with Higham's safeguard): no inverse is ever formed.
 #![allow(clippy::needless_range_loop)]
 
 /// Most unknowns: the 15 coefficients of a degree-4 jet.
@@ -136,16 +136,36 @@ impl NormalEquations {
     /// its estimated reciprocal condition is below `min_rcond`. Returns the solution of the
     /// accumulated right-hand side.
     pub(super) fn factor_into(&mut self, min_rcond: f64, factor: &mut Factor) -> Option<Vector> {
+        let positive = match self.n {
+            15 => self.cholesky(factor, 15),
+            10 => self.cholesky(factor, 10),
+            6 => self.cholesky(factor, 6),
+            n => self.cholesky(factor, n),
+        };
+        if !positive {
+            return None;
+        }
         let anorm = self.norm1();
-        let n = self.n;
-        let a = &mut self.a;
+        let (inverse_norm, solution) = factor.inverse_norm1_estimate(&self.rhs);
+        let rcond = 1.0 / (anorm * inverse_norm);
+        if !(rcond >= min_rcond) {
+            return None;
+        }
+        Some(solution)
+    }
+
+    /// The Cholesky factor of `M` (`n = self.n`) into `factor`, `M` left intact; false when a
+    /// pivot is not positive.
+    #[inline(always)]
+    fn cholesky(&self, factor: &mut Factor, n: usize) -> bool {
+        let mut a = self.a;
         factor.n = n;
         // Right-looking: after column j, the trailing block holds its Schur complement; the
         // updates run along contiguous rows.
         for j in 0..n {
             let d = a[j][j];
             if !(d > 0.0) {
-                return None;
+                return false;
             }
             let d = d.sqrt();
             let inv = 1.0 / d;
@@ -166,12 +186,7 @@ impl NormalEquations {
             }
             factor.upper[j][j + 1..n].copy_from_slice(&column[j + 1..n]);
         }
-        let (inverse_norm, solution) = factor.inverse_norm1_estimate(&self.rhs);
-        let rcond = 1.0 / (anorm * inverse_norm);
-        if !(rcond >= min_rcond) {
-            return None;
-        }
-        Some(solution)
+        true
     }
 }
 
@@ -201,7 +216,17 @@ impl Factor {
     /// `M⁻¹ v` for `K` right-hand sides at once, by forward and backward substitution in
     /// column (axpy) order; entries past `n` are zero.
     pub(super) fn solve_many<const K: usize>(&self, v: [&Vector; K]) -> [Vector; K] {
-        let n = self.n;
+        // A constant size per arm lets the compiler unroll and vectorise the substitutions.
+        match self.n {
+            15 => self.substitute(v, 15),
+            10 => self.substitute(v, 10),
+            6 => self.substitute(v, 6),
+            n => self.substitute(v, n),
+        }
+    }
+
+    #[inline(always)]
+    fn substitute<const K: usize>(&self, v: [&Vector; K], n: usize) -> [Vector; K] {
         let mut y: [Vector; K] = [[0.0; MAX]; K];
         for k in 0..K {
             y[k][..n].copy_from_slice(&v[k][..n]);
@@ -235,12 +260,13 @@ impl Factor {
         x
     }
 
-    /// An estimate (a lower bound, almost always attained) of `‖M⁻¹‖₁`: Hager's iteration as in
-    /// LAPACK's `dlacn2` for the symmetric `M⁻¹`, with Higham's alternating test vector; and
-    /// `M⁻¹ rhs`, solved beside the iteration's first vectors.
+    /// A lower bound of `‖M⁻¹‖₁`, almost always within a small factor of it: the first step of
+    /// Hager's method (LAPACK's `dlacn2`) for the symmetric `M⁻¹` — `‖M⁻¹x‖₁` for `x = 1/n` and
+    /// `‖M⁻¹ sign(M⁻¹x)‖∞` — and Higham's alternating test vector; and `M⁻¹ rhs`, solved beside
+    /// the first vectors. The later steps of Hager's iteration change the estimate by less than the
+    /// orders of magnitude the singularity test needs.
     fn inverse_norm1_estimate(&self, rhs: &Vector) -> (f64, Vector) {
         let n = self.n;
-        let norm1 = |v: &Vector| v[..n].iter().map(|x| x.abs()).sum::<f64>();
         let mut x = [0.0; MAX];
         x[..n].fill(1.0 / n as f64);
         let mut alt = [0.0; MAX];
@@ -248,39 +274,16 @@ impl Factor {
             let s = if i % 2 == 0 { 1.0 } else { -1.0 };
             alt[i] = s * (1.0 + i as f64 / (n.max(2) - 1) as f64);
         }
-        let [solution, mut y, alt_y] = self.solve_many([rhs, &x, &alt]);
-        // Higham's safeguard against the iteration's known failures.
-        let alt_estimate = 2.0 * norm1(&alt_y) / (3.0 * n as f64);
-        let mut estimate = norm1(&y);
-        let mut last = usize::MAX;
-        for _ in 0..5 {
-            let mut sign = [0.0; MAX];
-            for i in 0..n {
-                sign[i] = if y[i] >= 0.0 { 1.0 } else { -1.0 };
-            }
-            let z = self.solve(&sign);
-            let (j, zmax) = (0..n).map(|i| (i, z[i].abs())).fold((0, -1.0), |best, c| {
-                if c.1 > best.1 {
-                    c
-                } else {
-                    best
-                }
-            });
-            let ztx: f64 = (0..n).map(|i| z[i] * x[i]).sum();
-            if zmax <= ztx || j == last {
-                break;
-            }
-            x = [0.0; MAX];
-            x[j] = 1.0;
-            last = j;
-            y = self.solve(&x);
-            let value = norm1(&y);
-            if !(value > estimate) {
-                break;
-            }
-            estimate = value;
+        let [solution, y, alt_y] = self.solve_many([rhs, &x, &alt]);
+        let norm1 = |v: &Vector| v[..n].iter().map(|x| x.abs()).sum::<f64>();
+        let mut sign = [0.0; MAX];
+        for i in 0..n {
+            sign[i] = if y[i] >= 0.0 { 1.0 } else { -1.0 };
         }
-        (estimate.max(alt_estimate), solution)
+        let z = self.solve(&sign);
+        let z_max = z[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let alt_estimate = 2.0 * norm1(&alt_y) / (3.0 * n as f64);
+        (norm1(&y).max(z_max).max(alt_estimate), solution)
     }
 }
 
