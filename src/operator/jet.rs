@@ -5,8 +5,8 @@
 //! on the two-ring with a Gaussian distance kernel on the samples.
 //!
 //! # The fit at vertex `i`
-//! 1. Samples: `p_i` and its `rings`-ring (grown by up to two rings when it has fewer points than
-//!    the jet has coefficients, e.g. a valence-3 vertex).
+//! 1. Samples: `p_i` and its `rings`-ring (grown by up to two rings while it has fewer than two
+//!    points more than the jet has coefficients, e.g. at a valence-3 or valence-4 vertex).
 //! 2. Frame: origin `p_i`, `z` along the area-weighted fan normal, coordinates divided by the mean
 //!    one-ring edge length `h` (so conditioning tests are scale-invariant).
 //! 3. Weighted least squares for `z = Σ c_m x^a y^b` (`a + b ≤ d`), weights
@@ -193,7 +193,10 @@ fn gather(topology: &Topology, i: usize, options: &JetOptions, s: &mut Scratch, 
     if s.marks.len() != topology.vertex_count() {
         s.marks = vec![false; topology.vertex_count()];
     }
-    let need = coefficient_count(options.degree);
+    // Two points beyond the coefficients: an exactly determined quartic is too sensitive to where
+    // the samples fall (its largest errors double), while growing to 1.5× turns the two-ring into
+    // a three-ring at most vertices.
+    let need = coefficient_count(options.degree) + 2;
     let mut rings = options.rings.max(1);
     loop {
         topology.k_ring(i, rings, &mut s.marks, &mut s.ring);
@@ -569,7 +572,7 @@ pub(crate) fn jet_row(
 ) -> VertexStatus {
     SCRATCH.with(|cell| {
         let s = &mut cell.borrow_mut();
-        let fit = match fit_vertex(mesh, topology, i, options, s, false) {
+        let fit = match fit_vertex(mesh, topology, i, options, s, true) {
             Ok(fit) => fit,
             Err(status) => return status,
         };
