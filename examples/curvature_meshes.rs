@@ -481,7 +481,7 @@ fn estimate_all(dir: &Path, study: bool, repeat: usize) {
     if study {
         for degree in 2..=4 {
             for rings in 2..=3 {
-                for kernel in [None, Some(0.4), Some(0.6), Some(1.0)] {
+                for kernel in [None, Some(0.25), Some(0.4), Some(0.6), Some(1.0)] {
                     for refit_normal in [false, true] {
                         let name = format!(
                             "jet-d{degree}-r{rings}-{}-{}",
@@ -587,6 +587,11 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
     std::fs::write(dir.join("positions.f64"), pos).expect("write positions");
     std::fs::write(dir.join("faces.u32"), tri).expect("write faces");
     let (mut curv, mut curv_cpu, mut op) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let (mut quartic, mut quartic_cpu) = (f64::INFINITY, f64::INFINITY);
+    let quartic_only = JetOptions {
+        noise_adaptive: false,
+        ..JetOptions::default()
+    };
     for _ in 0..repeat.max(1) {
         let (t0, c0) = (Instant::now(), process_cpu_seconds());
         let topology = Topology::new(&mesh).expect("topology");
@@ -595,6 +600,12 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
         curv_cpu = curv_cpu.min(process_cpu_seconds() - c0);
         assert_eq!(pc.k1.len(), mesh.vertex_count());
         drop(pc);
+        let (t0, c0) = (Instant::now(), process_cpu_seconds());
+        let topology = Topology::new(&mesh).expect("topology");
+        let pc = jet::principal_curvatures_with(&mesh, &topology, &quartic_only).expect("jet");
+        quartic = quartic.min(t0.elapsed().as_secs_f64());
+        quartic_cpu = quartic_cpu.min(process_cpu_seconds() - c0);
+        drop(pc);
         let t1 = Instant::now();
         let topology = Topology::new(&mesh).expect("topology");
         let o = jet::jet(&mesh, &topology).expect("jet operator");
@@ -602,7 +613,7 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
         assert_eq!(o.status().len(), mesh.vertex_count());
     }
     println!(
-        "{{\"faces\": {}, \"vertices\": {}, \"threads\": {}, \"jet_principal_s\": {curv:?}, \"jet_principal_cpu_s\": {curv_cpu:?}, \"jet_operator_s\": {op:?}}}",
+        "{{\"faces\": {}, \"vertices\": {}, \"threads\": {}, \"jet_principal_s\": {curv:?}, \"jet_principal_cpu_s\": {curv_cpu:?}, \"jet_quartic_s\": {quartic:?}, \"jet_quartic_cpu_s\": {quartic_cpu:?}, \"jet_operator_s\": {op:?}}}",
         mesh.face_count(),
         mesh.vertex_count(),
         rayon::current_num_threads()
