@@ -32,7 +32,8 @@
 //! `σ` estimated as the median over the mesh of the quartics' root-mean-square height residuals —
 //! a two-candidate Lepski choice: the wide fit is kept only where its bias cannot be told from
 //! the narrow fit's noise. On a clean mesh the residuals are the quartic's truncation error, far
-//! below the cubic's bias, and every vertex keeps the quartic.
+//! below the cubic's bias, and every vertex keeps the quartic. Through that one median, a vertex's
+//! result depends on the whole mesh, not only on its three-ring.
 //!
 //! # The Laplace–Beltrami row
 //! The same fit applied to a function `f` gives its jet `f̃`; the row is `Δf̃` at the origin on the
