@@ -660,7 +660,7 @@ impl<'a> Context<'a> {
             .filter(|&i| region[i as usize])
             .collect();
         for _ in 0..steps {
-            flow_region(&mut local, &topology, &region, &o, &mut |_, _| true)?;
+            flow_region(&o, &mut local, &topology, &region, &mut |_, _| true)?;
             let mut p = local.positions().to_vec();
             relax::relax(&mut p, local.faces(), &free, 1);
             local.set_positions(p)?;
@@ -880,15 +880,15 @@ pub fn fair_region(
         }
         return Ok(());
     }
-    flow_region(mesh, topology, region, options, progress)
+    flow_region(options, mesh, topology, region, progress)
 }
 
 /// The paper's flow on `region` (`options.flow` must be set).
 fn flow_region(
+    options: &FairOptions,
     mesh: &mut TriMesh,
     topology: &Topology,
     region: &[bool],
-    options: &FairOptions,
     progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<()> {
     let flow = options.flow.unwrap_or(Flow::SurfaceDiffusion);
