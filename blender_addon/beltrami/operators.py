@@ -7,7 +7,7 @@ pinned). The mesh is written only when the core succeeded, so an error leaves it
 import threading
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 import numpy as np
 
 from . import colormap, core, meshdata
@@ -49,6 +49,10 @@ _FLOW_ITEMS = [
     ("willmore", "Willmore", DOCS["Flow::Willmore"]),
 ]
 _FAIR_FLOW_ITEMS = [_FLOW_ITEMS[2], _FLOW_ITEMS[3]]
+# Hole filling's default, as the command line's and the library's: the fair surface solved directly.
+_FILL_FLOW_ITEMS = [
+    ("steady", "Steady state", "Solve the fair surface directly (Δᵏx = 0 for the continuity), no time step"),
+] + _FAIR_FLOW_ITEMS
 # The add-on chooses its own step for 0 (_auto_dt) before the core sees it.
 _FAIR_DT = DOCS["FairOptions::dt"].split(";")[0] + ". 0: automatic, scaled to the mesh size"
 _CONTINUITY_ITEMS = [
@@ -423,37 +427,68 @@ class MESH_OT_beltrami_fair_selection(_FlowOperator, bpy.types.Operator):
 
 
 class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
-    """Fill every hole of the mesh with a fair patch (as the command line's `fair`)"""
+    """Fill the holes of the mesh with fair patches (as the command line's `fair`)"""
 
     bl_idname = "mesh.beltrami_fill_holes"
     bl_label = "Fill Holes"
     bl_options = {"REGISTER", "UNDO"}
 
-    flow: EnumProperty(name="Flow", items=_FAIR_FLOW_ITEMS, default="sdf")
+    flow: EnumProperty(name="Flow", items=_FILL_FLOW_ITEMS, default="steady")
     continuity: EnumProperty(name="Continuity", items=_CONTINUITY_ITEMS, default="g1")
     scheme: _scheme_prop()
     steps: IntProperty(name="Steps", default=20, min=1, soft_max=500, description=DOCS["FairOptions::steps"])
     dt: FloatProperty(name="Time step", default=0.0, min=0.0, precision=6, description=_FAIR_DT)
+    holes: StringProperty(
+        name="Holes",
+        default="",
+        description="Fill only these holes: boundary loop indices, comma-separated (empty: every hole)",
+    )
+    max_hole_vertices: IntProperty(
+        name="Max hole vertices",
+        default=0,
+        min=0,
+        description="Leave open the holes with more vertices than this (0: no limit)",
+    )
 
     @classmethod
     def poll(cls, context):
         return _poll_mesh(context)
 
+    def _selection(self):
+        """The loop indices asked for, None for all; ValueError naming the bad entry."""
+        words = [w.strip() for w in self.holes.replace(";", ",").split(",") if w.strip()]
+        if not words:
+            return None
+        picked = []
+        for w in words:
+            if not w.isdigit():
+                raise ValueError("holes: %r is not a loop index (use e.g. 0,3)" % w)
+            picked.append(int(w))
+        return picked
+
     def execute(self, context):
         obj = context.active_object
+        try:
+            selection = self._selection()
+        except ValueError as e:
+            self.report({"ERROR"}, "beltrami: %s" % e)
+            return {"CANCELLED"}
         with _ModeGuard(obj):
             mesh = obj.data
             try:
                 p = meshdata.positions(mesh)
                 t = meshdata.triangles(mesh)
-                new_p, new_t = core.load().fill_holes(
+                flow = None if self.flow == "steady" else self.flow
+                new_p, new_t, reports = core.load().fill_holes_report(
                     p,
                     t,
-                    flow=self.flow,
+                    holes=selection,
+                    flow=flow,
                     continuity=self.continuity,
                     scheme=self.scheme,
                     steps=_steps_or_default(self.steps),
-                    dt=_auto_dt(self.dt, self.flow, p, fairing=True),
+                    dt=None if flow is None else _auto_dt(self.dt, flow, p, fairing=True),
+                    max_hole_vertices=self.max_hole_vertices,
                 )
             except core.expected_errors() as e:
                 self.report({"ERROR"}, _error_text(e))
@@ -470,8 +505,23 @@ class MESH_OT_beltrami_fill_holes(bpy.types.Operator):
             ).reshape(-1, 3)
             meshdata.set_positions(mesh, np.vstack([new_p[:n]]))
             meshdata.append_triangles(mesh, new_p[n:], patch)
-        self.report({"INFO"}, "beltrami: %d vertices and %d triangles added" % (len(new_p) - n, len(patch)))
+        self._report_holes(reports, len(new_p) - n, len(patch))
         return {"FINISHED"}
+
+    def _report_holes(self, reports, vertices, triangles):
+        """One line per hole that was not filled or whose patch has a note, then the summary."""
+        counts = {"filled": 0, "skipped": 0, "failed": 0}
+        for r in reports:
+            counts[r.outcome] = counts.get(r.outcome, 0) + 1
+            if r.outcome != "filled":
+                self.report({"WARNING"}, "beltrami: hole %d (%d vertices) %s: %s" % (r.hole, r.vertices, r.outcome, r.message))
+            elif r.message:
+                self.report({"INFO"}, "beltrami: hole %d: %s" % (r.hole, r.message))
+        self.report(
+            {"INFO"},
+            "beltrami: %d holes filled, %d skipped, %d not filled; %d vertices and %d triangles added"
+            % (counts["filled"], counts["skipped"], counts["failed"], vertices, triangles),
+        )
 
 
 CLASSES = (

@@ -243,4 +243,61 @@ def fill_holes_writes_the_library_result_vertex_by_vertex():
     check(got_t == lib_t, "the triangles differ from the library's")
     return "%d vertices and %d triangles as the library returned them" % (len(p1), len(lib_t))
 
+def twice_holed_sphere():
+    """A unit icosphere with both caps beyond |z| = 0.8 removed: two holes."""
+    obj = ico_sphere(1.0, 4)
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bmesh.ops.delete(bm, geom=[v for v in bm.verts if abs(v.co.z) > 0.8], context="VERTS")
+    bm.to_mesh(obj.data)
+    bm.free()
+    obj.data.update()
+    return obj
+
+
+@test
+def fill_holes_by_default_solves_the_steady_state_of_the_chosen_holes():
+    obj = twice_holed_sphere()
+    mod = addon()
+    from importlib import import_module
+
+    meshdata = import_module(mod.__name__ + ".meshdata")
+    p0, t0 = meshdata.positions(obj.data), meshdata.triangles(obj.data)
+    open_edges = boundary_edge_count(obj)
+    # The library's own default (no flow: Δ²x = 0 solved directly) on loop 0 alone.
+    want_p, want_t, reports = package().fill_holes_report(p0, t0, holes=[0])
+    check([r.outcome for r in reports] == ["filled"], "library reports %s" % (reports,))
+    result = bpy.ops.mesh.beltrami_fill_holes(holes="0")
+    check(result == {"FINISHED"}, "operator returned %s" % result)
+    p1 = positions(obj)
+    check(p1.shape == want_p.shape, "%d vertices, the library returned %d" % (len(p1), len(want_p)))
+    want32 = want_p.astype(np.float32).astype(np.float64)
+    check((p1 == want32).all(), "the vertices differ from the library's steady state")
+    left = boundary_edge_count(obj)
+    check(0 < left < open_edges, "%d of %d boundary edges left: not exactly one hole filled" % (left, open_edges))
+    r = np.linalg.norm(p1[len(p0):], axis=1)
+    check(np.abs(r - 1.0).max() < 0.05, "patch radius off by %.3f" % np.abs(r - 1.0).max())
+    return "hole 0 of 2 filled (%d vertices), %d boundary edges left" % (len(p1) - len(p0), left)
+
+
+@test
+def fill_holes_skips_long_holes_and_refuses_a_bad_selection():
+    obj = twice_holed_sphere()
+    addon()
+    p0 = positions(obj)
+    open_edges = boundary_edge_count(obj)
+    # Each loop has about as many vertices as boundary edges / 2: a limit of 3 skips both.
+    result = bpy.ops.mesh.beltrami_fill_holes(max_hole_vertices=3)
+    check(result == {"FINISHED"}, "operator returned %s" % result)
+    check(positions(obj).shape == p0.shape and (positions(obj) == p0).all(), "a skipped hole changed the mesh")
+    check(boundary_edge_count(obj) == open_edges, "a skipped hole was closed")
+    try:
+        bpy.ops.mesh.beltrami_fill_holes(holes="0,x")
+        check(False, "a selection with 'x' was accepted")
+    except RuntimeError as e:
+        check("not a loop index" in str(e), "unexpected message %s" % e)
+    check((positions(obj) == p0).all(), "a refused selection changed the mesh")
+    return "both holes skipped at 3 vertices; 'x' refused"
+
+
 main(__file__)

@@ -257,9 +257,89 @@ fn fill_holes<'py>(
     Ok((vec3_array(py, positions)?, faces_array(py, &faces)?))
 }
 
+/// One hole's report: `(hole, vertices, outcome, new_vertices, new_faces, continuity, message)`,
+/// the outcome `"filled"`, `"skipped"` or `"failed"`; the message is the reason, or a filled
+/// patch's note.
+type HoleRow = (usize, usize, &'static str, usize, usize, String, String);
+
+/// [`fill_holes`] with per-hole control: only the loops `holes` (indices of the mesh's boundary
+/// loops; `None`: all), and one report per hole instead of an error for a hole left open. Uses
+/// the mesh's connectivity as built.
+#[pyfunction]
+#[pyo3(signature = (mesh, holes, flow, continuity, scheme, alpha, steps, dt, max_hole_vertices, progress))]
+#[allow(clippy::too_many_arguments)]
+fn fill_holes_report<'py>(
+    py: Python<'py>,
+    mesh: &Bound<'py, NativeMesh>,
+    holes: Option<Vec<usize>>,
+    flow: Option<&str>,
+    continuity: &str,
+    scheme: &str,
+    alpha: f64,
+    steps: usize,
+    dt: Option<f64>,
+    max_hole_vertices: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i64>>,
+    Vec<HoleRow>,
+)> {
+    let m = mesh.get();
+    let mut options = fair_options(py, flow, continuity, scheme, alpha, steps, dt)?;
+    options.max_hole_vertices = max_hole_vertices;
+    let selection: Option<Vec<fairing::Hole>> =
+        holes.map(|h| h.into_iter().map(fairing::Hole::new).collect());
+    let mut progress = Progress::new(progress);
+    let result = py
+        .detach(|| {
+            fairing::fill_holes_report_with(&m.mesh, &m.topology, selection.as_deref(), &options)
+        })
+        .and_then(|filled| {
+            if progress.step(1, 1) {
+                Ok(filled)
+            } else {
+                Err(beltrami::Error::Cancelled { step: 1 })
+            }
+        });
+    let (filled, reports) = progress.finish(py, result)?;
+    let rows = reports
+        .into_iter()
+        .map(|r| match r.outcome {
+            fairing::HoleOutcome::Filled {
+                new_vertices,
+                new_faces,
+                continuity,
+                note,
+            } => {
+                // `G1` → `g1`, the name `continuity` takes.
+                let reached = format!("{continuity:?}").to_lowercase();
+                (
+                    r.hole,
+                    r.vertices,
+                    "filled",
+                    new_vertices,
+                    new_faces,
+                    reached,
+                    note,
+                )
+            }
+            fairing::HoleOutcome::Skipped(why) => {
+                (r.hole, r.vertices, "skipped", 0, 0, String::new(), why)
+            }
+            fairing::HoleOutcome::Failed(why) => {
+                (r.hole, r.vertices, "failed", 0, 0, String::new(), why)
+            }
+        })
+        .collect();
+    let (positions, faces) = filled.into_parts();
+    Ok((vec3_array(py, positions)?, faces_array(py, &faces)?, rows))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(smooth, m)?)?;
     m.add_function(wrap_pyfunction!(fair_region, m)?)?;
     m.add_function(wrap_pyfunction!(fill_holes, m)?)?;
+    m.add_function(wrap_pyfunction!(fill_holes_report, m)?)?;
     Ok(())
 }

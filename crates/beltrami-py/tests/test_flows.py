@@ -197,3 +197,28 @@ def test_divergence_is_a_typed_error_with_a_suggested_step():
         beltrami.smooth(V, F, steps=3, dt=1.0, implicit=False)
     assert e.value.kind == "diverged" and e.value.suggested_dt > 0
     assert not isinstance(e.value, ValueError)
+
+
+def test_fill_holes_report_fills_the_chosen_loop_and_reports_each_hole():
+    # Two holes: the faces around vertex 0 and around its antipode removed.
+    V, F = icosphere(3)
+    antipode = int(np.argmax(np.linalg.norm(V - V[0], axis=1)))
+    far = ~((F == 0) | (F == antipode)).any(axis=1)
+    mesh = beltrami.Mesh(V, F[far])
+    loops = mesh.boundary_loops
+    assert len(loops) == 2
+    V2, F2, reports = beltrami.fill_holes_report(mesh, holes=[1])
+    assert [r.hole for r in reports] == [1]
+    (r,) = reports
+    assert r.outcome == "filled" and r.continuity == "g1" and r.vertices == len(loops[1])
+    assert len(V2) == len(V) + r.new_vertices and len(F2) == len(F[far]) + r.new_faces
+    assert np.array_equal(V2[: len(V)], V)
+    assert len(beltrami.Mesh(V2, F2).boundary_loops) == 1
+    # A limit below both loops' sizes skips both, says why, and leaves the mesh as it was.
+    limit = min(len(loop) for loop in loops) - 1
+    V3, F3, skipped = beltrami.fill_holes_report(mesh, max_hole_vertices=limit)
+    assert [s.outcome for s in skipped] == ["skipped", "skipped"]
+    assert all(s.message for s in skipped)
+    assert np.array_equal(V3, V) and np.array_equal(F3, F[far])
+    with pytest.raises(beltrami.InvalidInputError):
+        beltrami.fill_holes_report(mesh, holes=[7])

@@ -36,7 +36,7 @@ __version__ = _native.__version__
 __all__ = [
     "Mesh", "Defect", "Curvature", "BeltramiError", "InvalidInputError", "Cancelled",
     "laplacian", "stiffness_mass", "gradient", "curvature", "principal_curvatures",
-    "vertex_status", "smooth", "fair_region", "fill_holes",
+    "vertex_status", "smooth", "fair_region", "fill_holes", "fill_holes_report", "HoleReport",
     "SCHEMES", "MASS_KINDS", "GRADIENTS", "FLOWS", "VERTEX_STATUS_NAMES",
 ]
 
@@ -411,6 +411,48 @@ def fill_holes(V, F=None, flow: Optional[str] = None, continuity: str = "g1", st
         _name(continuity, "continuity"), _name(scheme, "scheme"), float(alpha),
         _count(steps, "steps"), _time_step(dt), _count(max_hole_vertices, "max_hole_vertices"),
         _callback(progress))
+
+
+class HoleReport(NamedTuple):
+    """What :func:`fill_holes_report` did with one hole."""
+
+    #: Index of the loop in :attr:`Mesh.boundary_loops`.
+    hole: int
+    #: Its number of vertices.
+    vertices: int
+    #: ``"filled"``, ``"skipped"`` or ``"failed"`` (left open as it was).
+    outcome: str
+    #: Vertices and faces the patch added (0 unless filled).
+    new_vertices: int
+    new_faces: int
+    #: The continuity reached (``"g0"``, ``"g1"``, ``"g2"``; lower than asked when the asked one
+    #: folded the patch), ``""`` unless filled.
+    continuity: str
+    #: Why it was skipped or failed; for a filled hole, what the loop forced on the patch (empty
+    #: for an ordinary patch).
+    message: str
+
+
+def fill_holes_report(V, F=None, holes=None, flow: Optional[str] = None, continuity: str = "g1",
+                      steps: int = 20, dt: Optional[float] = None, scheme: str = "meyer",
+                      max_hole_vertices: int = 0, progress: Optional[Progress] = None,
+                      alpha: float = -1.0):
+    """:func:`fill_holes` with per-hole control: returns ``(V2, F2, reports)``, one
+    :class:`HoleReport` per hole, and never fails for one hole (it is left open and reported).
+
+    ``holes``: indices into :attr:`Mesh.boundary_loops` of the loops to fill (``None``: all); an
+    index out of range raises :class:`InvalidInputError`. The other arguments are as in
+    :func:`fill_holes`.
+    """
+    mesh = _mesh(V, F)
+    if holes is not None:
+        holes = [_count(h, "holes") for h in holes]
+    v2, f2, rows = _native.fill_holes_report(
+        mesh._native, holes, None if flow is None else _name(flow, "flow"),
+        _name(continuity, "continuity"), _name(scheme, "scheme"), float(alpha),
+        _count(steps, "steps"), _time_step(dt), _count(max_hole_vertices, "max_hole_vertices"),
+        _callback(progress))
+    return v2, f2, [HoleReport(*row) for row in rows]
 
 
 for _f in (smooth, fair_region):

@@ -1,6 +1,6 @@
 """Type stubs of the compiled module (the public API is :mod:`beltrami`)."""
 
-from typing import Callable, Optional, Tuple
+from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 
@@ -41,3 +41,8 @@ def fair_region(mesh: NativeMesh, region: np.ndarray, flow: Optional[str], conti
 def fill_holes(mesh: NativeMesh, flow: Optional[str], continuity: str, scheme: str, alpha: float,
                steps: int, dt: Optional[float], max_hole_vertices: int,
                progress: _Progress) -> Tuple[np.ndarray, np.ndarray]: ...
+def fill_holes_report(mesh: NativeMesh, holes: Optional[List[int]], flow: Optional[str],
+                      continuity: str, scheme: str, alpha: float, steps: int, dt: Optional[float],
+                      max_hole_vertices: int, progress: _Progress
+                      ) -> Tuple[np.ndarray, np.ndarray,
+                                 List[Tuple[int, int, str, int, int, str, str]]]: ...
