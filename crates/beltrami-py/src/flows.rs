@@ -262,6 +262,12 @@ fn fill_holes<'py>(
 /// patch's note.
 type HoleRow = (usize, usize, &'static str, usize, usize, String, String);
 
+type FilledWithReports<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i64>>,
+    Vec<HoleRow>,
+);
+
 /// [`fill_holes`] with per-hole control: only the loops `holes` (indices of the mesh's boundary
 /// loops; `None`: all), and one report per hole instead of an error for a hole left open. Uses
 /// the mesh's connectivity as built.
@@ -280,11 +286,7 @@ fn fill_holes_report<'py>(
     dt: Option<f64>,
     max_hole_vertices: usize,
     progress: Option<Py<PyAny>>,
-) -> PyResult<(
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<i64>>,
-    Vec<HoleRow>,
-)> {
+) -> PyResult<FilledWithReports<'py>> {
     let m = mesh.get();
     let mut options = fair_options(py, flow, continuity, scheme, alpha, steps, dt)?;
     options.max_hole_vertices = max_hole_vertices;
