@@ -9,8 +9,19 @@ use pyo3::types::PyDict;
 /// The Python exception for `err`; `argument` (the Python argument the error is about, such as
 /// `"V"` or `"F"`) prefixes the message and is kept as the exception's `argument`.
 pub(crate) fn to_py(py: Python<'_>, err: Error, argument: Option<&str>) -> PyErr {
-    // Only when beltrami._errors cannot be imported (the compiled module used on its own).
+    // Only when the package's `_errors` is not registered (the compiled module used on its own).
     build(py, &err, argument).unwrap_or_else(|_| PyRuntimeError::new_err(err.to_string()))
+}
+
+/// The package's `_errors` module, registered by the package when it imports this module: by the
+/// module object, not by name, since the package may live under another name (vendored inside the
+/// Blender add-on, whose own name is `beltrami`).
+static ERRORS: std::sync::OnceLock<Py<PyModule>> = std::sync::OnceLock::new();
+
+/// Registers the exception classes' module (once; later calls are ignored).
+#[pyfunction]
+pub(crate) fn _register_errors(module: Bound<'_, PyModule>) {
+    let _ = ERRORS.set(module.unbind());
 }
 
 /// `Result<T, Error>` to `PyResult<T>`.
@@ -41,7 +52,10 @@ fn build(py: Python<'_>, err: &Error, argument: Option<&str>) -> PyResult<PyErr>
     };
     fields.set_item("kind", kind)?;
     fields.set_item("argument", argument)?;
-    let class = py.import("beltrami._errors")?.getattr(class)?;
+    let module = ERRORS
+        .get()
+        .ok_or_else(|| PyRuntimeError::new_err("no exception classes registered"))?;
+    let class = module.bind(py).getattr(class)?;
     let value = class.call((message,), Some(&fields))?;
     Ok(PyErr::from_value(value))
 }

@@ -310,5 +310,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(curvatures, m)?)?;
     m.add_function(wrap_pyfunction!(principal_curvatures, m)?)?;
     m.add_function(wrap_pyfunction!(tables, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::_register_errors, m)?)?;
     flows::register(m)
 }

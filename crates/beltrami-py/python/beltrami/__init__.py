@@ -28,8 +28,12 @@ from typing import Callable, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _native
+from . import _errors, _native
 from ._errors import BeltramiError, Cancelled, InvalidInputError
+
+# The compiled module raises these classes; it is given the module, since this package's name may
+# differ (the Blender add-on vendors it under its own).
+_native._register_errors(_errors)
 
 __version__ = _native.__version__
 

@@ -6,6 +6,8 @@ import numpy as np
 
 __version__: str
 
+def _register_errors(module: object) -> None: ...
+
 _Csr = Tuple[np.ndarray, np.ndarray, np.ndarray, Tuple[int, int]]
 _Progress = Optional[Callable[[int, int], object]]
 
