@@ -456,15 +456,15 @@ fn estimate_all(dir: &Path, study: bool, repeat: usize) {
     let list = std::fs::read_to_string(dir.join("meshes.csv")).expect("run `write` first");
     let mut times = String::from("mesh,estimator,seconds\n");
     let mut estimators: Vec<(String, Option<Scheme>, JetOptions)> = vec![
-        ("jet".into(), None, JetOptions::default()),
         (
-            "jet-quartic".into(),
+            "jet".into(),
             None,
             JetOptions {
-                noise_adaptive: false,
+                noise_adaptive: true,
                 ..JetOptions::default()
             },
         ),
+        ("jet-quartic".into(), None, JetOptions::default()),
         (
             "fitting".into(),
             Some(Scheme::Fitting),
@@ -587,9 +587,9 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
     std::fs::write(dir.join("positions.f64"), pos).expect("write positions");
     std::fs::write(dir.join("faces.u32"), tri).expect("write faces");
     let (mut curv, mut curv_cpu, mut op) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-    let (mut quartic, mut quartic_cpu) = (f64::INFINITY, f64::INFINITY);
-    let quartic_only = JetOptions {
-        noise_adaptive: false,
+    let (mut noisy, mut noisy_cpu) = (f64::INFINITY, f64::INFINITY);
+    let with_noise_choice = JetOptions {
+        noise_adaptive: true,
         ..JetOptions::default()
     };
     for _ in 0..repeat.max(1) {
@@ -602,9 +602,9 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
         drop(pc);
         let (t0, c0) = (Instant::now(), process_cpu_seconds());
         let topology = Topology::new(&mesh).expect("topology");
-        let pc = jet::principal_curvatures_with(&mesh, &topology, &quartic_only).expect("jet");
-        quartic = quartic.min(t0.elapsed().as_secs_f64());
-        quartic_cpu = quartic_cpu.min(process_cpu_seconds() - c0);
+        let pc = jet::principal_curvatures_with(&mesh, &topology, &with_noise_choice).expect("jet");
+        noisy = noisy.min(t0.elapsed().as_secs_f64());
+        noisy_cpu = noisy_cpu.min(process_cpu_seconds() - c0);
         drop(pc);
         let t1 = Instant::now();
         let topology = Topology::new(&mesh).expect("topology");
@@ -613,7 +613,7 @@ fn time_large(dir: &Path, faces: usize, repeat: usize) {
         assert_eq!(o.status().len(), mesh.vertex_count());
     }
     println!(
-        "{{\"faces\": {}, \"vertices\": {}, \"threads\": {}, \"jet_principal_s\": {curv:?}, \"jet_principal_cpu_s\": {curv_cpu:?}, \"jet_quartic_s\": {quartic:?}, \"jet_quartic_cpu_s\": {quartic_cpu:?}, \"jet_operator_s\": {op:?}}}",
+        "{{\"faces\": {}, \"vertices\": {}, \"threads\": {}, \"jet_principal_s\": {curv:?}, \"jet_principal_cpu_s\": {curv_cpu:?}, \"jet_noise_s\": {noisy:?}, \"jet_noise_cpu_s\": {noisy_cpu:?}, \"jet_operator_s\": {op:?}}}",
         mesh.face_count(),
         mesh.vertex_count(),
         rayon::current_num_threads()

@@ -384,3 +384,35 @@ fn mismatched_topology_is_an_error() {
     assert!(jet::principal_curvatures(&b, &t).is_err());
     assert!(jet::jet(&b, &t).is_err());
 }
+
+/// The noise choice (`JetOptions::noise_adaptive`, off by default): on a unit icosphere whose
+/// vertices moved along the normal by 0.1% of the radius, the median |H − 1| falls at least
+/// threefold with it (the quartic alone amplifies the noise; measured 0.23 against 0.013), and the
+/// default is the quartic alone.
+#[test]
+fn the_noise_choice_takes_the_wide_fit_on_a_noisy_sphere() {
+    let clean = shapes::icosphere(1.0, 4);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let noisy: Vec<[f64; 3]> = clean
+        .positions()
+        .iter()
+        .map(|&p| scale(p, 1.0 + 1e-3 * rng.gen_range(-1.0..1.0)))
+        .collect();
+    let mesh = TriMesh::new(noisy, clean.faces().to_vec()).unwrap();
+    let topology = Topology::new(&mesh).unwrap();
+    let error = |options: &JetOptions| {
+        let f = jet::principal_curvatures_with(&mesh, &topology, options).unwrap();
+        median(f.mean.iter().map(|h| (h - 1.0).abs()).collect())
+    };
+    let quartic = error(&JetOptions::default());
+    let chosen = error(&JetOptions {
+        noise_adaptive: true,
+        ..JetOptions::default()
+    });
+    println!("median |H − 1|: quartic {quartic:.3e}, with the choice {chosen:.3e}");
+    assert!(!JetOptions::default().noise_adaptive);
+    assert!(
+        3.0 * chosen < quartic,
+        "with the choice {chosen:.3e}, quartic {quartic:.3e}"
+    );
+}

@@ -26,7 +26,7 @@
 //! # Noise (principal curvatures only)
 //! A quartic on the two-ring nearly interpolates its samples, so height noise of standard
 //! deviation `σ` reaches its curvature amplified by `(Σ_k (ω_k (M⁻¹e_m)·b_k)²)^½` (the coefficient
-//! `c_m`'s noise gain). With [`JetOptions::noise_adaptive`] (the default) each vertex also fits a
+//! `c_m`'s noise gain). With [`JetOptions::noise_adaptive`] (off by default) each vertex also fits a
 //! cubic on one more ring (kernel width 0.5), in the same frame, and takes it when its second
 //! derivatives `c₃, c₄, c₅` differ from the quartic's by at most 3 noise standard deviations,
 //! `σ` estimated as the median over the mesh of the quartics' root-mean-square height residuals —
@@ -89,7 +89,9 @@ pub struct JetOptions {
     /// Whether [`principal_curvatures_with`] also fits a cubic on one more ring at each vertex (when
     /// `degree` is 4) and uses it where the two fits' second derivatives agree to within the noise
     /// that the main fits' residuals show (a Lepski-style choice; see the module documentation).
-    /// The operator rows always use the main fit.
+    /// The operator rows always use the main fit. Off by default: on a clean mesh the residuals
+    /// are the quartic's truncation error rather than noise, and the choice can take the cubic
+    /// where it is less accurate (see the module documentation).
     pub noise_adaptive: bool,
 }
 
@@ -100,7 +102,7 @@ impl Default for JetOptions {
             rings: 2,
             kernel: Some(KERNEL_WIDTH),
             refit_normal: false,
-            noise_adaptive: true,
+            noise_adaptive: false,
         }
     }
 }
