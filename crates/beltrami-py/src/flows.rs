@@ -220,43 +220,6 @@ fn fair_region<'py>(
     vec3_array(py, work.into_parts().0)
 }
 
-type FilledMesh<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
-
-/// The mesh with every hole filled. The library fills all holes in one call, so the callback is
-/// asked once, `(1, 1)`, when it is done (and Ctrl-C is checked then).
-#[pyfunction]
-#[pyo3(signature = (mesh, flow, continuity, scheme, alpha, steps, dt, max_hole_vertices, progress))]
-#[allow(clippy::too_many_arguments)]
-fn fill_holes<'py>(
-    py: Python<'py>,
-    mesh: &Bound<'py, NativeMesh>,
-    flow: Option<&str>,
-    continuity: &str,
-    scheme: &str,
-    alpha: f64,
-    steps: usize,
-    dt: Option<f64>,
-    max_hole_vertices: usize,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<FilledMesh<'py>> {
-    let m = mesh.get();
-    let mut options = fair_options(py, flow, continuity, scheme, alpha, steps, dt)?;
-    options.max_hole_vertices = max_hole_vertices;
-    let mut progress = Progress::new(progress);
-    let result = py
-        .detach(|| fairing::fill_holes(&m.mesh, &options))
-        .and_then(|filled| {
-            if progress.step(1, 1) {
-                Ok(filled)
-            } else {
-                Err(beltrami::Error::Cancelled { step: 1 })
-            }
-        });
-    let filled = progress.finish(py, result)?;
-    let (positions, faces) = filled.into_parts();
-    Ok((vec3_array(py, positions)?, faces_array(py, &faces)?))
-}
-
 /// One hole's report: `(hole, vertices, outcome, new_vertices, new_faces, continuity, message)`,
 /// the outcome `"filled"`, `"skipped"` or `"failed"`; the message is the reason, or a filled
 /// patch's note.
@@ -268,9 +231,10 @@ type FilledWithReports<'py> = (
     Vec<HoleRow>,
 );
 
-/// [`fill_holes`] with per-hole control: only the loops `holes` (indices of the mesh's boundary
-/// loops; `None`: all), and one report per hole instead of an error for a hole left open. Uses
-/// the mesh's connectivity as built.
+/// The mesh with the loops `holes` filled (indices of the mesh's boundary loops; `None`: all), and
+/// one report per hole: a hole left open is reported, not an error. Uses the mesh's connectivity as
+/// built. The library fills all holes in one call, so the callback is asked once, `(1, 1)`, when
+/// it is done (and Ctrl-C is checked then).
 #[pyfunction]
 #[pyo3(signature = (mesh, holes, flow, continuity, scheme, alpha, steps, dt, max_hole_vertices, progress))]
 #[allow(clippy::too_many_arguments)]
@@ -341,7 +305,6 @@ fn fill_holes_report<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(smooth, m)?)?;
     m.add_function(wrap_pyfunction!(fair_region, m)?)?;
-    m.add_function(wrap_pyfunction!(fill_holes, m)?)?;
     m.add_function(wrap_pyfunction!(fill_holes_report, m)?)?;
     Ok(())
 }

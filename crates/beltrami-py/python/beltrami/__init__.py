@@ -409,12 +409,13 @@ def fill_holes(V, F=None, flow: Optional[str] = None, continuity: str = "g1", st
     :class:`InvalidInputError` (``kind == "unsupported"``). The library fills all holes in one
     go, so ``progress`` is called once, ``(1, 1)``, when they are filled, and can still cancel.
     """
-    mesh = _mesh(V, F)
-    return _native.fill_holes(
-        mesh._native, None if flow is None else _name(flow, "flow"),
-        _name(continuity, "continuity"), _name(scheme, "scheme"), float(alpha),
-        _count(steps, "steps"), _time_step(dt), _count(max_hole_vertices, "max_hole_vertices"),
-        _callback(progress))
+    V2, F2, reports = fill_holes_report(V, F, None, flow, continuity, steps, dt, scheme,
+                                        max_hole_vertices, progress, alpha)
+    for r in reports:
+        if r.outcome == "failed":
+            raise InvalidInputError("hole %d (%d vertices) could not be filled: %s"
+                                    % (r.hole, r.vertices, r.message), kind="unsupported")
+    return V2, F2
 
 
 class HoleReport(NamedTuple):

@@ -40,9 +40,6 @@ def smooth(mesh: NativeMesh, flow: str, scheme: str, alpha: float, steps: int,
 def fair_region(mesh: NativeMesh, region: np.ndarray, flow: Optional[str], continuity: str,
                 scheme: str, alpha: float, steps: int, dt: Optional[float],
                 progress: _Progress) -> np.ndarray: ...
-def fill_holes(mesh: NativeMesh, flow: Optional[str], continuity: str, scheme: str, alpha: float,
-               steps: int, dt: Optional[float], max_hole_vertices: int,
-               progress: _Progress) -> Tuple[np.ndarray, np.ndarray]: ...
 def fill_holes_report(mesh: NativeMesh, holes: Optional[List[int]], flow: Optional[str],
                       continuity: str, scheme: str, alpha: float, steps: int, dt: Optional[float],
                       max_hole_vertices: int, progress: _Progress
