@@ -183,13 +183,14 @@ def boundary_edge_count(obj):
     return n
 
 
-def holed_sphere(with_quad=False):
-    """A unit icosphere with its cap above z = 0.8 removed; `with_quad` merges its lowest triangle
-    with a neighbour into a quad."""
+def holed_sphere(with_quad=False, both_caps=False):
+    """A unit icosphere with its cap above z = 0.8 removed (`both_caps`: also the one below
+    z = −0.8, two holes); `with_quad` merges its lowest triangle with a neighbour into a quad."""
     obj = ico_sphere(1.0, 4)
     bm = bmesh.new()
     bm.from_mesh(obj.data)
-    bmesh.ops.delete(bm, geom=[v for v in bm.verts if v.co.z > 0.8], context="VERTS")
+    cut = (lambda z: abs(z) > 0.8) if both_caps else (lambda z: z > 0.8)
+    bmesh.ops.delete(bm, geom=[v for v in bm.verts if cut(v.co.z)], context="VERTS")
     if with_quad:
         bm.faces.ensure_lookup_table()
         low = min(bm.faces, key=lambda f: f.calc_center_median().z)
@@ -243,21 +244,9 @@ def fill_holes_writes_the_library_result_vertex_by_vertex():
     check(got_t == lib_t, "the triangles differ from the library's")
     return "%d vertices and %d triangles as the library returned them" % (len(p1), len(lib_t))
 
-def twice_holed_sphere():
-    """A unit icosphere with both caps beyond |z| = 0.8 removed: two holes."""
-    obj = ico_sphere(1.0, 4)
-    bm = bmesh.new()
-    bm.from_mesh(obj.data)
-    bmesh.ops.delete(bm, geom=[v for v in bm.verts if abs(v.co.z) > 0.8], context="VERTS")
-    bm.to_mesh(obj.data)
-    bm.free()
-    obj.data.update()
-    return obj
-
-
 @test
 def fill_holes_by_default_solves_the_steady_state_of_the_chosen_holes():
-    obj = twice_holed_sphere()
+    obj = holed_sphere(both_caps=True)
     mod = addon()
     from importlib import import_module
 
@@ -282,7 +271,7 @@ def fill_holes_by_default_solves_the_steady_state_of_the_chosen_holes():
 
 @test
 def fill_holes_skips_long_holes_and_refuses_a_bad_selection():
-    obj = twice_holed_sphere()
+    obj = holed_sphere(both_caps=True)
     addon()
     p0 = positions(obj)
     open_edges = boundary_edge_count(obj)
