@@ -82,21 +82,21 @@ impl Dissection<'_> {
             self.place_leaf(start, bfs);
             return;
         };
-        let sides = self.dissect(&verts, start, mid, bfs);
-        match <[Part; 2]>::try_from(sides) {
-            Ok([near, far]) if verts.len() >= PARALLEL_MIN => {
+        // At most two sides: the near one and the far one.
+        let mut sides = self.dissect(&verts, start, mid, bfs).into_iter();
+        match (sides.next(), sides.next()) {
+            (Some(near), Some(far)) if verts.len() >= PARALLEL_MIN => {
                 drop(verts);
                 rayon::join(
                     || self.order_part(near, &mut Vec::new()),
                     || self.order_part(far, &mut Vec::new()),
                 );
             }
-            Ok(sides) => sides
-                .into_iter()
-                .for_each(|side| self.order_part(side, bfs)),
-            Err(sides) => sides
-                .into_iter()
-                .for_each(|side| self.order_part(side, bfs)),
+            (first, second) => {
+                for side in first.into_iter().chain(second) {
+                    self.order_part(side, bfs);
+                }
+            }
         }
     }
 
